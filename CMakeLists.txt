@@ -1,0 +1,52 @@
+cmake_minimum_required(VERSION 3.22)
+project(railsan VERSION 0.1.0 LANGUAGES CXX)
+
+# Release unless the user asks otherwise: training and the step benchmark are the hot paths.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+endif()
+
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+
+option(RAILSAN_BUILD_TESTS "Build the test suite" ON)
+option(RAILSAN_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+
+find_package(RailsanOpenCV REQUIRED)      # core, imgproc, imgcodecs only
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(fmt REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+
+# Warnings as errors for project code only (not for generated or third-party code).
+add_library(railsan_warnings INTERFACE)
+target_compile_options(railsan_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
+                       -Wno-sign-conversion -Werror)
+
+# Where the shipped data lives, so binaries and tests find the default station without flags.
+set(RAILSAN_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR})
+
+add_subdirectory(common)
+add_subdirectory(tools)
+
+if(RAILSAN_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(RAILSAN_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,181 @@
+#include "mapio/map_loader.h"
+
+#include <cmath>
+#include <set>
+
+#include <fmt/format.h>
+#include <fmt/std.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <yaml-cpp/yaml.h>
+
+namespace railsan::mapio {
+namespace fs = std::filesystem;
+
+namespace {
+
+[[noreturn]] void fail(const fs::path& file, const std::string& problem) {
+  throw MapError(fmt::format("{}: {}", file.string(), problem));
+}
+
+double number(const YAML::Node& node, const fs::path& file, const char* key) {
+  try {
+    const double v = node.as<double>();
+    if (!std::isfinite(v)) fail(file, fmt::format("'{}' must be a finite number", key));
+    return v;
+  } catch (const YAML::Exception&) {
+    fail(file, fmt::format("'{}' must be a number (line {})", key, node.Mark().line + 1));
+  }
+}
+
+}  // namespace
+
+MapMetadata load_map_metadata(const fs::path& yaml_path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(yaml_path, ec)) fail(yaml_path, "no such map file");
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(yaml_path.string());
+  } catch (const YAML::Exception& e) {
+    fail(yaml_path, fmt::format("not valid YAML (line {}: {})", e.mark.line + 1, e.msg));
+  }
+  if (!root.IsMap()) fail(yaml_path, "expected a YAML mapping with image, resolution, origin, ...");
+
+  static const std::set<std::string> known{"image", "resolution", "origin", "negate",
+                                           "occupied_thresh", "free_thresh", "mode"};
+  for (const auto& kv : root) {
+    const auto key = kv.first.as<std::string>();
+    if (!known.count(key)) {
+      fail(yaml_path, fmt::format("unknown key '{}' (known: image, resolution, origin, negate, "
+                                  "occupied_thresh, free_thresh, mode)", key));
+    }
+  }
+
+  MapMetadata meta;
+  if (!root["image"] || !root["image"].IsScalar() || root["image"].as<std::string>().empty()) {
+    fail(yaml_path, "missing 'image' (the PGM or PNG file of the map)");
+  }
+  meta.image = fs::path(root["image"].as<std::string>());
+  if (meta.image.is_relative()) meta.image = yaml_path.parent_path() / meta.image;
+
+  if (!root["resolution"]) fail(yaml_path, "missing 'resolution' (metres per cell)");
+  meta.resolution_m = number(root["resolution"], yaml_path, "resolution");
+  if (!(meta.resolution_m > 0.0)) {
+    fail(yaml_path, fmt::format("resolution {} must be > 0 metres per cell", meta.resolution_m));
+  }
+
+  if (const auto origin = root["origin"]) {
+    if (!origin.IsSequence() || origin.size() != 3) fail(yaml_path, "'origin' must be [x, y, yaw]");
+    meta.origin_x_m = number(origin[0], yaml_path, "origin[0]");
+    meta.origin_y_m = number(origin[1], yaml_path, "origin[1]");
+    meta.origin_yaw_rad = number(origin[2], yaml_path, "origin[2]");
+  }
+  if (const auto negate = root["negate"]) {
+    const double v = number(negate, yaml_path, "negate");
+    if (v != 0.0 && v != 1.0) fail(yaml_path, fmt::format("negate {} must be 0 or 1", v));
+    meta.negate = v == 1.0;
+  }
+  for (auto [key, target] : {std::pair{"occupied_thresh", &meta.occupied_thresh},
+                             std::pair{"free_thresh", &meta.free_thresh}}) {
+    if (const auto node = root[key]) {
+      *target = number(node, yaml_path, key);
+      if (*target < 0.0 || *target > 1.0) fail(yaml_path, fmt::format("{} {} is outside [0, 1]", key, *target));
+    }
+  }
+  if (meta.free_thresh > meta.occupied_thresh) {
+    fail(yaml_path, fmt::format("free_thresh {} is above occupied_thresh {}", meta.free_thresh,
+                                meta.occupied_thresh));
+  }
+  if (const auto mode = root["mode"]) {
+    meta.mode = mode.as<std::string>();
+    if (meta.mode != "trinary" && meta.mode != "scale" && meta.mode != "raw") {
+      fail(yaml_path, fmt::format("mode '{}' is not one of trinary, scale, raw", meta.mode));
+    }
+  }
+  return meta;
+}
+
+cv::Mat1b classify_pixels(const cv::Mat& gray, const MapMetadata& meta) {
+  CV_Assert(gray.type() == CV_8UC1);
+  cv::Mat1b free(gray.rows, gray.cols, static_cast<unsigned char>(0));
+  for (int r = 0; r < gray.rows; ++r) {
+    const unsigned char* in = gray.ptr<unsigned char>(r);
+    unsigned char* out = free[r];
+    for (int c = 0; c < gray.cols; ++c) {
+      if (meta.mode == "raw") {
+        out[c] = in[c] == 0;  // raw: the pixel is the occupancy value, 0 = free
+        continue;
+      }
+      // ROS: occupancy probability p = (255 - value) / 255, or value / 255 when negated.
+      const double p = meta.negate ? in[c] / 255.0 : (255.0 - in[c]) / 255.0;
+      out[c] = p < meta.free_thresh;
+    }
+  }
+  return free;
+}
+
+sim::StationMap load_station_map(const fs::path& yaml_path) {
+  const MapMetadata meta = load_map_metadata(yaml_path);
+  std::error_code ec;
+  if (!fs::is_regular_file(meta.image, ec)) {
+    fail(yaml_path, fmt::format("image '{}' does not exist", meta.image.string()));
+  }
+  cv::Mat image;
+  try {
+    image = cv::imread(meta.image.string(), cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception& e) {
+    fail(yaml_path, fmt::format("image '{}' cannot be decoded ({})", meta.image.string(), e.err));
+  }
+  if (image.empty()) {
+    fail(yaml_path, fmt::format("image '{}' cannot be read as PGM or PNG", meta.image.string()));
+  }
+  if (image.rows > sim::kMaxMapSide || image.cols > sim::kMaxMapSide ||
+      static_cast<std::size_t>(image.rows) * static_cast<std::size_t>(image.cols) > sim::kMaxMapCells) {
+    fail(yaml_path, fmt::format("image '{}' is {} x {} pixels, larger than the limit of {} a side and {} in all",
+                                meta.image.string(), image.rows, image.cols, sim::kMaxMapSide,
+                                sim::kMaxMapCells));
+  }
+  if (image.depth() == CV_16U) image.convertTo(image, CV_8U, 1.0 / 257.0);
+  if (image.depth() != CV_8U) {
+    fail(yaml_path, fmt::format("image '{}' has an unsupported pixel type (8 or 16 bits per channel expected)",
+                                meta.image.string()));
+  }
+  cv::Mat transparent;  // fully transparent pixels are unknown, whatever their colour
+  if (image.channels() == 4) {
+    cv::extractChannel(image, transparent, 3);
+    transparent = transparent == 0;
+  }
+  cv::Mat gray;
+  if (image.channels() == 1) {
+    gray = image;
+  } else if (image.channels() == 3 || image.channels() == 4) {
+    // ROS averages the colour channels.
+    std::vector<cv::Mat> planes;
+    cv::split(image, planes);
+    cv::Mat sum;
+    cv::Mat(planes[0]).convertTo(sum, CV_32F);
+    sum += planes[1];
+    sum += planes[2];
+    sum.convertTo(gray, CV_8U, 1.0 / 3.0);
+  } else {
+    fail(yaml_path, fmt::format("image '{}' has {} channels (1, 3 or 4 expected)", meta.image.string(),
+                                image.channels()));
+  }
+
+  sim::StationMap map;
+  map.free = classify_pixels(gray, meta);
+  if (!transparent.empty()) map.free.setTo(0, transparent);
+  map.resolution_m = meta.resolution_m;
+  map.origin_x_m = meta.origin_x_m;
+  map.origin_y_m = meta.origin_y_m;
+  map.origin_yaw_rad = meta.origin_yaw_rad;
+  map.name = yaml_path.stem().string();
+  try {
+    sim::validate_station_map(map);
+  } catch (const std::invalid_argument& e) {
+    fail(yaml_path, e.what());
+  }
+  return map;
+}
+
+}  // namespace railsan::mapio

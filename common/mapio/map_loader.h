@@ -1,0 +1,47 @@
+#pragma once
+// Station maps in the ROS map_server format, so maps made with ROS SLAM tools load unchanged:
+//   image: termini.pgm          # PGM or PNG, relative to the YAML file
+//   resolution: 1.0             # metres per cell, > 0
+//   origin: [0.0, 0.0, 0.0]     # pose of the lower-left pixel: x, y (m), yaw (rad)
+//   negate: 0                   # 1: white is occupied
+//   occupied_thresh: 0.65       # occupancy probability above which a cell is an obstacle
+//   free_thresh: 0.196          # occupancy probability below which a cell is free
+//   mode: trinary               # trinary | scale | raw
+// Cells that are neither free nor occupied (unknown) are treated as obstacles: no robot goes there
+// and they hold no priority.
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+
+#include "sim/station_map.h"
+
+namespace railsan::mapio {
+
+// Every load failure; what() is one line: "<file>: <problem>".
+class MapError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct MapMetadata {
+  std::filesystem::path image;  // as resolved against the YAML file's folder
+  double resolution_m = 0.0;
+  double origin_x_m = 0.0;
+  double origin_y_m = 0.0;
+  double origin_yaw_rad = 0.0;
+  bool negate = false;
+  double occupied_thresh = 0.65;
+  double free_thresh = 0.196;
+  std::string mode = "trinary";
+};
+
+// Parses and checks the YAML side only (throws MapError).
+MapMetadata load_map_metadata(const std::filesystem::path& yaml_path);
+
+// Converts an 8-bit single-channel image to the free mask with the ROS semantics above.
+cv::Mat1b classify_pixels(const cv::Mat& image, const MapMetadata& meta);
+
+// Loads the YAML and its image and validates the result (limits, at least one free cell).
+sim::StationMap load_station_map(const std::filesystem::path& yaml_path);
+
+}  // namespace railsan::mapio

@@ -1,0 +1,48 @@
+#include "policy/greedy_policy.h"
+
+#include <array>
+
+#include "sim/rules.h"
+
+namespace railsan::policy {
+
+void GreedyPolicy::reset(std::uint64_t seed) {
+  rng_.reseed(seed);
+  heading_ = -1;
+}
+
+sim::Action GreedyPolicy::act(const Observation& obs) {
+  const int rows = obs.priority.rows;
+  const int cols = obs.priority.cols;
+  struct Score {
+    double clean = -1.0;  // what the footprint would clean there
+    double view = -1.0;   // priority within the view radius
+    bool keeps_heading = false;
+  };
+  std::array<Score, sim::kActionCount> scores;
+  for (int a = 0; a < sim::kActionCount; ++a) {
+    const sim::Cell to = sim::apply_move(obs.map, obs.self, static_cast<sim::Action>(a));
+    Score& s = scores[a];
+    s.clean = sim::cumulative_priority(obs.priority, sim::footprint_rect(to, obs.footprint_radius_cells, rows, cols));
+    s.view = to == obs.self ? -1.0  // a blocked move never wins on the view
+                            : sim::cumulative_priority(obs.priority, sim::footprint_rect(to, view_radius_cells_, rows, cols));
+    s.keeps_heading = a == heading_ && !(to == obs.self);
+  }
+  auto better = [](const Score& x, const Score& y) {
+    if (x.clean != y.clean) return x.clean > y.clean;
+    if (x.view != y.view) return x.view > y.view;
+    return x.keeps_heading && !y.keeps_heading;
+  };
+  auto same = [&](const Score& x, const Score& y) { return !better(x, y) && !better(y, x); };
+  int best = 0;
+  for (int a = 1; a < sim::kActionCount; ++a)
+    if (better(scores[a], scores[best])) best = a;
+  std::array<int, sim::kActionCount> ties{};
+  int n = 0;
+  for (int a = 0; a < sim::kActionCount; ++a)
+    if (same(scores[a], scores[best])) ties[n++] = a;
+  heading_ = ties[rng_.below(static_cast<std::uint64_t>(n))];
+  return static_cast<sim::Action>(heading_);
+}
+
+}  // namespace railsan::policy

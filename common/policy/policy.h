@@ -1,0 +1,39 @@
+#pragma once
+// What drives a robot. A policy sees exactly the paper's state (s, x): the priority map and its own
+// footprint (given as its cell and radius), plus the static station map that every agent receives.
+// It never sees the other robots. Random and greedy live here; the DQN plugs into the same interface.
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "sim/actions.h"
+#include "sim/station_map.h"
+
+namespace railsan::policy {
+
+struct Observation {
+  const cv::Mat1f& priority;      // channel s
+  const sim::StationMap& map;     // static obstacles
+  sim::Cell self;                 // channel x: the footprint centred here...
+  int footprint_radius_cells;     // ...of this radius
+  int step;                       // steps taken so far in the episode
+};
+
+class Policy {
+ public:
+  virtual ~Policy() = default;
+  // Called at every episode start with a per-agent, per-episode seed.
+  virtual void reset(std::uint64_t seed) = 0;
+  virtual sim::Action act(const Observation& observation) = 0;
+  virtual std::string_view name() const = 0;
+};
+
+// The built-in policies by name; throws std::invalid_argument naming the allowed ones.
+std::unique_ptr<Policy> make_policy(std::string_view name);
+std::vector<std::string> policy_names();
+
+}  // namespace railsan::policy

@@ -1,0 +1,74 @@
+#include "runlog/run_folder.h"
+
+#include <fmt/format.h>
+
+namespace railsan::runlog {
+namespace fs = std::filesystem;
+
+namespace {
+const char* const kRunFiles[] = {"episodes.csv", "steps.csv", "summary.json", "frames"};
+
+std::ofstream open_with_header(const fs::path& path, const char* header) {
+  std::ofstream out(path, std::ios::trunc);
+  if (!out) throw RunFolderError(fmt::format("{}: cannot create file", path.string()));
+  out << header << '\n';
+  return out;
+}
+}  // namespace
+
+std::string to_csv(const EpisodeRow& r) {
+  return fmt::format("{},{},{},{},{},{},{:.6f},{:.6f},{:.6f}", r.episode, r.seed, r.robots, r.policy, r.steps,
+                     r.reached_goal ? 1 : 0, r.clean_fraction, r.priority_left, r.total_reward);
+}
+
+std::string to_csv(const StepRow& r) {
+  return fmt::format("{},{},{},{},{},{},{},{:.6f},{:.6f},{:.6f},{:.6f}", r.episode, r.step, r.agent, r.action, r.row,
+                     r.col, r.moved ? 1 : 0, r.cp, r.reward, r.clean_fraction, r.priority_left);
+}
+
+RunFolder::RunFolder(fs::path dir, bool overwrite) : dir_(std::move(dir)) {
+  std::error_code ec;
+  if (fs::exists(dir_, ec) && !fs::is_directory(dir_, ec)) {
+    throw RunFolderError(fmt::format("{}: exists and is not a folder", dir_.string()));
+  }
+  for (const char* name : kRunFiles) {
+    if (!fs::exists(dir_ / name, ec)) continue;
+    if (!overwrite) {
+      throw RunFolderError(fmt::format("{}: already holds a run ({}); choose another --out or pass --force",
+                                       dir_.string(), name));
+    }
+    fs::remove_all(dir_ / name, ec);
+    if (ec) throw RunFolderError(fmt::format("{}: cannot remove ({})", (dir_ / name).string(), ec.message()));
+  }
+  fs::create_directories(dir_ / "frames", ec);
+  if (ec) throw RunFolderError(fmt::format("{}: cannot create folder ({})", dir_.string(), ec.message()));
+  episodes_ = open_with_header(dir_ / "episodes.csv", kEpisodesHeader);
+  steps_ = open_with_header(dir_ / "steps.csv", kStepsHeader);
+}
+
+void RunFolder::add_step(const StepRow& row) { steps_ << to_csv(row) << '\n'; }
+
+void RunFolder::add_episode(const EpisodeRow& row) {
+  episodes_ << to_csv(row) << '\n';
+  episodes_.flush();
+  steps_.flush();
+  if (!episodes_ || !steps_) throw RunFolderError(fmt::format("{}: writing the CSV files failed (disk full?)", dir_.string()));
+}
+
+fs::path RunFolder::frame_path(int episode, int step) const {
+  return dir_ / "frames" / fmt::format("ep{:04d}_step{:04d}.png", episode, step);
+}
+
+void RunFolder::write_summary(const nlohmann::json& summary) const {
+  const fs::path tmp = dir_ / "summary.json.tmp";
+  {
+    std::ofstream out(tmp, std::ios::trunc);
+    out << summary.dump(2) << '\n';
+    if (!out) throw RunFolderError(fmt::format("{}: cannot write", tmp.string()));
+  }
+  std::error_code ec;
+  fs::rename(tmp, dir_ / "summary.json", ec);
+  if (ec) throw RunFolderError(fmt::format("{}: cannot write ({})", (dir_ / "summary.json").string(), ec.message()));
+}
+
+}  // namespace railsan::runlog

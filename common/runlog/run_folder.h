@@ -1,0 +1,76 @@
+#pragma once
+// The run folder: a stable interface that scripts rely on (docs/run-folder.md).
+//   episodes.csv  one row per episode
+//   steps.csv     one row per step and agent
+//   frames/       PNG pictures of the heatmap
+//   summary.json  the configuration and the aggregate figures
+// Rows reach the disk at the end of every episode, so an interrupted run keeps what it finished.
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+namespace railsan::runlog {
+
+class RunFolderError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct EpisodeRow {
+  int episode = 0;
+  std::uint64_t seed = 0;
+  int robots = 0;
+  std::string policy;
+  int steps = 0;
+  bool reached_goal = false;
+  double clean_fraction = 0.0;
+  double priority_left = 0.0;
+  double total_reward = 0.0;
+};
+
+struct StepRow {
+  int episode = 0;
+  int step = 0;
+  int agent = 0;
+  int action = 0;  // index into N, NE, E, SE, S, SW, W, NW
+  int row = 0;     // position after the move
+  int col = 0;
+  bool moved = false;
+  double cp = 0.0;
+  double reward = 0.0;
+  double clean_fraction = 0.0;  // of the map after this step
+  double priority_left = 0.0;
+};
+
+inline constexpr const char* kEpisodesHeader =
+    "episode,seed,robots,policy,steps,reached_goal,clean_fraction,priority_left,total_reward";
+inline constexpr const char* kStepsHeader =
+    "episode,step,agent,action,row,col,moved,cp,reward,clean_fraction,priority_left";
+
+std::string to_csv(const EpisodeRow& row);
+std::string to_csv(const StepRow& row);
+
+class RunFolder {
+ public:
+  // Creates the folder (and frames/). An existing folder that already holds run files is refused
+  // unless `overwrite`, so no earlier result is lost by accident.
+  RunFolder(std::filesystem::path dir, bool overwrite);
+
+  const std::filesystem::path& dir() const { return dir_; }
+  void add_step(const StepRow& row);
+  void add_episode(const EpisodeRow& row);  // also flushes both CSV files
+  std::filesystem::path frame_path(int episode, int step) const;
+  // Written to a temporary file and renamed, so a reader never sees half a summary.
+  void write_summary(const nlohmann::json& summary) const;
+
+ private:
+  std::filesystem::path dir_;
+  std::ofstream episodes_;
+  std::ofstream steps_;
+};
+
+}  // namespace railsan::runlog

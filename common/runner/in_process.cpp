@@ -1,0 +1,116 @@
+#include "runner/in_process.h"
+
+#include <cmath>
+
+#include "config/config_io.h"
+#include "policy/policy.h"
+#include "render/heatmap_image.h"
+#include "sim/rng.h"
+
+namespace railsan::runner {
+
+std::uint64_t episode_seed(std::uint64_t run_seed, int episode) {
+  return sim::derive_seed(run_seed, static_cast<std::uint64_t>(episode));
+}
+
+std::uint64_t agent_seed(std::uint64_t episode_seed_value, int agent) {
+  return sim::derive_seed(episode_seed_value, 1'000'000 + static_cast<std::uint64_t>(agent));
+}
+
+RunResult run_in_process(const RunOptions& opt, runlog::RunFolder* folder,
+                         const std::function<void(const Progress&)>& on_step, const std::atomic<bool>* stop) {
+  RunResult result;
+  std::vector<std::unique_ptr<policy::Policy>> policies;
+  for (int k = 0; k < opt.robots; ++k) policies.push_back(policy::make_policy(opt.policy));
+
+  for (int e = 1; e <= opt.episodes; ++e) {
+    const std::uint64_t seed = episode_seed(opt.seed, e);
+    sim::Episode episode(opt.map, opt.config, opt.robots, seed);
+    for (int k = 0; k < opt.robots; ++k) policies[k]->reset(agent_seed(seed, k));
+    auto frame = [&](int step) {
+      if (folder) render::write_png(folder->frame_path(e, step), render::render_frame(episode, opt.cell_px));
+    };
+    frame(0);
+    double total_reward = 0.0;
+    std::vector<sim::Action> actions(static_cast<std::size_t>(opt.robots));
+    while (!episode.done()) {
+      for (int k = 0; k < opt.robots; ++k) {
+        const policy::Observation obs{episode.priority(), episode.map(), episode.robots()[k],
+                                      opt.config.cleaning.footprint_radius_cells, episode.steps_taken()};
+        actions[k] = policies[k]->act(obs);
+      }
+      const sim::StepOutcome out = episode.step(actions);
+      for (int k = 0; k < opt.robots; ++k) {
+        const sim::RobotStep& r = out.robots[k];
+        total_reward += r.reward;
+        if (folder) {
+          folder->add_step({e, out.step, k, static_cast<int>(actions[k]), r.position.row, r.position.col, r.moved, r.cp,
+                            r.reward, out.metrics.clean_fraction, out.metrics.priority_left});
+        }
+      }
+      if (out.done || (opt.frame_every_steps > 0 && out.step % opt.frame_every_steps == 0)) frame(out.step);
+      if (on_step) {
+        on_step({e, opt.episodes, out.step, opt.config.episode.max_steps, out.metrics.clean_fraction, total_reward});
+      }
+      if (stop && stop->load()) {
+        result.interrupted = true;
+        break;
+      }
+    }
+    if (result.interrupted) break;  // a half-played episode is not a result
+    runlog::EpisodeRow row{e, seed, opt.robots, opt.policy, episode.steps_taken(), episode.reached_goal(),
+                           episode.metrics().clean_fraction, episode.metrics().priority_left, total_reward};
+    if (folder) folder->add_episode(row);
+    result.episodes.push_back(row);
+  }
+  return result;
+}
+
+namespace {
+nlohmann::json mean_std(const std::vector<double>& v) {
+  if (v.empty()) return {{"mean", nullptr}, {"std", nullptr}, {"n", 0}};
+  double mean = 0.0;
+  for (double x : v) mean += x;
+  mean /= static_cast<double>(v.size());
+  double var = 0.0;
+  for (double x : v) var += (x - mean) * (x - mean);
+  const double sd = v.size() > 1 ? std::sqrt(var / static_cast<double>(v.size() - 1)) : 0.0;
+  return {{"mean", mean}, {"std", sd}, {"n", v.size()}};
+}
+}  // namespace
+
+nlohmann::json summarize(const RunOptions& opt, const RunResult& result) {
+  std::vector<double> steps, reward, clean, left, goal_steps;
+  int reached = 0;
+  for (const auto& r : result.episodes) {
+    steps.push_back(r.steps);
+    reward.push_back(r.total_reward);
+    clean.push_back(r.clean_fraction);
+    left.push_back(r.priority_left);
+    if (r.reached_goal) {
+      ++reached;
+      goal_steps.push_back(r.steps);
+    }
+  }
+  nlohmann::json j;
+  j["railsan_run_format"] = 1;
+  j["runtime"] = "in-process";
+  j["map"] = {{"path", opt.map_path}, {"rows", opt.map->rows()}, {"cols", opt.map->cols()},
+              {"resolution_m", opt.map->resolution_m}, {"free_cells", opt.map->free_cells()}};
+  j["robots"] = opt.robots;
+  j["policy"] = opt.policy;
+  j["episodes_requested"] = opt.episodes;
+  j["episodes_completed"] = result.episodes.size();
+  j["interrupted"] = result.interrupted;
+  j["seed"] = opt.seed;
+  j["config_yaml"] = config::to_yaml(opt.config);
+  j["aggregate"] = {{"reached_goal", reached},
+                    {"steps", mean_std(steps)},
+                    {"steps_when_goal_reached", mean_std(goal_steps)},
+                    {"total_reward", mean_std(reward)},
+                    {"clean_fraction", mean_std(clean)},
+                    {"priority_left", mean_std(left)}};
+  return j;
+}
+
+}  // namespace railsan::runner

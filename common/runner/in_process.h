@@ -1,0 +1,60 @@
+#pragma once
+// Drives episodes of the simulation with one policy per robot, all in this process. It is the
+// reference that the distributed runtime must reproduce step for step, and what `railsan run`
+// uses until the DDS runtime exists.
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "runlog/run_folder.h"
+#include "sim/episode.h"
+#include "sim/sim_config.h"
+
+namespace railsan::runner {
+
+struct RunOptions {
+  std::shared_ptr<const sim::StationMap> map;
+  std::string map_path;  // for the summary
+  sim::SimConfig config;
+  int robots = 8;
+  std::string policy = "greedy";
+  int episodes = 1;
+  std::uint64_t seed = 1;
+  int frame_every_steps = 10;  // 0: only the first and last frame of each episode
+  int cell_px = 4;
+};
+
+struct Progress {
+  int episode = 0;  // 1-based
+  int episodes = 0;
+  int step = 0;
+  int max_steps = 0;
+  double clean_fraction = 0.0;
+  double total_reward = 0.0;
+};
+
+// The seed of episode e (1-based) of a run: the same across team sizes and policies, so that every
+// team is measured on the same clusters.
+std::uint64_t episode_seed(std::uint64_t run_seed, int episode);
+// The seed of agent k's policy in an episode.
+std::uint64_t agent_seed(std::uint64_t episode_seed, int agent);
+
+struct RunResult {
+  std::vector<runlog::EpisodeRow> episodes;
+  bool interrupted = false;
+};
+
+// Runs the episodes; writes rows and frames to `folder` when given; calls `on_step` after every
+// step; stops after the current step once `stop` becomes true.
+RunResult run_in_process(const RunOptions& options, runlog::RunFolder* folder,
+                         const std::function<void(const Progress&)>& on_step, const std::atomic<bool>* stop);
+
+// summary.json: the configuration and the aggregate figures.
+nlohmann::json summarize(const RunOptions& options, const RunResult& result);
+
+}  // namespace railsan::runner

@@ -1,0 +1,46 @@
+#pragma once
+// Where contamination comes from: clusters of people. Static clusters (case study 1) deposit once
+// at the start of an episode; moving clusters (case study 2) walk around and are re-observed by a
+// simulated WiFi update every update_period_steps, when a random share of up to max_reduction of
+// them is absent (passengers leaving and arriving).
+#include <cstdint>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "sim/rng.h"
+#include "sim/sim_config.h"
+#include "sim/station_map.h"
+
+namespace railsan::sim {
+
+struct Cluster {
+  Cell cell;
+  int heading = 0;      // index into kActionOffsets
+  double rank = 0.0;    // in [0,1): present at an update when rank < 1 - reduction
+};
+
+class Crowd {
+ public:
+  Crowd(const StationMap& map, const SimConfig& config, std::uint64_t seed);
+
+  // Deposits the present clusters onto the priority map.
+  void deposit_onto(cv::Mat1f& priority, const StationMap& map) const;
+
+  // Advances one step. Returns true when this step is a WiFi update (moving crowds only): the
+  // present set has been redrawn and the caller should deposit again.
+  bool advance(const StationMap& map, int step);
+
+  const std::vector<Cluster>& clusters() const { return clusters_; }
+  double reduction() const { return reduction_; }
+  std::size_t present() const;
+
+ private:
+  CrowdConfig config_;
+  cv::Mat1f stamp_;
+  Rng rng_;
+  std::vector<Cluster> clusters_;
+  double reduction_ = 0.0;  // share of clusters absent since the last update
+};
+
+}  // namespace railsan::sim

@@ -1,0 +1,118 @@
+#include "sim/episode.h"
+
+#include <algorithm>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+namespace railsan::sim {
+namespace {
+constexpr std::uint64_t kClusterStream = 0;
+constexpr std::uint64_t kStartStream = 1;
+
+std::shared_ptr<const StationMap> checked(std::shared_ptr<const StationMap> map, const SimConfig& config) {
+  require_valid(config);
+  if (!map) throw std::invalid_argument("no station map");
+  return map;
+}
+}  // namespace
+
+std::vector<Cell> random_start_cells(const StationMap& map, int robots, Rng& rng) {
+  if (robots < 0) throw std::invalid_argument("the number of robots must be >= 0");
+  if (static_cast<std::size_t>(robots) > map.free_cells()) {
+    throw std::invalid_argument(
+        fmt::format("{} robots do not fit on {} free cells", robots, map.free_cells()));
+  }
+  std::vector<Cell> cells;
+  while (static_cast<int>(cells.size()) < robots) {
+    const Cell c{static_cast<int>(rng.below(static_cast<std::uint64_t>(map.rows()))),
+                 static_cast<int>(rng.below(static_cast<std::uint64_t>(map.cols())))};
+    if (map.is_free(c) && std::find(cells.begin(), cells.end(), c) == cells.end()) cells.push_back(c);
+  }
+  return cells;
+}
+
+Episode::Episode(std::shared_ptr<const StationMap> map, const SimConfig& config, int robots,
+                 std::uint64_t seed)
+    : Episode(map, config,
+              [&] {
+                if (!map) throw std::invalid_argument("no station map");
+                Rng rng(derive_seed(seed, kStartStream));
+                return random_start_cells(*map, robots, rng);
+              }(),
+              seed) {}
+
+Episode::Episode(std::shared_ptr<const StationMap> map, const SimConfig& config, std::vector<Cell> starts,
+                 std::uint64_t seed)
+    : map_(checked(std::move(map), config)),
+      config_(config),
+      seed_(seed),
+      kernel_(spreading_kernel(config.spreading.sigma_cells)),
+      crowd_(*map_, config, derive_seed(seed, kClusterStream)),
+      priority_(map_->rows(), map_->cols(), 0.0f),
+      wake_(map_->rows(), map_->cols(), static_cast<unsigned char>(0)),
+      robots_(std::move(starts)),
+      free_cells_(map_->free_cells()) {
+  if (robots_.size() > 254) throw std::invalid_argument("at most 254 robots per episode");
+  for (std::size_t i = 0; i < robots_.size(); ++i) {
+    if (!map_->is_free(robots_[i])) {
+      throw std::invalid_argument(fmt::format("robot {} starts on ({}, {}), which is not a free cell", i,
+                                              robots_[i].row, robots_[i].col));
+    }
+  }
+  crowd_.deposit_onto(priority_, *map_);
+  finish_step_bookkeeping();
+}
+
+cv::Rect Episode::footprint_of(int robot) const {
+  return footprint_rect(robots_.at(static_cast<std::size_t>(robot)), config_.cleaning.footprint_radius_cells,
+                        map_->rows(), map_->cols());
+}
+
+StepOutcome Episode::step(std::span<const Action> actions) {
+  if (done_) throw std::logic_error("step() on an episode that is over");
+  if (actions.size() != robots_.size()) {
+    throw std::invalid_argument(
+        fmt::format("{} actions for {} robots", actions.size(), robots_.size()));
+  }
+  StepOutcome out;
+  out.robots.resize(robots_.size());
+  for (std::size_t i = 0; i < robots_.size(); ++i) {
+    const Cell next = apply_move(*map_, robots_[i], actions[i]);
+    out.robots[i].moved = !(next == robots_[i]);
+    robots_[i] = next;
+  }
+  // Ascending id: a lower id cleans first, so overlapping cells are counted once, for it.
+  for (std::size_t i = 0; i < robots_.size(); ++i) {
+    const cv::Rect fp = footprint_of(static_cast<int>(i));
+    RobotStep& r = out.robots[i];
+    r.position = robots_[i];
+    r.cp = clean_footprint(priority_, fp);
+    r.reward = reward_for(r.cp, config_.cleaning.penalty);
+    mark_wake(fp, static_cast<unsigned char>(i + 1));
+  }
+  ++step_;
+  const int psi = config_.spreading.period_steps;
+  if (psi > 0 && step_ % psi == 0) spread(priority_, *map_, kernel_);
+  if (crowd_.advance(*map_, step_)) crowd_.deposit_onto(priority_, *map_);
+  finish_step_bookkeeping();
+  out.step = step_;
+  out.metrics = metrics_;
+  out.done = done_;
+  out.reached_goal = reached_goal_;
+  return out;
+}
+
+void Episode::mark_wake(const cv::Rect& footprint, unsigned char robot_tag) {
+  for (int r = footprint.y; r < footprint.y + footprint.height; ++r)
+    for (int c = footprint.x; c < footprint.x + footprint.width; ++c)
+      if (map_->free(r, c)) wake_(r, c) = robot_tag;
+}
+
+void Episode::finish_step_bookkeeping() {
+  metrics_ = measure(priority_, free_cells_, config_.cleaning.clean_threshold);
+  reached_goal_ = metrics_.clean_fraction >= config_.episode.goal_clean_fraction;
+  done_ = reached_goal_ || step_ >= config_.episode.max_steps;
+}
+
+}  // namespace railsan::sim

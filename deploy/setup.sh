@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# Installs every build and test dependency of railsan from Debian 12 packages.
+# Idempotent: when every package is already present it only checks and exits (about a second).
+set -euo pipefail
+
+packages=(
+  # toolchain
+  build-essential cmake ninja-build ccache pkg-config git
+  # DDS: Fast DDS 2.9, its IDL code generator, and the CLI (discovery server, `fastdds shm clean`)
+  libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
+  # numerics and images: Eigen for the networks; OpenCV core/imgproc for the Gaussian spreading, imgcodecs for PGM/PNG
+  libeigen3-dev libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev
+  # checkpoints
+  libprotobuf-dev protobuf-compiler
+  # configuration, command lines, logging, JSON
+  libyaml-cpp-dev libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
+  # tests and benchmarks
+  libgtest-dev libgmock-dev libbenchmark-dev
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+
+if ((${#missing[@]} == 0)); then
+  echo "setup: all ${#packages[@]} packages present"
+  exit 0
+fi
+
+echo "setup: installing ${#missing[@]} package(s): ${missing[*]}"
+if [[ $(id -u) -ne 0 ]]; then
+  sudo=sudo
+else
+  sudo=
+fi
+export DEBIAN_FRONTEND=noninteractive
+$sudo apt-get update -qq
+$sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+echo "setup: done"

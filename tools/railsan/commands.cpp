@@ -1,0 +1,221 @@
+#include "commands.h"
+
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <sstream>
+
+#include <fmt/chrono.h>
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include "config/config_io.h"
+#include "mapio/map_loader.h"
+#include "policy/policy.h"
+#include "render/heatmap_image.h"
+#include "runner/in_process.h"
+#include "runlog/run_folder.h"
+#include "sim/episode.h"
+
+namespace railsan::cli {
+namespace fs = std::filesystem;
+
+std::string data_dir() {
+  if (const char* env = std::getenv("RAILSAN_DATA_DIR"); env && *env) return env;
+  return RAILSAN_SOURCE_DATA_DIR;
+}
+
+std::string default_map_path() { return (fs::path(data_dir()) / "maps" / "termini" / "termini.yaml").string(); }
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_signal(int) { g_stop.store(true); }
+
+// --map, --config, --set: the world every command starts from.
+struct WorldOptions {
+  std::string map_path = default_map_path();
+  std::string config_path;
+  std::vector<std::string> overrides;
+
+  void add_to(CLI::App& cmd) {
+    cmd.add_option("--map", map_path, "station map (ROS map_server YAML)")->capture_default_str();
+    cmd.add_option("--config", config_path, "simulation config YAML (defaults: `railsan config`)");
+    cmd.add_option("--set", overrides, "override one config value, e.g. --set spreading.period_steps=6 (repeatable)");
+  }
+  sim::SimConfig config() const {
+    sim::SimConfig c = config_path.empty() ? sim::SimConfig{} : config::load_sim_config(config_path);
+    for (const auto& o : overrides) config::apply_override(c, o);
+    sim::require_valid(c);
+    return c;
+  }
+  std::shared_ptr<const sim::StationMap> map() const {
+    return std::make_shared<const sim::StationMap>(mapio::load_station_map(map_path));
+  }
+};
+
+std::string policy_help() {
+  std::string names;
+  for (const auto& n : policy::policy_names()) names += (names.empty() ? "" : "|") + n;
+  return names;
+}
+
+// A one-line live progress bar on a terminal; nothing otherwise (logs say what happened).
+class ProgressBar {
+ public:
+  explicit ProgressBar(bool enabled) : enabled_(enabled && isatty(STDERR_FILENO)) {}
+  ~ProgressBar() { finish(); }
+  void update(const runner::Progress& p) {
+    if (!enabled_) return;
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_ < std::chrono::milliseconds(50) && p.step != p.max_steps) return;
+    last_ = now;
+    const int width = 24;
+    const int filled = static_cast<int>(p.clean_fraction * width);
+    std::fprintf(stderr, "\r\033[Kepisode %d/%d [%s%s] step %3d/%d  clean %5.1f%%  reward %9.1f", p.episode,
+                 p.episodes, std::string(static_cast<std::size_t>(filled), '#').c_str(),
+                 std::string(static_cast<std::size_t>(width - filled), '.').c_str(), p.step, p.max_steps,
+                 100.0 * p.clean_fraction, p.total_reward);
+    drawn_ = true;
+  }
+  void finish() {
+    if (drawn_) std::fprintf(stderr, "\n");
+    drawn_ = false;
+  }
+
+ private:
+  bool enabled_;
+  bool drawn_ = false;
+  std::chrono::steady_clock::time_point last_{};
+};
+
+std::string default_out_dir(const std::string& policy, int robots) {
+  const auto now = std::chrono::system_clock::now();
+  return fmt::format("runs/{:%Y%m%d-%H%M%S}-{}-{}r", fmt::gmtime(std::chrono::system_clock::to_time_t(now)), policy,
+                     robots);
+}
+
+}  // namespace
+
+void add_run_command(CLI::App& app) {
+  auto* cmd = app.add_subcommand("run", "run episodes of the station with a team of robots and write a run folder");
+  auto world = std::make_shared<WorldOptions>();
+  auto opt = std::make_shared<runner::RunOptions>();
+  auto out = std::make_shared<std::string>();
+  auto force = std::make_shared<bool>(false);
+  auto no_progress = std::make_shared<bool>(false);
+  world->add_to(*cmd);
+  cmd->add_option("--robots", opt->robots, "team size")->check(CLI::Range(0, 254))->capture_default_str();
+  cmd->add_option("--policy", opt->policy, policy_help())->check(CLI::IsMember(policy::policy_names()))->capture_default_str();
+  cmd->add_option("--episodes", opt->episodes, "episodes to run")->check(CLI::Range(1, 1'000'000))->capture_default_str();
+  cmd->add_option("--seed", opt->seed, "run seed (episode e uses a seed derived from it)")->capture_default_str();
+  cmd->add_option("--out", *out, "run folder (default: runs/<UTC time>-<policy>-<robots>r)");
+  cmd->add_flag("--force", *force, "replace the run files of an existing run folder");
+  cmd->add_option("--frame-every", opt->frame_every_steps, "write a PNG frame every K steps (0: first and last only)")
+      ->check(CLI::Range(0, 1'000'000))->capture_default_str();
+  cmd->add_option("--cell-px", opt->cell_px, "pixels per cell in frames")->check(CLI::Range(1, 32))->capture_default_str();
+  cmd->add_flag("--no-progress", *no_progress, "no live progress bar");
+  cmd->callback([=] {
+    opt->config = world->config();
+    opt->map = world->map();
+    opt->map_path = world->map_path;
+    if (opt->robots > 0 && static_cast<std::size_t>(opt->robots) > opt->map->free_cells()) {
+      throw std::invalid_argument(fmt::format("--robots {}: the map has only {} free cells", opt->robots,
+                                              opt->map->free_cells()));
+    }
+    const std::string dir = out->empty() ? default_out_dir(opt->policy, opt->robots) : *out;
+    runlog::RunFolder folder(dir, *force);
+    spdlog::info("run: {} x {} station '{}' ({} free cells), {} robot(s), policy {}, {} episode(s), seed {} -> {}",
+                 opt->map->rows(), opt->map->cols(), opt->map->name, opt->map->free_cells(), opt->robots, opt->policy,
+                 opt->episodes, opt->seed, dir);
+    std::signal(SIGINT, on_signal);
+    std::signal(SIGTERM, on_signal);
+    ProgressBar bar(!*no_progress);
+    const runner::RunResult result =
+        runner::run_in_process(*opt, &folder, [&](const runner::Progress& p) { bar.update(p); }, &g_stop);
+    bar.finish();
+    folder.write_summary(runner::summarize(*opt, result));
+    int reached = 0;
+    for (const auto& r : result.episodes) reached += r.reached_goal;
+    spdlog::info("run: {} episode(s) done, {} reached {:.0f}% clean; results in {}", result.episodes.size(), reached,
+                 100.0 * opt->config.episode.goal_clean_fraction, dir);
+    if (result.interrupted) {
+      spdlog::warn("run: interrupted; the unfinished episode was not recorded");
+      throw Exit{130};
+    }
+  });
+}
+
+void add_panel_command(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "panel", "a side-by-side picture of several team sizes after the same number of steps (like Figure 2)");
+  auto world = std::make_shared<WorldOptions>();
+  auto teams = std::make_shared<std::vector<int>>(std::vector<int>{0, 2, 4, 6, 8});
+  auto steps = std::make_shared<int>(90);
+  auto seed = std::make_shared<std::uint64_t>(1);
+  auto policy_name = std::make_shared<std::string>("greedy");
+  auto out = std::make_shared<std::string>("panel.png");
+  auto cell_px = std::make_shared<int>(3);
+  world->add_to(*cmd);
+  cmd->add_option("--robots", *teams, "team sizes, one picture each")->delimiter(',')->check(CLI::Range(0, 254))
+      ->capture_default_str();
+  cmd->add_option("--steps", *steps, "steps before the picture is taken")->check(CLI::Range(0, 1'000'000))->capture_default_str();
+  cmd->add_option("--seed", *seed, "episode seed (the same for every team)")->capture_default_str();
+  cmd->add_option("--policy", *policy_name, policy_help())->check(CLI::IsMember(policy::policy_names()))->capture_default_str();
+  cmd->add_option("--out", *out, "PNG file to write")->capture_default_str();
+  cmd->add_option("--cell-px", *cell_px, "pixels per cell")->check(CLI::Range(1, 32))->capture_default_str();
+  cmd->callback([=] {
+    const sim::SimConfig config = world->config();
+    const auto map = world->map();
+    std::vector<cv::Mat3b> images;
+    std::vector<std::string> captions;
+    for (int robots : *teams) {
+      sim::Episode episode(map, config, robots, *seed);
+      std::vector<std::unique_ptr<policy::Policy>> policies;
+      for (int k = 0; k < robots; ++k) {
+        policies.push_back(policy::make_policy(*policy_name));
+        policies.back()->reset(runner::agent_seed(*seed, k));
+      }
+      std::vector<sim::Action> actions(static_cast<std::size_t>(robots));
+      while (!episode.done() && episode.steps_taken() < *steps) {
+        for (int k = 0; k < robots; ++k) {
+          actions[k] = policies[k]->act({episode.priority(), episode.map(), episode.robots()[k],
+                                         config.cleaning.footprint_radius_cells, episode.steps_taken()});
+        }
+        episode.step(actions);
+      }
+      images.push_back(render::render_frame(episode, *cell_px));
+      captions.push_back(fmt::format("{} robots, step {}: {:.1f}% clean", robots, episode.steps_taken(),
+                                     100.0 * episode.metrics().clean_fraction));
+    }
+    render::write_png(*out, render::side_by_side(images, captions));
+    spdlog::info("panel: wrote {}", *out);
+  });
+}
+
+void add_config_command(CLI::App& app) {
+  auto* cmd = app.add_subcommand("config", "check a simulation config and print it with every default as YAML");
+  auto world = std::make_shared<WorldOptions>();
+  world->add_to(*cmd);
+  cmd->callback([=] { std::fputs(config::to_yaml(world->config()).c_str(), stdout); });
+}
+
+void add_map_command(CLI::App& app) {
+  auto* cmd = app.add_subcommand("map", "check a station map and print what it holds");
+  auto path = std::make_shared<std::string>(default_map_path());
+  cmd->add_option("map", *path, "station map (ROS map_server YAML)")->capture_default_str();
+  cmd->callback([=] {
+    const sim::StationMap map = mapio::load_station_map(*path);
+    const std::size_t cells = static_cast<std::size_t>(map.rows()) * static_cast<std::size_t>(map.cols());
+    std::printf("%s: %d rows x %d cols at %.3f m/cell (%.1f m x %.1f m), %zu free cells (%.1f%%)\n", path->c_str(),
+                map.rows(), map.cols(), map.resolution_m, map.rows() * map.resolution_m, map.cols() * map.resolution_m,
+                map.free_cells(), 100.0 * static_cast<double>(map.free_cells()) / static_cast<double>(cells));
+  });
+}
+
+}  // namespace railsan::cli

@@ -1,0 +1,21 @@
+#pragma once
+// The subcommands of `railsan`, each registered on the CLI11 app with its own options.
+#include <CLI/CLI.hpp>
+
+namespace railsan::cli {
+
+// Thrown by a command to end the program with a given status (e.g. 130 after Ctrl-C).
+struct Exit {
+  int code;
+};
+
+void add_run_command(CLI::App& app);
+void add_panel_command(CLI::App& app);
+void add_config_command(CLI::App& app);
+void add_map_command(CLI::App& app);
+
+// Where the shipped data (maps/) lives: $RAILSAN_DATA_DIR, else the source tree it was built from.
+std::string data_dir();
+std::string default_map_path();
+
+}  // namespace railsan::cli
