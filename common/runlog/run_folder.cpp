@@ -6,7 +6,7 @@ namespace railsan::runlog {
 namespace fs = std::filesystem;
 
 namespace {
-const char* const kRunFiles[] = {"episodes.csv", "steps.csv", "summary.json", "frames"};
+const char* const kRunFiles[] = {"episodes.csv", "steps.csv", "timeline.csv", "summary.json", "frames"};
 
 std::ofstream open_with_header(const fs::path& path, const char* header) {
   std::ofstream out(path, std::ios::trunc);
@@ -24,6 +24,11 @@ std::string to_csv(const EpisodeRow& r) {
 std::string to_csv(const StepRow& r) {
   return fmt::format("{},{},{},{},{},{},{},{:.6f},{:.6f},{:.6f},{:.6f}", r.episode, r.step, r.agent, r.action, r.row,
                      r.col, r.moved ? 1 : 0, r.cp, r.reward, r.clean_fraction, r.priority_left);
+}
+
+std::string to_csv(const TimelineRow& r) {
+  return fmt::format("{},{},{:.6f},{:.6f},{:.6f},{}", r.episode, r.step, r.clean_fraction, r.priority_left,
+                     r.team_reward, r.clusters_present);
 }
 
 RunFolder::RunFolder(fs::path dir, bool overwrite) : dir_(std::move(dir)) {
@@ -44,15 +49,19 @@ RunFolder::RunFolder(fs::path dir, bool overwrite) : dir_(std::move(dir)) {
   if (ec) throw RunFolderError(fmt::format("{}: cannot create folder ({})", dir_.string(), ec.message()));
   episodes_ = open_with_header(dir_ / "episodes.csv", kEpisodesHeader);
   steps_ = open_with_header(dir_ / "steps.csv", kStepsHeader);
+  timeline_ = open_with_header(dir_ / "timeline.csv", kTimelineHeader);
 }
 
 void RunFolder::add_step(const StepRow& row) { steps_ << to_csv(row) << '\n'; }
+
+void RunFolder::add_timeline(const TimelineRow& row) { timeline_ << to_csv(row) << '\n'; }
 
 void RunFolder::add_episode(const EpisodeRow& row) {
   episodes_ << to_csv(row) << '\n';
   episodes_.flush();
   steps_.flush();
-  if (!episodes_ || !steps_) throw RunFolderError(fmt::format("{}: writing the CSV files failed (disk full?)", dir_.string()));
+  timeline_.flush();
+  if (!episodes_ || !steps_ || !timeline_) throw RunFolderError(fmt::format("{}: writing the CSV files failed (disk full?)", dir_.string()));
 }
 
 fs::path RunFolder::frame_path(int episode, int step) const {

@@ -2,6 +2,7 @@
 // The run folder: a stable interface that scripts rely on (docs/run-folder.md).
 //   episodes.csv  one row per episode
 //   steps.csv     one row per step and agent
+//   timeline.csv  one row per step: the map as a whole (also for a team of 0)
 //   frames/       PNG pictures of the heatmap
 //   summary.json  the configuration and the aggregate figures
 // Rows reach the disk at the end of every episode, so an interrupted run keeps what it finished.
@@ -46,12 +47,25 @@ struct StepRow {
   double priority_left = 0.0;
 };
 
+struct TimelineRow {
+  int episode = 0;
+  int step = 0;  // 0 is the state before the first move
+  double clean_fraction = 0.0;
+  double priority_left = 0.0;
+  double team_reward = 0.0;  // sum over agents of this step's reward
+  int clusters_present = 0;
+};
+
 inline constexpr const char* kEpisodesHeader =
     "episode,seed,robots,policy,steps,reached_goal,clean_fraction,priority_left,total_reward";
 inline constexpr const char* kStepsHeader =
     "episode,step,agent,action,row,col,moved,cp,reward,clean_fraction,priority_left";
 
+inline constexpr const char* kTimelineHeader =
+    "episode,step,clean_fraction,priority_left,team_reward,clusters_present";
+
 std::string to_csv(const EpisodeRow& row);
+std::string to_csv(const TimelineRow& row);
 std::string to_csv(const StepRow& row);
 
 class RunFolder {
@@ -62,7 +76,8 @@ class RunFolder {
 
   const std::filesystem::path& dir() const { return dir_; }
   void add_step(const StepRow& row);
-  void add_episode(const EpisodeRow& row);  // also flushes both CSV files
+  void add_timeline(const TimelineRow& row);
+  void add_episode(const EpisodeRow& row);  // also flushes every CSV file
   std::filesystem::path frame_path(int episode, int step) const;
   // Written to a temporary file and renamed, so a reader never sees half a summary.
   void write_summary(const nlohmann::json& summary) const;
@@ -71,6 +86,7 @@ class RunFolder {
   std::filesystem::path dir_;
   std::ofstream episodes_;
   std::ofstream steps_;
+  std::ofstream timeline_;
 };
 
 }  // namespace railsan::runlog

@@ -31,6 +31,14 @@ RunResult run_in_process(const RunOptions& opt, runlog::RunFolder* folder,
       if (folder) render::write_png(folder->frame_path(e, step), render::render_frame(episode, opt.cell_px));
     };
     frame(0);
+    auto timeline = [&](double team_reward) {
+      if (folder) {
+        folder->add_timeline({e, episode.steps_taken(), episode.metrics().clean_fraction,
+                              episode.metrics().priority_left, team_reward,
+                              static_cast<int>(episode.crowd().present())});
+      }
+    };
+    timeline(0.0);
     double total_reward = 0.0;
     std::vector<sim::Action> actions(static_cast<std::size_t>(opt.robots));
     while (!episode.done()) {
@@ -40,14 +48,17 @@ RunResult run_in_process(const RunOptions& opt, runlog::RunFolder* folder,
         actions[k] = policies[k]->act(obs);
       }
       const sim::StepOutcome out = episode.step(actions);
+      double team_reward = 0.0;
       for (int k = 0; k < opt.robots; ++k) {
         const sim::RobotStep& r = out.robots[k];
-        total_reward += r.reward;
+        team_reward += r.reward;
         if (folder) {
           folder->add_step({e, out.step, k, static_cast<int>(actions[k]), r.position.row, r.position.col, r.moved, r.cp,
                             r.reward, out.metrics.clean_fraction, out.metrics.priority_left});
         }
       }
+      total_reward += team_reward;
+      timeline(team_reward);
       if (out.done || (opt.frame_every_steps > 0 && out.step % opt.frame_every_steps == 0)) frame(out.step);
       if (on_step) {
         on_step({e, opt.episodes, out.step, opt.config.episode.max_steps, out.metrics.clean_fraction, total_reward});

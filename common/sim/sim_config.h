@@ -13,19 +13,19 @@ struct ClusterConfig {
   double probability = 0.02;  // paper: each free cell starts a cluster with p = 0.02
   int count = 0;              // > 0: exactly this many clusters instead (case study 2: 100..700)
   double peak = 1.0;          // priority at a cluster's centre (the maximum priority is 1)
-  double sigma_cells = 1.5;   // Gaussian profile of a cluster's deposit
+  double sigma_cells = 1.25;  // Gaussian profile of a cluster's deposit (calibrated)
   double radius_cells = 5.0;  // deposit cut-off: the paper's 5 m "area interested by the infection"
 };
 
 struct SpreadingConfig {
   double sigma_cells = 0.9;  // paper: N(0, sigma^2), sigma = 0.9
-  int period_steps = 4;      // psi: one convolution every psi steps
+  int period_steps = 2;      // psi: one convolution every psi steps (calibrated)
 };
 
 struct CleaningConfig {
   int footprint_radius_cells = 1;  // square footprint of side 2r+1 around the robot
   double penalty = -2.0;           // Eq. (2): reward when nothing was cleaned
-  double clean_threshold = 0.05;   // a free cell is clean when its priority <= this
+  double clean_threshold = 0.05;   // a free cell is clean when its priority <= this (calibrated)
 };
 
 struct EpisodeConfig {

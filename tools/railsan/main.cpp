@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
 
   CLI::App app{"railsan: a swarm of cleaning robots that learns to sanitize a railway station"};
   app.require_subcommand(1);
+  app.fallthrough();  // global options (--log-level) may follow the subcommand
   std::string log_level = "info";
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))
