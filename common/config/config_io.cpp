@@ -1,6 +1,9 @@
 #include "config/config_io.h"
 
+#include <cerrno>
 #include <cmath>
+#include <cstdlib>
+#include <set>
 #include <fstream>
 #include <sstream>
 
@@ -45,14 +48,14 @@ void set_field(const sim::ConfigField& field, const std::string& text, std::stri
           }
           *target = static_cast<int>(v);
         } else {
-          std::size_t used = 0;
-          double v = 0;
-          try {
-            v = std::stod(text, &used);
-          } catch (const std::exception&) {
-            bad("a number");
+          // strtod, not stod: stod refuses subnormal values that to_yaml can print.
+          char* end = nullptr;
+          errno = 0;
+          const double v = std::strtod(text.c_str(), &end);
+          if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(v) ||
+              (errno == ERANGE && std::fabs(v) > 1.0)) {
+            bad("a finite number");
           }
-          if (used != text.size() || !std::isfinite(v)) bad("a finite number");
           if (v < field.min || v > field.max) {
             throw ConfigError(fmt::format("{}: {} = {} is outside [{}, {}]", origin, field.key, v, field.min, field.max));
           }
@@ -73,14 +76,24 @@ sim::SimConfig from_node(const YAML::Node& root, std::string_view origin) {
   const auto fields = sim::config_fields(config);
   if (!root || root.IsNull()) return config;  // an empty file: all defaults
   if (!root.IsMap()) throw ConfigError(fmt::format("{}: expected a mapping of sections (clusters, spreading, ...)", origin));
+  std::set<std::string> seen;
+  auto name_of = [&](const YAML::Node& key) {
+    if (!key.IsScalar()) {
+      throw ConfigError(fmt::format("{}: line {}: a section or key must be a plain name", origin, key.Mark().line + 1));
+    }
+    return key.Scalar();
+  };
   for (const auto& section : root) {
-    const auto section_name = section.first.as<std::string>();
+    const auto section_name = name_of(section.first);
     if (!section.second.IsMap()) {
       throw ConfigError(fmt::format("{}: '{}' (line {}) must be a section of keys, e.g. 'spreading:\\n  period_steps: 4'",
                                     origin, section_name, section.first.Mark().line + 1));
     }
     for (const auto& kv : section.second) {
-      const std::string key = section_name + "." + kv.first.as<std::string>();
+      const std::string key = section_name + "." + name_of(kv.first);
+      if (!seen.insert(key).second) {
+        throw ConfigError(fmt::format("{}: {} is given twice (line {})", origin, key, kv.first.Mark().line + 1));
+      }
       const sim::ConfigField* field = find_field(fields, key);
       if (!field) {
         throw ConfigError(fmt::format("{}: unknown key '{}' (line {}); known keys: {}", origin, key,

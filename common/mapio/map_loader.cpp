@@ -43,8 +43,11 @@ MapMetadata load_map_metadata(const fs::path& yaml_path) {
 
   static const std::set<std::string> known{"image", "resolution", "origin", "negate",
                                            "occupied_thresh", "free_thresh", "mode"};
+  std::set<std::string> seen;
   for (const auto& kv : root) {
-    const auto key = kv.first.as<std::string>();
+    if (!kv.first.IsScalar()) fail(yaml_path, fmt::format("line {}: a key must be a plain name", kv.first.Mark().line + 1));
+    const auto key = kv.first.Scalar();
+    if (!seen.insert(key).second) fail(yaml_path, fmt::format("'{}' is given twice (line {})", key, kv.first.Mark().line + 1));
     if (!known.count(key)) {
       fail(yaml_path, fmt::format("unknown key '{}' (known: image, resolution, origin, negate, "
                                   "occupied_thresh, free_thresh, mode)", key));
@@ -87,7 +90,8 @@ MapMetadata load_map_metadata(const fs::path& yaml_path) {
                                 meta.occupied_thresh));
   }
   if (const auto mode = root["mode"]) {
-    meta.mode = mode.as<std::string>();
+    if (!mode.IsScalar()) fail(yaml_path, "'mode' must be one of trinary, scale, raw");
+    meta.mode = mode.Scalar();
     if (meta.mode != "trinary" && meta.mode != "scale" && meta.mode != "raw") {
       fail(yaml_path, fmt::format("mode '{}' is not one of trinary, scale, raw", meta.mode));
     }
@@ -95,19 +99,21 @@ MapMetadata load_map_metadata(const fs::path& yaml_path) {
   return meta;
 }
 
-cv::Mat1b classify_pixels(const cv::Mat& gray, const MapMetadata& meta) {
-  CV_Assert(gray.type() == CV_8UC1);
+cv::Mat1b classify_pixels(const cv::Mat& image, const MapMetadata& meta) {
+  CV_Assert(image.channels() == 1 && (image.depth() == CV_8U || image.depth() == CV_32F));
+  cv::Mat1f gray;
+  image.convertTo(gray, CV_32F);
   cv::Mat1b free(gray.rows, gray.cols, static_cast<unsigned char>(0));
   for (int r = 0; r < gray.rows; ++r) {
-    const unsigned char* in = gray.ptr<unsigned char>(r);
+    const float* in = gray[r];
     unsigned char* out = free[r];
     for (int c = 0; c < gray.cols; ++c) {
       if (meta.mode == "raw") {
-        out[c] = in[c] == 0;  // raw: the pixel is the occupancy value, 0 = free
+        out[c] = in[c] == 0.0f;  // raw: the pixel is the occupancy value, 0 = free
         continue;
       }
       // ROS: occupancy probability p = (255 - value) / 255, or value / 255 when negated.
-      const double p = meta.negate ? in[c] / 255.0 : (255.0 - in[c]) / 255.0;
+      const double p = meta.negate ? in[c] / 255.0 : (255.0 - static_cast<double>(in[c])) / 255.0;
       out[c] = p < meta.free_thresh;
     }
   }
@@ -149,14 +155,14 @@ sim::StationMap load_station_map(const fs::path& yaml_path) {
   if (image.channels() == 1) {
     gray = image;
   } else if (image.channels() == 3 || image.channels() == 4) {
-    // ROS averages the colour channels.
+    // ROS averages the colour channels and thresholds the exact mean (no rounding to 8 bits).
     std::vector<cv::Mat> planes;
     cv::split(image, planes);
     cv::Mat sum;
     cv::Mat(planes[0]).convertTo(sum, CV_32F);
-    sum += planes[1];
-    sum += planes[2];
-    sum.convertTo(gray, CV_8U, 1.0 / 3.0);
+    cv::add(sum, planes[1], sum, cv::noArray(), CV_32F);
+    cv::add(sum, planes[2], sum, cv::noArray(), CV_32F);
+    gray = sum / 3.0;
   } else {
     fail(yaml_path, fmt::format("image '{}' has {} channels (1, 3 or 4 expected)", meta.image.string(),
                                 image.channels()));

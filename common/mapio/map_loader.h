@@ -38,7 +38,8 @@ struct MapMetadata {
 // Parses and checks the YAML side only (throws MapError).
 MapMetadata load_map_metadata(const std::filesystem::path& yaml_path);
 
-// Converts an 8-bit single-channel image to the free mask with the ROS semantics above.
+// Converts a single-channel image (8-bit values, or the float mean of colour channels) to the free
+// mask with the ROS semantics above.
 cv::Mat1b classify_pixels(const cv::Mat& image, const MapMetadata& meta);
 
 // Loads the YAML and its image and validates the result (limits, at least one free cell).

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <stdexcept>
 
 #include <opencv2/imgcodecs.hpp>
@@ -20,8 +21,9 @@ cv::Vec3b blend(const cv::Vec3b& a, const cv::Vec3b& b, double t) {
 }  // namespace
 
 cv::Vec3b priority_colour(float priority) {
-  const double t = std::clamp(static_cast<double>(priority), 0.0, 1.0);
-  // Dark red -> red over [0, 0.5], red -> yellow over [0.5, 1].
+  // A square-root ramp: most of a spreading map sits at 0.05..0.3, which a linear ramp shows as one
+  // dark red. Dark red -> red up to priority 0.25, red -> yellow from 0.25 to 1.
+  const double t = std::sqrt(std::clamp(static_cast<double>(priority), 0.0, 1.0));
   const double red = std::min(255.0, 90.0 + 330.0 * t);
   const double green = std::max(0.0, 510.0 * (t - 0.5));
   return {0, cv::saturate_cast<unsigned char>(green), cv::saturate_cast<unsigned char>(red)};

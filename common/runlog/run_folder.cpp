@@ -11,7 +11,7 @@ const char* const kRunFiles[] = {"episodes.csv", "steps.csv", "timeline.csv", "s
 std::ofstream open_with_header(const fs::path& path, const char* header) {
   std::ofstream out(path, std::ios::trunc);
   if (!out) throw RunFolderError(fmt::format("{}: cannot create file", path.string()));
-  out << header << '\n';
+  out << header << '\n' << std::flush;  // a run that dies before its first episode still has headers
   return out;
 }
 }  // namespace
@@ -70,12 +70,17 @@ fs::path RunFolder::frame_path(int episode, int step) const {
 
 void RunFolder::write_summary(const nlohmann::json& summary) const {
   const fs::path tmp = dir_ / "summary.json.tmp";
+  bool written = false;
   {
     std::ofstream out(tmp, std::ios::trunc);
-    out << summary.dump(2) << '\n';
-    if (!out) throw RunFolderError(fmt::format("{}: cannot write", tmp.string()));
+    out << summary.dump(2) << '\n' << std::flush;
+    written = static_cast<bool>(out);
   }
   std::error_code ec;
+  if (!written) {
+    fs::remove(tmp, ec);
+    throw RunFolderError(fmt::format("{}: cannot write", tmp.string()));
+  }
   fs::rename(tmp, dir_ / "summary.json", ec);
   if (ec) throw RunFolderError(fmt::format("{}: cannot write ({})", (dir_ / "summary.json").string(), ec.message()));
 }

@@ -64,6 +64,26 @@ Episode::Episode(std::shared_ptr<const StationMap> map, const SimConfig& config,
   finish_step_bookkeeping();
 }
 
+void Episode::restore_priority(const cv::Mat1f& priority) {
+  if (priority.rows != map_->rows() || priority.cols != map_->cols()) {
+    throw std::invalid_argument(fmt::format("heatmap is {} x {}, the map is {} x {}", priority.rows, priority.cols,
+                                            map_->rows(), map_->cols()));
+  }
+  for (int r = 0; r < priority.rows; ++r) {
+    for (int c = 0; c < priority.cols; ++c) {
+      const float v = priority(r, c);
+      if (!(v >= 0.0f && v <= 1.0f)) {
+        throw std::invalid_argument(fmt::format("heatmap cell ({}, {}) = {} is outside [0, 1]", r, c, v));
+      }
+      if (v != 0.0f && !map_->free(r, c)) {
+        throw std::invalid_argument(fmt::format("heatmap cell ({}, {}) is an obstacle but holds {}", r, c, v));
+      }
+    }
+  }
+  priority.copyTo(priority_);
+  finish_step_bookkeeping();
+}
+
 cv::Rect Episode::footprint_of(int robot) const {
   return footprint_rect(robots_.at(static_cast<std::size_t>(robot)), config_.cleaning.footprint_radius_cells,
                         map_->rows(), map_->cols());

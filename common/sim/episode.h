@@ -47,6 +47,10 @@ class Episode {
   // std::logic_error once the episode is over.
   StepOutcome step(std::span<const Action> actions);
 
+  // Replaces the heatmap (a persisted state, a hand-made test grid). It must have the map's size,
+  // hold values in [0, 1] and 0 on obstacles; throws std::invalid_argument otherwise.
+  void restore_priority(const cv::Mat1f& priority);
+
   const StationMap& map() const { return *map_; }
   const SimConfig& config() const { return config_; }
   const cv::Mat1f& priority() const { return priority_; }

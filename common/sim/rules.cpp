@@ -90,7 +90,8 @@ void deposit(cv::Mat1f& priority, const StationMap& map, const cv::Mat1f& stamp,
   }
 }
 
-bool is_clean(float priority, double clean_threshold) { return priority <= clean_threshold; }
+// Compared in float, the type the heatmap holds: a cell at exactly the threshold (0.05f) is clean.
+bool is_clean(float priority, double clean_threshold) { return priority <= static_cast<float>(clean_threshold); }
 
 Metrics measure(const cv::Mat1f& priority, std::size_t free_cells, double clean_threshold) {
   // Obstacles hold 0 and so are never dirty: counting dirty cells over the whole map is exact.

@@ -1,0 +1,220 @@
+// `railsan` as a user runs it: the real binary, its run folder, its errors and Ctrl-C.
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <thread>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+namespace {
+namespace fs = std::filesystem;
+
+const std::string kRailsan = std::string(RAILSAN_BIN_DIR) + "/railsan";
+
+struct Result {
+  int code;
+  std::string out;
+  std::string err;
+};
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::vector<std::string> lines(const std::string& text) {
+  std::vector<std::string> v;
+  std::stringstream ss(text);
+  for (std::string l; std::getline(ss, l);) v.push_back(l);
+  return v;
+}
+
+std::vector<std::string> split(const std::string& line) {
+  std::vector<std::string> v;
+  std::stringstream ss(line);
+  for (std::string f; std::getline(ss, f, ',');) v.push_back(f);
+  return v;
+}
+
+class Cli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("railsan_cli_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" +
+            std::to_string(getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  Result run(const std::string& args) {
+    const fs::path out = dir_ / "stdout", err = dir_ / "stderr";
+    const std::string cmd = kRailsan + " " + args + " >" + out.string() + " 2>" + err.string() + " </dev/null";
+    const int status = std::system(cmd.c_str());
+    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
+  }
+  fs::path dir_;
+};
+
+TEST_F(Cli, HelpListsTheCommands) {
+  const Result r = run("--help");
+  EXPECT_EQ(r.code, 0);
+  for (const char* word : {"run", "panel", "config", "map", "--log-level"}) EXPECT_NE(r.out.find(word), std::string::npos) << word;
+  EXPECT_EQ(run("run --help").code, 0);
+  EXPECT_NE(run("frobnicate").code, 0);
+}
+
+TEST_F(Cli, RunWritesAConsistentRunFolder) {
+  const fs::path out = dir_ / "run";
+  const Result r = run("run --robots 3 --episodes 2 --seed 5 --frame-every 0 --no-progress --out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+
+  const auto episodes = lines(slurp(out / "episodes.csv"));
+  ASSERT_EQ(episodes.size(), 3u);
+  EXPECT_EQ(episodes[0], "episode,seed,robots,policy,steps,reached_goal,clean_fraction,priority_left,total_reward");
+  const auto steps = lines(slurp(out / "steps.csv"));
+  const auto timeline = lines(slurp(out / "timeline.csv"));
+
+  std::map<int, double> reward_from_steps;
+  for (std::size_t i = 1; i < steps.size(); ++i) {
+    const auto f = split(steps[i]);
+    ASSERT_EQ(f.size(), 11u);
+    reward_from_steps[std::stoi(f[0])] += std::stod(f[8]);
+  }
+  std::size_t expected_step_rows = 0, expected_timeline_rows = 0;
+  for (std::size_t i = 1; i < episodes.size(); ++i) {
+    const auto f = split(episodes[i]);
+    const int episode = std::stoi(f[0]), n = std::stoi(f[4]);
+    EXPECT_EQ(f[2], "3");
+    EXPECT_EQ(f[3], "greedy");
+    EXPECT_GT(n, 0);
+    EXPECT_LE(n, 400);
+    expected_step_rows += static_cast<std::size_t>(n) * 3;
+    expected_timeline_rows += static_cast<std::size_t>(n) + 1;
+    // The episode's total reward is the sum of its agents' step rewards (an independent route).
+    EXPECT_NEAR(std::stod(f[8]), reward_from_steps[episode], 1e-3 * (1 + n));
+    // Two frames per episode with --frame-every 0: the first and the last.
+    EXPECT_TRUE(fs::exists(out / "frames" / ("ep000" + f[0] + "_step0000.png")));
+  }
+  EXPECT_EQ(steps.size() - 1, expected_step_rows);
+  EXPECT_EQ(timeline.size() - 1, expected_timeline_rows);
+  EXPECT_EQ(std::distance(fs::directory_iterator(out / "frames"), fs::directory_iterator{}), 4);
+  // The last timeline row of an episode is its final state.
+  EXPECT_EQ(split(timeline.back())[2], split(episodes.back())[6]);
+
+  const auto summary = nlohmann::json::parse(slurp(out / "summary.json"));
+  EXPECT_EQ(summary["robots"], 3);
+  EXPECT_EQ(summary["episodes_completed"], 2);
+  EXPECT_EQ(summary["interrupted"], false);
+  EXPECT_NE(summary["config_yaml"].get<std::string>().find("period_steps"), std::string::npos);
+}
+
+TEST_F(Cli, SameSeedSameResultsAcrossProcesses) {
+  const std::string common = " --robots 4 --episodes 1 --seed 77 --frame-every 0 --no-progress --out ";
+  ASSERT_EQ(run("run" + common + (dir_ / "a").string()).code, 0);
+  ASSERT_EQ(run("run" + common + (dir_ / "b").string()).code, 0);
+  EXPECT_EQ(slurp(dir_ / "a" / "steps.csv"), slurp(dir_ / "b" / "steps.csv"));
+  EXPECT_EQ(slurp(dir_ / "a" / "episodes.csv"), slurp(dir_ / "b" / "episodes.csv"));
+  ASSERT_EQ(run("run --robots 4 --episodes 1 --seed 78 --frame-every 0 --no-progress --out " + (dir_ / "c").string()).code, 0);
+  EXPECT_NE(slurp(dir_ / "a" / "steps.csv"), slurp(dir_ / "c" / "steps.csv"));
+}
+
+TEST_F(Cli, ABadMapIsOneErrorLineNamingTheFile) {
+  const Result r = run("run --map /no/such/station.yaml --out " + (dir_ / "x").string());
+  EXPECT_EQ(r.code, 1);
+  const auto err = lines(r.err);
+  ASSERT_EQ(err.size(), 1u) << r.err;
+  EXPECT_NE(err[0].find("/no/such/station.yaml"), std::string::npos);
+  EXPECT_FALSE(fs::exists(dir_ / "x"));  // nothing created for a run that could not start
+}
+
+TEST_F(Cli, ABadConfigValueIsNamed) {
+  const Result r = run("run --set spreading.sigma_cells=-1 --out " + (dir_ / "x").string());
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("spreading.sigma_cells"), std::string::npos) << r.err;
+  const fs::path cfg = dir_ / "bad.yaml";
+  std::ofstream(cfg) << "spreading:\n  sigmaa_cells: 1\n";
+  const Result r2 = run("config --config " + cfg.string());
+  EXPECT_EQ(r2.code, 1);
+  EXPECT_NE(r2.err.find("sigmaa_cells"), std::string::npos) << r2.err;
+  EXPECT_NE(r2.err.find(cfg.string()), std::string::npos) << r2.err;
+}
+
+TEST_F(Cli, ConfigOutputReadsBackToItself) {
+  const Result r = run("config --set spreading.period_steps=5 --set crowd.moving=true");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const fs::path cfg = dir_ / "dumped.yaml";
+  std::ofstream(cfg) << r.out;
+  const Result again = run("config --config " + cfg.string());
+  ASSERT_EQ(again.code, 0) << again.err;
+  EXPECT_EQ(again.out, r.out);
+  EXPECT_NE(r.out.find("period_steps: 5"), std::string::npos);
+}
+
+TEST_F(Cli, AnExistingRunIsNotOverwrittenWithoutForce) {
+  const fs::path out = dir_ / "run";
+  const std::string args = "run --robots 2 --episodes 1 --frame-every 0 --no-progress --out " + out.string();
+  ASSERT_EQ(run(args).code, 0);
+  const std::string before = slurp(out / "episodes.csv");
+  const Result again = run(args + " --seed 9");
+  EXPECT_EQ(again.code, 1);
+  EXPECT_NE(again.err.find("--force"), std::string::npos);
+  EXPECT_EQ(slurp(out / "episodes.csv"), before);
+  EXPECT_EQ(run(args + " --seed 9 --force").code, 0);
+  EXPECT_NE(slurp(out / "episodes.csv"), before);
+}
+
+TEST_F(Cli, CtrlCStopsCleanlyAndKeepsFinishedEpisodes) {
+  const fs::path out = dir_ / "run";
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const std::string o = out.string();
+    execl(kRailsan.c_str(), "railsan", "run", "--robots", "8", "--episodes", "100000", "--frame-every", "0",
+          "--no-progress", "--log-level", "warn", "--out", o.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  // Wait until at least one episode is on disk (a few tenths of a second), at most 60 s.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (lines(slurp(out / "episodes.csv")).size() < 2 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  kill(pid, SIGINT);
+  int status = 0;
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 130);
+  const auto summary = nlohmann::json::parse(slurp(out / "summary.json"));
+  EXPECT_EQ(summary["interrupted"], true);
+  const auto rows = lines(slurp(out / "episodes.csv")).size() - 1;
+  EXPECT_GE(rows, 1u);
+  EXPECT_EQ(summary["episodes_completed"], rows);
+}
+
+TEST_F(Cli, PanelPutsTeamsSideBySide) {
+  const fs::path png = dir_ / "panel.png";
+  const Result r = run("panel --robots 0,2,8 --steps 20 --cell-px 2 --out " + png.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const cv::Mat img = cv::imread(png.string());
+  ASSERT_FALSE(img.empty());
+  EXPECT_EQ(img.cols, 3 * 172 * 2 + 2 * 6);
+  EXPECT_EQ(img.rows, 100 * 2 + 26);
+}
+
+TEST_F(Cli, MapCheckPrintsTheStation) {
+  const Result r = run("map");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("100 rows x 172 cols"), std::string::npos) << r.out;
+}
+
+}  // namespace
