@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <memory>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -13,6 +14,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
+
+#include "scratch_dir.h"
 
 namespace {
 namespace fs = std::filesystem;
@@ -25,37 +28,17 @@ struct Result {
   std::string err;
 };
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-std::vector<std::string> lines(const std::string& text) {
-  std::vector<std::string> v;
-  std::stringstream ss(text);
-  for (std::string l; std::getline(ss, l);) v.push_back(l);
-  return v;
-}
-
-std::vector<std::string> split(const std::string& line) {
-  std::vector<std::string> v;
-  std::stringstream ss(line);
-  for (std::string f; std::getline(ss, f, ',');) v.push_back(f);
-  return v;
-}
+std::string slurp(const fs::path& p) { return railsan::test::read_file(p); }
+std::vector<std::string> lines(const std::string& text) { return railsan::test::split_lines(text); }
+std::vector<std::string> split(const std::string& line) { return railsan::test::split_csv(line); }
 
 class Cli : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("railsan_cli_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" +
-            std::to_string(getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    scratch_ = std::make_unique<railsan::test::ScratchDir>("railsan_cli");
+    dir_ = scratch_->path();
   }
-  void TearDown() override { fs::remove_all(dir_); }
+  void TearDown() override { scratch_.reset(); }
 
   Result run(const std::string& args) {
     const fs::path out = dir_ / "stdout", err = dir_ / "stderr";
@@ -63,6 +46,7 @@ class Cli : public ::testing::Test {
     const int status = std::system(cmd.c_str());
     return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
   }
+  std::unique_ptr<railsan::test::ScratchDir> scratch_;
   fs::path dir_;
 };
 

@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <fstream>
 #include <iterator>
 #include <string>
@@ -16,6 +17,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "mapio/map_loader.h"
+#include "scratch_dir.h"
 #include "sim/station_map.h"
 
 namespace railsan::mapio {
@@ -41,17 +43,10 @@ cv::Mat1b row_image(const std::vector<unsigned char>& values) {
 class MapioTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() /
-           (std::string("railsan_mapio_test_") + info->test_suite_name() + "_" + info->name() + "_" +
-            std::to_string(static_cast<long long>(::getpid())));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    scratch_ = std::make_unique<test::ScratchDir>("railsan_mapio_test");
+    dir_ = scratch_->path();
   }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
+  void TearDown() override { scratch_.reset(); }
 
   fs::path write_text(const std::string& name, const std::string& text) const {
     const fs::path path = dir_ / name;
@@ -80,6 +75,7 @@ class MapioTest : public ::testing::Test {
   // A valid one-pixel-free image to pair with broken YAML files.
   void write_good_image() const { write_image("good.pgm", row_image({254, 0, 254})); }
 
+  std::unique_ptr<test::ScratchDir> scratch_;
   fs::path dir_;
 };
 

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <fstream>
 #include <iterator>
 #include <limits>
@@ -16,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "runlog/run_folder.h"
+#include "scratch_dir.h"
 
 namespace railsan::runlog {
 namespace {
@@ -24,43 +26,21 @@ using ::testing::AllOf;
 using ::testing::ElementsAre;
 using ::testing::HasSubstr;
 
-std::string read_file(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
-
-std::vector<std::string> lines_of(const fs::path& path) {
-  std::istringstream in(read_file(path));
-  std::vector<std::string> lines;
-  for (std::string line; std::getline(in, line);) lines.push_back(line);
-  return lines;
-}
-
-std::vector<std::string> split(const std::string& line) {
-  std::vector<std::string> fields;
-  std::string field;
-  std::istringstream in(line);
-  while (std::getline(in, field, ',')) fields.push_back(field);
-  if (!line.empty() && line.back() == ',') fields.emplace_back();
-  return fields;
-}
+using test::read_file;
+using test::split_csv;
+std::vector<std::string> lines_of(const fs::path& path) { return test::split_lines(read_file(path)); }
+std::vector<std::string> split(const std::string& line) { return split_csv(line); }
 
 class RunFolderTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    base_ = fs::temp_directory_path() /
-            (std::string("railsan_runlog_test_") + info->test_suite_name() + "_" + info->name() + "_" +
-             std::to_string(static_cast<long long>(::getpid())));
-    fs::remove_all(base_);
-    fs::create_directories(base_);
+    scratch_ = std::make_unique<test::ScratchDir>("railsan_runlog_test");
+    base_ = scratch_->path();
     run_ = base_ / "runs" / "run1";  // two levels that do not exist yet
   }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(base_, ec);
-  }
+  void TearDown() override { scratch_.reset(); }
 
+  std::unique_ptr<test::ScratchDir> scratch_;
   fs::path base_;
   fs::path run_;
 };
