@@ -1,9 +1,12 @@
 # One library per part. Dependencies flow one way:
-#   runlog, render, policy, config, mapio  ->  sim  ->  OpenCV core/imgproc
+#   runner -> policy, render, runlog, config, protocol
+#   dds (generated IDL types, participants, QoS) -> protocol -> sim -> OpenCV core/imgproc
 add_subdirectory(sim)
 add_subdirectory(mapio)
 add_subdirectory(config)
 add_subdirectory(policy)
 add_subdirectory(render)
 add_subdirectory(runlog)
+add_subdirectory(protocol)
+add_subdirectory(dds)
 add_subdirectory(runner)

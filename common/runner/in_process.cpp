@@ -4,6 +4,7 @@
 
 #include "config/config_io.h"
 #include "policy/policy.h"
+#include "protocol/codec.h"
 #include "render/heatmap_image.h"
 #include "sim/rng.h"
 
@@ -15,6 +16,16 @@ std::uint64_t episode_seed(std::uint64_t run_seed, int episode) {
 
 std::uint64_t agent_seed(std::uint64_t episode_seed_value, int agent) {
   return sim::derive_seed(episode_seed_value, 1'000'000 + static_cast<std::uint64_t>(agent));
+}
+
+std::vector<sim::Action> act_all(const sim::Episode& episode, std::vector<std::unique_ptr<policy::Policy>>& policies) {
+  const cv::Mat1f observed = protocol::observed_priority(episode.priority());
+  std::vector<sim::Action> actions(policies.size());
+  for (std::size_t k = 0; k < policies.size(); ++k) {
+    actions[k] = policies[k]->act({observed, episode.map(), episode.robots()[k],
+                                   episode.config().cleaning.footprint_radius_cells, episode.steps_taken()});
+  }
+  return actions;
 }
 
 RunResult run_in_process(const RunOptions& opt, runlog::RunFolder* folder,
@@ -40,13 +51,8 @@ RunResult run_in_process(const RunOptions& opt, runlog::RunFolder* folder,
     };
     timeline(0.0);
     double total_reward = 0.0;
-    std::vector<sim::Action> actions(static_cast<std::size_t>(opt.robots));
     while (!episode.done()) {
-      for (int k = 0; k < opt.robots; ++k) {
-        const policy::Observation obs{episode.priority(), episode.map(), episode.robots()[k],
-                                      opt.config.cleaning.footprint_radius_cells, episode.steps_taken()};
-        actions[k] = policies[k]->act(obs);
-      }
+      const std::vector<sim::Action> actions = act_all(episode, policies);
       const sim::StepOutcome out = episode.step(actions);
       double team_reward = 0.0;
       for (int k = 0; k < opt.robots; ++k) {

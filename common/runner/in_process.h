@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "policy/policy.h"
 #include "runlog/run_folder.h"
 #include "sim/episode.h"
 #include "sim/sim_config.h"
@@ -37,6 +38,10 @@ struct Progress {
   double clean_fraction = 0.0;
   double total_reward = 0.0;
 };
+
+// Every robot's next action: each policy sees the priority map as it crosses the wire (16-bit,
+// protocol::observed_priority) and its own cell, exactly as a railsan-agent process does.
+std::vector<sim::Action> act_all(const sim::Episode& episode, std::vector<std::unique_ptr<policy::Policy>>& policies);
 
 // The seed of episode e (1-based) of a run: the same across team sizes and policies, so that every
 // team is measured on the same clusters.

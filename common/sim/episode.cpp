@@ -90,6 +90,11 @@ cv::Rect Episode::footprint_of(int robot) const {
 }
 
 StepOutcome Episode::step(std::span<const Action> actions) {
+  std::vector<std::optional<Action>> all(actions.begin(), actions.end());
+  return step(std::span<const std::optional<Action>>(all));
+}
+
+StepOutcome Episode::step(std::span<const std::optional<Action>> actions) {
   if (done_) throw std::logic_error("step() on an episode that is over");
   if (actions.size() != robots_.size()) {
     throw std::invalid_argument(
@@ -98,15 +103,18 @@ StepOutcome Episode::step(std::span<const Action> actions) {
   StepOutcome out;
   out.robots.resize(robots_.size());
   for (std::size_t i = 0; i < robots_.size(); ++i) {
-    const Cell next = apply_move(*map_, robots_[i], actions[i]);
+    out.robots[i].acted = actions[i].has_value();
+    if (!actions[i]) continue;
+    const Cell next = apply_move(*map_, robots_[i], *actions[i]);
     out.robots[i].moved = !(next == robots_[i]);
     robots_[i] = next;
   }
   // Ascending id: a lower id cleans first, so overlapping cells are counted once, for it.
   for (std::size_t i = 0; i < robots_.size(); ++i) {
-    const cv::Rect fp = footprint_of(static_cast<int>(i));
     RobotStep& r = out.robots[i];
     r.position = robots_[i];
+    if (!r.acted) continue;  // idle: no cleaning, no reward
+    const cv::Rect fp = footprint_of(static_cast<int>(i));
     r.cp = clean_footprint(priority_, fp);
     r.reward = reward_for(r.cp, config_.cleaning.penalty);
     mark_wake(fp, static_cast<unsigned char>(i + 1));

@@ -4,6 +4,7 @@
 // bit. No I/O, no threads, no DDS.
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -19,7 +20,8 @@ namespace railsan::sim {
 
 struct RobotStep {
   Cell position;       // after the move
-  bool moved = false;  // false when the move was blocked (obstacle or map edge)
+  bool moved = false;  // false when the move was blocked (obstacle or map edge) or the robot idled
+  bool acted = true;   // false when the robot had no action this step: it stayed and did not clean
   double cp = 0.0;     // Eq. (1), after the overlap rule
   double reward = 0.0; // Eq. (2)
 };
@@ -46,6 +48,9 @@ class Episode {
   // every psi steps, spreading. Throws std::invalid_argument on a wrong number of actions and
   // std::logic_error once the episode is over.
   StepOutcome step(std::span<const Action> actions);
+  // The same, where a robot without an action (nullopt: its agent was silent or is gone) stays put
+  // and does not clean: cp 0, reward 0, acted false.
+  StepOutcome step(std::span<const std::optional<Action>> actions);
 
   // Replaces the heatmap (a persisted state, a hand-made test grid). It must have the map's size,
   // hold values in [0, 1] and 0 on obstacles; throws std::invalid_argument otherwise.

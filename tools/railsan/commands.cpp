@@ -181,14 +181,7 @@ void add_panel_command(CLI::App& app) {
         policies.push_back(policy::make_policy(*policy_name));
         policies.back()->reset(runner::agent_seed(*seed, k));
       }
-      std::vector<sim::Action> actions(static_cast<std::size_t>(robots));
-      while (!episode.done() && episode.steps_taken() < *steps) {
-        for (int k = 0; k < robots; ++k) {
-          actions[k] = policies[k]->act({episode.priority(), episode.map(), episode.robots()[k],
-                                         config.cleaning.footprint_radius_cells, episode.steps_taken()});
-        }
-        episode.step(actions);
-      }
+      while (!episode.done() && episode.steps_taken() < *steps) episode.step(runner::act_all(episode, policies));
       images.push_back(render::render_frame(episode, *cell_px));
       captions.push_back(fmt::format("{} robots, step {}: {:.1f}% clean", robots, episode.steps_taken(),
                                      100.0 * episode.metrics().clean_fraction));

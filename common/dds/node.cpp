@@ -1,0 +1,122 @@
+#include "dds/node.h"
+
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+namespace railsan::dds {
+namespace rtps = eprosima::fastrtps::rtps;
+using eprosima::fastrtps::Duration_t;
+
+TopicQos qos_for(const std::string& topic) {
+  // Everything is RELIABLE: lockstep needs every frame, result and action. TRANSIENT_LOCAL where a
+  // late joiner must catch up without asking: the map, episode control, hellos, the last clusters.
+  if (topic == kStationMapTopic) return {true, true, 1};
+  if (topic == kEpisodeControlTopic) return {true, true, 8};
+  if (topic == kAgentHelloTopic) return {true, true, 1};
+  if (topic == kClustersTopic) return {true, true, 1};
+  if (topic == kHeatmapTopic) return {true, false, 4};
+  if (topic == kAgentResultTopic) return {true, false, 4};
+  if (topic == kAgentActionTopic) return {true, false, 4};
+  if (topic == kAgentTelemetryTopic) return {true, false, 16};
+  throw std::invalid_argument("no QoS for topic " + topic);
+}
+
+fdds::DataWriterQos writer_qos(const TopicQos& q) {
+  fdds::DataWriterQos qos = fdds::DATAWRITER_QOS_DEFAULT;
+  qos.reliability().kind = q.reliable ? fdds::RELIABLE_RELIABILITY_QOS : fdds::BEST_EFFORT_RELIABILITY_QOS;
+  qos.durability().kind = q.transient_local ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS : fdds::VOLATILE_DURABILITY_QOS;
+  qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
+  qos.history().depth = q.depth;
+  qos.liveliness().kind = fdds::AUTOMATIC_LIVELINESS_QOS;
+  qos.liveliness().lease_duration = Duration_t(0, kLeaseMs * 1'000'000u);
+  qos.liveliness().announcement_period = Duration_t(0, kAnnounceMs * 1'000'000u);
+  // Faster repair of lost fragments than the defaults (3 s heartbeat) — matters on lossy links.
+  qos.reliable_writer_qos().times.heartbeatPeriod = Duration_t(0, 100'000'000u);
+  return qos;
+}
+
+fdds::DataReaderQos reader_qos(const TopicQos& q) {
+  fdds::DataReaderQos qos = fdds::DATAREADER_QOS_DEFAULT;
+  qos.reliability().kind = q.reliable ? fdds::RELIABLE_RELIABILITY_QOS : fdds::BEST_EFFORT_RELIABILITY_QOS;
+  qos.durability().kind = q.transient_local ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS : fdds::VOLATILE_DURABILITY_QOS;
+  qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
+  qos.history().depth = q.depth;
+  qos.liveliness().kind = fdds::AUTOMATIC_LIVELINESS_QOS;
+  qos.liveliness().lease_duration = Duration_t(0, kLeaseMs * 1'000'000u);
+  return qos;
+}
+
+std::string participant_key(const rtps::GuidPrefix_t& prefix) {
+  std::string s;
+  for (auto b : prefix.value) s += fmt::format("{:02x}", static_cast<unsigned>(b));
+  return s;
+}
+
+std::string participant_key(const fdds::SampleInfo& info) {
+  return participant_key(rtps::iHandle2GUID(info.publication_handle).guidPrefix);
+}
+
+namespace {
+fdds::TypeSupport type_for(const std::string& topic) {
+  using namespace railsan::msg;
+  if (topic == kStationMapTopic) return fdds::TypeSupport(new StationMapPubSubType());
+  if (topic == kHeatmapTopic) return fdds::TypeSupport(new HeatmapFramePubSubType());
+  if (topic == kAgentResultTopic) return fdds::TypeSupport(new AgentResultPubSubType());
+  if (topic == kAgentActionTopic) return fdds::TypeSupport(new AgentActionPubSubType());
+  if (topic == kEpisodeControlTopic) return fdds::TypeSupport(new EpisodeControlPubSubType());
+  if (topic == kAgentHelloTopic) return fdds::TypeSupport(new AgentHelloPubSubType());
+  if (topic == kAgentTelemetryTopic) return fdds::TypeSupport(new AgentTelemetryPubSubType());
+  if (topic == kClustersTopic) return fdds::TypeSupport(new ClusterObservationPubSubType());
+  throw std::invalid_argument("unknown topic " + topic);
+}
+}  // namespace
+
+Node::Node(int domain, const std::string& name, std::function<void(const std::string&)> on_participant_lost)
+    : on_participant_lost_(std::move(on_participant_lost)) {
+  auto* factory = fdds::DomainParticipantFactory::get_instance();
+  // Start from the default QoS, which an XML profile (FASTRTPS_DEFAULT_PROFILES_FILE, deploy/fastdds/)
+  // may have set; shorten the 20 s lease unless the profile chose its own.
+  fdds::DomainParticipantQos qos = factory->get_default_participant_qos();
+  auto& discovery = qos.wire_protocol().builtin.discovery_config;
+  if (discovery.leaseDuration == Duration_t(20, 0)) {
+    discovery.leaseDuration = Duration_t(0, kLeaseMs * 1'000'000u);
+    discovery.leaseDuration_announcementperiod = Duration_t(0, kAnnounceMs * 1'000'000u);
+  }
+  qos.name(name);
+  fdds::StatusMask mask = fdds::StatusMask::none();
+  participant_ = factory->create_participant(domain, qos, this, mask);
+  if (!participant_) throw std::runtime_error(fmt::format("cannot create a DDS participant on domain {}", domain));
+  publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+  subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  if (!publisher_ || !subscriber_) throw std::runtime_error("cannot create a DDS publisher or subscriber");
+}
+
+Node::~Node() {
+  if (!participant_) return;
+  participant_->set_listener(nullptr);
+  participant_->delete_contained_entities();
+  fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+}
+
+fdds::Topic* Node::topic(const std::string& name) {
+  if (auto it = topics_.find(name); it != topics_.end()) return it->second;
+  fdds::TypeSupport type = type_for(name);
+  type.register_type(participant_);
+  fdds::Topic* t = participant_->create_topic(name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+  if (!t) throw std::runtime_error("cannot create DDS topic " + name);
+  types_.emplace(name, type);
+  topics_.emplace(name, t);
+  return t;
+}
+
+std::string Node::key() const { return participant_key(participant_->guid().guidPrefix); }
+
+void Node::on_participant_discovery(fdds::DomainParticipant*, rtps::ParticipantDiscoveryInfo&& info) {
+  using Status = rtps::ParticipantDiscoveryInfo::DISCOVERY_STATUS;
+  if (info.status == Status::REMOVED_PARTICIPANT || info.status == Status::DROPPED_PARTICIPANT) {
+    if (on_participant_lost_) on_participant_lost_(participant_key(info.info.m_guid.guidPrefix));
+  }
+}
+
+}  // namespace railsan::dds

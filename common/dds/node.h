@@ -1,0 +1,185 @@
+#pragma once
+// One DDS participant of a railsan process, its topics, and typed writers and readers with the QoS
+// of docs/dds.md. Incoming samples are handed to callbacks on Fast DDS's threads; railsan's
+// processes push them into an EventQueue and handle them on their main thread.
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+
+#include "railsanPubSubTypes.h"
+
+namespace railsan::dds {
+
+namespace fdds = eprosima::fastdds::dds;
+
+// Topic names: one place.
+inline constexpr const char* kStationMapTopic = "railsan/station_map";
+inline constexpr const char* kHeatmapTopic = "railsan/heatmap";
+inline constexpr const char* kAgentResultTopic = "railsan/agent_result";
+inline constexpr const char* kAgentActionTopic = "railsan/agent_action";
+inline constexpr const char* kEpisodeControlTopic = "railsan/episode_control";
+inline constexpr const char* kAgentHelloTopic = "railsan/agent_hello";
+inline constexpr const char* kAgentTelemetryTopic = "railsan/agent_telemetry";
+inline constexpr const char* kClustersTopic = "railsan/clusters";
+
+// The QoS of each topic (docs/dds.md explains the choices).
+struct TopicQos {
+  bool reliable = true;
+  bool transient_local = false;
+  int depth = 1;  // KEEP_LAST depth (per instance on keyed topics)
+};
+TopicQos qos_for(const std::string& topic);
+
+// Participant liveliness: a process that dies without saying goodbye is noticed after the lease.
+inline constexpr int kLeaseMs = 1000;
+inline constexpr int kAnnounceMs = 250;
+
+// The id of a participant (its GUID prefix) as text, for logs and ownership checks.
+std::string participant_key(const fdds::SampleInfo& info);
+std::string participant_key(const eprosima::fastrtps::rtps::GuidPrefix_t& prefix);
+
+class Node;
+
+template <class T>
+class Writer {
+ public:
+  Writer(Node& node, const std::string& topic);
+  bool write(T& sample) { return writer_->write(&sample); }
+  // Waits until every matched reliable reader acknowledged what was written (bounded).
+  bool flush(int timeout_ms) {
+    return writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(timeout_ms / 1000,
+                                             static_cast<std::uint32_t>(timeout_ms % 1000) * 1'000'000u)) ==
+           eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
+  }
+  std::size_t matched() const;
+  fdds::DataWriter* raw() { return writer_; }
+
+ private:
+  fdds::DataWriter* writer_ = nullptr;
+};
+
+template <class T>
+class Reader : private fdds::DataReaderListener {
+ public:
+  using Callback = std::function<void(T&&, const fdds::SampleInfo&)>;
+  Reader(Node& node, const std::string& topic, Callback on_sample);
+  ~Reader() override;
+  Reader(const Reader&) = delete;
+  Reader& operator=(const Reader&) = delete;
+
+ private:
+  void on_data_available(fdds::DataReader* reader) override;
+  Node& node_;
+  fdds::DataReader* reader_ = nullptr;
+  Callback on_sample_;
+};
+
+// The process's participant. `on_participant_lost` is called (on a Fast DDS thread) with the key
+// of a participant that left or whose lease expired.
+class Node : private fdds::DomainParticipantListener {
+ public:
+  Node(int domain, const std::string& name, std::function<void(const std::string&)> on_participant_lost = {});
+  ~Node() override;
+  Node(const Node&) = delete;
+  Node& operator=(const Node&) = delete;
+
+  fdds::DomainParticipant* participant() { return participant_; }
+  fdds::Publisher* publisher() { return publisher_; }
+  fdds::Subscriber* subscriber() { return subscriber_; }
+  fdds::Topic* topic(const std::string& name);  // creates it on first use, typed by its name
+  std::string key() const;
+
+ private:
+  void on_participant_discovery(fdds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override;
+  fdds::DomainParticipant* participant_ = nullptr;
+  fdds::Publisher* publisher_ = nullptr;
+  fdds::Subscriber* subscriber_ = nullptr;
+  std::map<std::string, fdds::Topic*> topics_;
+  std::map<std::string, fdds::TypeSupport> types_;
+  std::function<void(const std::string&)> on_participant_lost_;
+};
+
+// A thread-safe queue of events for a process's main loop.
+template <class Event>
+class EventQueue {
+ public:
+  void push(Event e) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      events_.push_back(std::move(e));
+    }
+    cv_.notify_one();
+  }
+  // The next event, waiting until `deadline` at most.
+  std::optional<Event> pop_until(std::chrono::steady_clock::time_point deadline) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    if (!cv_.wait_until(lock, deadline, [&] { return !events_.empty(); })) return std::nullopt;
+    Event e = std::move(events_.front());
+    events_.pop_front();
+    return e;
+  }
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::deque<Event> events_;
+};
+
+fdds::DataWriterQos writer_qos(const TopicQos& q);
+fdds::DataReaderQos reader_qos(const TopicQos& q);
+
+template <class T>
+Writer<T>::Writer(Node& node, const std::string& topic) {
+  writer_ = node.publisher()->create_datawriter(node.topic(topic), writer_qos(qos_for(topic)));
+  if (!writer_) throw std::runtime_error("cannot create a DDS writer for " + topic);
+}
+
+template <class T>
+std::size_t Writer<T>::matched() const {
+  fdds::PublicationMatchedStatus status;
+  writer_->get_publication_matched_status(status);
+  return static_cast<std::size_t>(status.current_count);
+}
+
+template <class T>
+Reader<T>::Reader(Node& node, const std::string& topic, Callback on_sample)
+    : node_(node), on_sample_(std::move(on_sample)) {
+  reader_ = node.subscriber()->create_datareader(node.topic(topic), reader_qos(qos_for(topic)), this);
+  if (!reader_) throw std::runtime_error("cannot create a DDS reader for " + topic);
+}
+
+template <class T>
+Reader<T>::~Reader() {
+  if (reader_) {
+    reader_->set_listener(nullptr);
+    node_.subscriber()->delete_datareader(reader_);
+  }
+}
+
+template <class T>
+void Reader<T>::on_data_available(fdds::DataReader* reader) {
+  T sample;
+  fdds::SampleInfo info;
+  while (reader->take_next_sample(&sample, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+    if (info.valid_data) on_sample_(std::move(sample), info);
+  }
+}
+
+}  // namespace railsan::dds

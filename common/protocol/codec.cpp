@@ -1,0 +1,74 @@
+#include "protocol/codec.h"
+
+#include <cmath>
+
+#include <fmt/format.h>
+
+namespace railsan::protocol {
+
+std::vector<std::uint16_t> quantize_priority(const cv::Mat1f& priority) {
+  std::vector<std::uint16_t> q(priority.total());
+  std::size_t i = 0;
+  for (int r = 0; r < priority.rows; ++r) {
+    const float* row = priority[r];
+    for (int c = 0; c < priority.cols; ++c) {
+      const float s = std::clamp(row[c], 0.0f, 1.0f);
+      q[i++] = static_cast<std::uint16_t>(std::lround(static_cast<double>(s) * kPriorityScale));
+    }
+  }
+  return q;
+}
+
+cv::Mat1f dequantize_priority(std::span<const std::uint16_t> q, int rows, int cols) {
+  if (rows <= 0 || cols <= 0 || q.size() != static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols)) {
+    throw DecodeError(fmt::format("heatmap holds {} values for a {} x {} map", q.size(), rows, cols));
+  }
+  cv::Mat1f out(rows, cols);
+  std::size_t i = 0;
+  for (int r = 0; r < rows; ++r) {
+    float* row = out[r];
+    for (int c = 0; c < cols; ++c) row[c] = static_cast<float>(q[i++] / kPriorityScale);
+  }
+  return out;
+}
+
+cv::Mat1f observed_priority(const cv::Mat1f& priority) {
+  return dequantize_priority(quantize_priority(priority), priority.rows, priority.cols);
+}
+
+std::vector<std::uint8_t> pack_free_mask(const cv::Mat1b& free) {
+  std::vector<std::uint8_t> bits((free.total() + 7) / 8, 0);
+  std::size_t i = 0;
+  for (int r = 0; r < free.rows; ++r)
+    for (int c = 0; c < free.cols; ++c, ++i)
+      if (free(r, c)) bits[i / 8] = static_cast<std::uint8_t>(bits[i / 8] | (1u << (i % 8)));
+  return bits;
+}
+
+cv::Mat1b unpack_free_mask(std::span<const std::uint8_t> bits, int rows, int cols) {
+  if (rows <= 0 || cols <= 0) throw DecodeError(fmt::format("map size {} x {} is not positive", rows, cols));
+  const std::size_t cells = static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols);
+  if (bits.size() != (cells + 7) / 8) {
+    throw DecodeError(fmt::format("map mask holds {} bytes, a {} x {} map needs {}", bits.size(), rows, cols,
+                                  (cells + 7) / 8));
+  }
+  cv::Mat1b free(rows, cols);
+  std::size_t i = 0;
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c, ++i) free(r, c) = (bits[i / 8] >> (i % 8)) & 1u;
+  return free;
+}
+
+std::uint64_t map_hash(const sim::StationMap& map) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  auto feed = [&](std::uint8_t byte) {
+    h ^= byte;
+    h *= 0x100000001b3ULL;
+  };
+  for (int v : {map.rows(), map.cols()})
+    for (int b = 0; b < 4; ++b) feed(static_cast<std::uint8_t>(static_cast<std::uint32_t>(v) >> (8 * b)));
+  for (std::uint8_t byte : pack_free_mask(map.free)) feed(byte);
+  return h;
+}
+
+}  // namespace railsan::protocol
