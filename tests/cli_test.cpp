@@ -72,7 +72,7 @@ TEST_F(Cli, RunWritesAConsistentRunFolder) {
   std::map<int, double> reward_from_steps;
   for (std::size_t i = 1; i < steps.size(); ++i) {
     const auto f = split(steps[i]);
-    ASSERT_EQ(f.size(), 11u);
+    ASSERT_EQ(f.size(), 12u);
     reward_from_steps[std::stoi(f[0])] += std::stod(f[8]);
   }
   std::size_t expected_step_rows = 0, expected_timeline_rows = 0;

@@ -66,7 +66,7 @@ TEST_F(RunFolderTest, HeadersNameTheDocumentedColumns) {
   EXPECT_THAT(split(kEpisodesHeader), ElementsAre("episode", "seed", "robots", "policy", "steps", "reached_goal",
                                                   "clean_fraction", "priority_left", "total_reward"));
   EXPECT_THAT(split(kStepsHeader), ElementsAre("episode", "step", "agent", "action", "row", "col", "moved", "cp",
-                                               "reward", "clean_fraction", "priority_left"));
+                                               "reward", "clean_fraction", "priority_left", "acted"));
   EXPECT_THAT(split(kTimelineHeader),
               ElementsAre("episode", "step", "clean_fraction", "priority_left", "team_reward", "clusters_present"));
 }
@@ -77,6 +77,8 @@ TEST_F(RunFolderTest, RowsReachTheDiskAtTheEndOfAnEpisode) {
              .cp = 0.125, .reward = 1.5, .clean_fraction = 0.25, .priority_left = 12.75};
   StepRow s2{.episode = 0, .step = 1, .agent = 1, .action = 7, .row = 3, .col = 4, .moved = false,
              .cp = 0.0, .reward = -2.0, .clean_fraction = 0.25, .priority_left = 12.75};
+  StepRow idle{.episode = 0, .step = 1, .agent = 2, .action = -1, .row = 5, .col = 6, .moved = false, .cp = 0.0,
+               .reward = 0.0, .clean_fraction = 0.25, .priority_left = 12.75, .acted = false};
   TimelineRow t0{.episode = 0, .step = 0, .clean_fraction = 0.1, .priority_left = 14.0, .team_reward = 0.0,
                  .clusters_present = 5};
   TimelineRow t1{.episode = 0, .step = 1, .clean_fraction = 0.25, .priority_left = 12.75, .team_reward = -0.5,
@@ -86,18 +88,21 @@ TEST_F(RunFolderTest, RowsReachTheDiskAtTheEndOfAnEpisode) {
                .total_reward = -0.5};
   folder.add_step(s1);
   folder.add_step(s2);
+  folder.add_step(idle);
   folder.add_timeline(t0);
   folder.add_timeline(t1);
   folder.add_episode(e);
 
   // Read while the folder is still open: add_episode has flushed everything.
   const auto steps = lines_of(run_ / "steps.csv");
-  ASSERT_EQ(steps.size(), 3u);
+  ASSERT_EQ(steps.size(), 4u);
   EXPECT_EQ(steps[0], kStepsHeader);
   EXPECT_THAT(split(steps[1]), ElementsAre("0", "1", "0", "2", "10", "20", "1", "0.125000", "1.500000", "0.250000",
-                                           "12.750000"));
+                                           "12.750000", "1"));
   EXPECT_THAT(split(steps[2]), ElementsAre("0", "1", "1", "7", "3", "4", "0", "0.000000", "-2.000000", "0.250000",
-                                           "12.750000"));
+                                           "12.750000", "1"));
+  EXPECT_THAT(split(steps[3]), ElementsAre("0", "1", "2", "-1", "5", "6", "0", "0.000000", "0.000000", "0.250000",
+                                           "12.750000", "0"));
 
   const auto timeline = lines_of(run_ / "timeline.csv");
   ASSERT_EQ(timeline.size(), 3u);

@@ -69,6 +69,22 @@ TEST(CollisionRule, ABlockedRobotStaysAndIsPenalisedForCleaningNothingNew) {
   EXPECT_FLOAT_EQ(ep.priority()(2, 2), 0.7f);
 }
 
+TEST(IdleRule, ARobotWithoutAnActionStaysAndDoesNotClean) {
+  const auto map = open_map(3, 7);
+  Episode ep(map, still_world(), std::vector<Cell>{{1, 1}, {1, 5}}, 1);
+  ep.restore_priority(cv::Mat1f(3, 7, 0.5f));
+  const std::vector<std::optional<Action>> only_first{Action::E, std::nullopt};
+  const StepOutcome out = ep.step(only_first);
+  EXPECT_TRUE(out.robots[0].acted);
+  EXPECT_DOUBLE_EQ(out.robots[0].cp, 4.5);
+  EXPECT_FALSE(out.robots[1].acted);
+  EXPECT_FALSE(out.robots[1].moved);
+  EXPECT_EQ(out.robots[1].position, (Cell{1, 5}));
+  EXPECT_DOUBLE_EQ(out.robots[1].cp, 0.0);
+  EXPECT_DOUBLE_EQ(out.robots[1].reward, 0.0);  // no action, no transition: neither reward nor penalty
+  EXPECT_FLOAT_EQ(ep.priority()(1, 5), 0.5f);   // its footprint was not cleaned
+}
+
 TEST(Termination, EndsWhenTheGoalFractionIsClean) {
   // 50 free cells, two dirty: 48/50 = 96% clean. Cleaning one makes 49/50 = 98%: the goal.
   const auto map = open_map(1, 50);

@@ -22,8 +22,8 @@ std::string to_csv(const EpisodeRow& r) {
 }
 
 std::string to_csv(const StepRow& r) {
-  return fmt::format("{},{},{},{},{},{},{},{:.6f},{:.6f},{:.6f},{:.6f}", r.episode, r.step, r.agent, r.action, r.row,
-                     r.col, r.moved ? 1 : 0, r.cp, r.reward, r.clean_fraction, r.priority_left);
+  return fmt::format("{},{},{},{},{},{},{},{:.6f},{:.6f},{:.6f},{:.6f},{}", r.episode, r.step, r.agent, r.action, r.row,
+                     r.col, r.moved ? 1 : 0, r.cp, r.reward, r.clean_fraction, r.priority_left, r.acted ? 1 : 0);
 }
 
 std::string to_csv(const TimelineRow& r) {

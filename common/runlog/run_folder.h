@@ -45,6 +45,7 @@ struct StepRow {
   double reward = 0.0;
   double clean_fraction = 0.0;  // of the map after this step
   double priority_left = 0.0;
+  bool acted = true;  // false: no action arrived (action is -1), the robot idled
 };
 
 struct TimelineRow {
@@ -59,7 +60,7 @@ struct TimelineRow {
 inline constexpr const char* kEpisodesHeader =
     "episode,seed,robots,policy,steps,reached_goal,clean_fraction,priority_left,total_reward";
 inline constexpr const char* kStepsHeader =
-    "episode,step,agent,action,row,col,moved,cp,reward,clean_fraction,priority_left";
+    "episode,step,agent,action,row,col,moved,cp,reward,clean_fraction,priority_left,acted";
 
 inline constexpr const char* kTimelineHeader =
     "episode,step,clean_fraction,priority_left,team_reward,clusters_present";

@@ -5,7 +5,7 @@
 #include "config/config_io.h"
 #include "policy/policy.h"
 #include "protocol/codec.h"
-#include "render/heatmap_image.h"
+#include "runner/recorder.h"
 #include "sim/rng.h"
 
 namespace railsan::runner {
@@ -33,41 +33,21 @@ RunResult run_in_process(const RunOptions& opt, runlog::RunFolder* folder,
   RunResult result;
   std::vector<std::unique_ptr<policy::Policy>> policies;
   for (int k = 0; k < opt.robots; ++k) policies.push_back(policy::make_policy(opt.policy));
+  EpisodeRecorder recorder(folder, opt.frame_every_steps, opt.cell_px);
 
   for (int e = 1; e <= opt.episodes; ++e) {
     const std::uint64_t seed = episode_seed(opt.seed, e);
     sim::Episode episode(opt.map, opt.config, opt.robots, seed);
     for (int k = 0; k < opt.robots; ++k) policies[k]->reset(agent_seed(seed, k));
-    auto frame = [&](int step) {
-      if (folder) render::write_png(folder->frame_path(e, step), render::render_frame(episode, opt.cell_px));
-    };
-    frame(0);
-    auto timeline = [&](double team_reward) {
-      if (folder) {
-        folder->add_timeline({e, episode.steps_taken(), episode.metrics().clean_fraction,
-                              episode.metrics().priority_left, team_reward,
-                              static_cast<int>(episode.crowd().present())});
-      }
-    };
-    timeline(0.0);
-    double total_reward = 0.0;
+    recorder.begin(e, episode);
     while (!episode.done()) {
-      const std::vector<sim::Action> actions = act_all(episode, policies);
+      const std::vector<sim::Action> chosen = act_all(episode, policies);
+      const std::vector<std::optional<sim::Action>> actions(chosen.begin(), chosen.end());
       const sim::StepOutcome out = episode.step(actions);
-      double team_reward = 0.0;
-      for (int k = 0; k < opt.robots; ++k) {
-        const sim::RobotStep& r = out.robots[k];
-        team_reward += r.reward;
-        if (folder) {
-          folder->add_step({e, out.step, k, static_cast<int>(actions[k]), r.position.row, r.position.col, r.moved, r.cp,
-                            r.reward, out.metrics.clean_fraction, out.metrics.priority_left});
-        }
-      }
-      total_reward += team_reward;
-      timeline(team_reward);
-      if (out.done || (opt.frame_every_steps > 0 && out.step % opt.frame_every_steps == 0)) frame(out.step);
+      recorder.record_step(episode, out, actions);
       if (on_step) {
-        on_step({e, opt.episodes, out.step, opt.config.episode.max_steps, out.metrics.clean_fraction, total_reward});
+        on_step({e, opt.episodes, out.step, opt.config.episode.max_steps, out.metrics.clean_fraction,
+                 recorder.total_reward()});
       }
       if (stop && stop->load()) {
         result.interrupted = true;
@@ -75,9 +55,7 @@ RunResult run_in_process(const RunOptions& opt, runlog::RunFolder* folder,
       }
     }
     if (result.interrupted) break;  // a half-played episode is not a result
-    runlog::EpisodeRow row{e, seed, opt.robots, opt.policy, episode.steps_taken(), episode.reached_goal(),
-                           episode.metrics().clean_fraction, episode.metrics().priority_left, total_reward};
-    if (folder) folder->add_episode(row);
+    const runlog::EpisodeRow row = recorder.finish(episode, opt.policy);
     result.episodes.push_back(row);
   }
   return result;
