@@ -41,6 +41,8 @@ target_compile_options(railsan_warnings INTERFACE -Wall -Wextra -Wpedantic -Wsha
 set(RAILSAN_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR})
 
 add_subdirectory(common)
+add_subdirectory(server)
+add_subdirectory(agent)
 add_subdirectory(tools)
 
 if(RAILSAN_BUILD_TESTS)

@@ -15,9 +15,11 @@ TopicQos qos_for(const std::string& topic) {
   if (topic == kEpisodeControlTopic) return {true, true, 8};
   if (topic == kAgentHelloTopic) return {true, true, 1};
   if (topic == kClustersTopic) return {true, true, 1};
-  if (topic == kHeatmapTopic) return {true, false, 4};
-  if (topic == kAgentResultTopic) return {true, false, 4};
-  if (topic == kAgentActionTopic) return {true, false, 4};
+  // Frames, results and actions are TRANSIENT_LOCAL with a small depth too: a reader matched a moment
+  // after a sample was written (discovery is per endpoint) still gets the latest one.
+  if (topic == kHeatmapTopic) return {true, true, 2};
+  if (topic == kAgentResultTopic) return {true, true, 1};
+  if (topic == kAgentActionTopic) return {true, true, 1};
   if (topic == kAgentTelemetryTopic) return {true, false, 16};
   throw std::invalid_argument("no QoS for topic " + topic);
 }
@@ -29,10 +31,10 @@ fdds::DataWriterQos writer_qos(const TopicQos& q) {
   qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
   qos.history().depth = q.depth;
   qos.liveliness().kind = fdds::AUTOMATIC_LIVELINESS_QOS;
-  qos.liveliness().lease_duration = Duration_t(0, kLeaseMs * 1'000'000u);
-  qos.liveliness().announcement_period = Duration_t(0, kAnnounceMs * 1'000'000u);
+  qos.liveliness().lease_duration = duration_ms(kLeaseMs);
+  qos.liveliness().announcement_period = duration_ms(kAnnounceMs);
   // Faster repair of lost fragments than the defaults (3 s heartbeat) — matters on lossy links.
-  qos.reliable_writer_qos().times.heartbeatPeriod = Duration_t(0, 100'000'000u);
+  qos.reliable_writer_qos().times.heartbeatPeriod = duration_ms(100);
   return qos;
 }
 
@@ -43,7 +45,7 @@ fdds::DataReaderQos reader_qos(const TopicQos& q) {
   qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
   qos.history().depth = q.depth;
   qos.liveliness().kind = fdds::AUTOMATIC_LIVELINESS_QOS;
-  qos.liveliness().lease_duration = Duration_t(0, kLeaseMs * 1'000'000u);
+  qos.liveliness().lease_duration = duration_ms(kLeaseMs);
   return qos;
 }
 
@@ -80,8 +82,8 @@ Node::Node(int domain, const std::string& name, std::function<void(const std::st
   fdds::DomainParticipantQos qos = factory->get_default_participant_qos();
   auto& discovery = qos.wire_protocol().builtin.discovery_config;
   if (discovery.leaseDuration == Duration_t(20, 0)) {
-    discovery.leaseDuration = Duration_t(0, kLeaseMs * 1'000'000u);
-    discovery.leaseDuration_announcementperiod = Duration_t(0, kAnnounceMs * 1'000'000u);
+    discovery.leaseDuration = duration_ms(kLeaseMs);
+    discovery.leaseDuration_announcementperiod = duration_ms(kAnnounceMs);
   }
   qos.name(name);
   fdds::StatusMask mask = fdds::StatusMask::none();

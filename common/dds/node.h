@@ -51,6 +51,11 @@ TopicQos qos_for(const std::string& topic);
 inline constexpr int kLeaseMs = 1000;
 inline constexpr int kAnnounceMs = 250;
 
+// A Fast DDS duration from milliseconds (its nanosecond field must stay below one second).
+inline eprosima::fastrtps::Duration_t duration_ms(int ms) {
+  return eprosima::fastrtps::Duration_t(ms / 1000, static_cast<std::uint32_t>(ms % 1000) * 1'000'000u);
+}
+
 // The id of a participant (its GUID prefix) as text, for logs and ownership checks.
 std::string participant_key(const fdds::SampleInfo& info);
 std::string participant_key(const eprosima::fastrtps::rtps::GuidPrefix_t& prefix);
@@ -64,8 +69,7 @@ class Writer {
   bool write(T& sample) { return writer_->write(&sample); }
   // Waits until every matched reliable reader acknowledged what was written (bounded).
   bool flush(int timeout_ms) {
-    return writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(timeout_ms / 1000,
-                                             static_cast<std::uint32_t>(timeout_ms % 1000) * 1'000'000u)) ==
+    return writer_->wait_for_acknowledgments(duration_ms(timeout_ms)) ==
            eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
   }
   std::size_t matched() const;

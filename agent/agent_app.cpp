@@ -1,0 +1,200 @@
+#include "agent_app.h"
+
+#include <chrono>
+#include <memory>
+#include <optional>
+#include <random>
+#include <variant>
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include "dds/node.h"
+#include "policy/policy.h"
+#include "protocol/codec.h"
+#include "runner/in_process.h"
+
+namespace railsan::agent {
+namespace {
+using Clock = std::chrono::steady_clock;
+
+using Event = std::variant<msg::StationMap, msg::EpisodeControl, msg::HeatmapFrame, msg::AgentResult, std::string>;
+
+class Agent {
+ public:
+  Agent(const AgentOptions& opt, const std::atomic<bool>& stop)
+      : opt_(opt),
+        stop_(stop),
+        policy_(policy::make_policy(opt.policy)),
+        incarnation_(std::random_device{}() | (static_cast<std::uint64_t>(std::random_device{}()) << 32)),
+        node_(opt.domain, fmt::format("railsan-agent-{}", opt.id), [this](const std::string& who) { events_.push(who); }),
+        hello_writer_(node_, dds::kAgentHelloTopic),
+        action_writer_(node_, dds::kAgentActionTopic),
+        map_reader_(node_, dds::kStationMapTopic, [this](msg::StationMap&& m, const auto& info) {
+          server_ = dds::participant_key(info);
+          events_.push(std::move(m));
+        }),
+        control_reader_(node_, dds::kEpisodeControlTopic, [this](msg::EpisodeControl&& c, const auto&) { events_.push(std::move(c)); }),
+        frame_reader_(node_, dds::kHeatmapTopic, [this](msg::HeatmapFrame&& f, const auto&) { events_.push(std::move(f)); }),
+        result_reader_(node_, dds::kAgentResultTopic, [this](msg::AgentResult&& r, const auto&) {
+          if (r.agent_id() == opt_.id) events_.push(std::move(r));
+        }) {}
+
+  int run() {
+    spdlog::info("agent {}: policy {}, domain {}, waiting for the server's map", opt_.id, opt_.policy, opt_.domain);
+    while (!stop_ && !run_over_) {
+      if (auto e = events_.pop_until(Clock::now() + std::chrono::milliseconds(100))) handle(*e);
+    }
+    return run_over_ ? 0 : 130;
+  }
+
+ private:
+  void handle(const Event& e) {
+    if (const auto* m = std::get_if<msg::StationMap>(&e)) return on_map(*m);
+    if (const auto* c = std::get_if<msg::EpisodeControl>(&e)) return on_control(*c);
+    if (const auto* f = std::get_if<msg::HeatmapFrame>(&e)) return on_frame(*f);
+    if (const auto* r = std::get_if<msg::AgentResult>(&e)) return on_result(*r);
+    if (const auto* lost = std::get_if<std::string>(&e); lost && *lost == server_) {
+      spdlog::warn("agent {}: the server left; waiting for a server to publish a map", opt_.id);
+    }
+  }
+
+  void on_map(const msg::StationMap& m) {
+    if (m.protocol() != protocol::kProtocolVersion) {
+      return spdlog::warn("agent {}: ignored a map of protocol {} (this agent speaks {})", opt_.id, m.protocol(),
+                          protocol::kProtocolVersion);
+    }
+    try {
+      if (m.rows() == 0 || m.cols() == 0 || m.rows() > sim::kMaxMapSide || m.cols() > sim::kMaxMapSide) {
+        throw protocol::DecodeError(fmt::format("map size {} x {} is outside 1..{}", m.rows(), m.cols(), sim::kMaxMapSide));
+      }
+      auto map = std::make_shared<sim::StationMap>();
+      map->free = protocol::unpack_free_mask(m.free_bits(), static_cast<int>(m.rows()), static_cast<int>(m.cols()));
+      map->resolution_m = m.resolution_m();
+      map->name = m.name();
+      if (protocol::map_hash(*map) != m.map_hash()) throw protocol::DecodeError("map hash does not match its mask");
+      map_ = std::move(map);
+    } catch (const protocol::DecodeError& err) {
+      return spdlog::warn("agent {}: ignored a broken station map: {}", opt_.id, err.what());
+    }
+    run_id_ = m.run_id();
+    in_episode_ = false;
+    msg::AgentHello h;
+    h.agent_id(opt_.id);
+    h.protocol(protocol::kProtocolVersion);
+    h.incarnation(incarnation_);
+    h.policy(std::string(policy_->name()));
+    h.run_id(run_id_);
+    h.map_rows(m.rows());
+    h.map_cols(m.cols());
+    h.map_hash(m.map_hash());
+    hello_writer_.write(h);
+    spdlog::info("agent {}: got station '{}' ({} x {}) of run {:08x}; said hello", opt_.id, m.name(), m.rows(), m.cols(),
+                 run_id_);
+  }
+
+  void on_control(const msg::EpisodeControl& c) {
+    if (!map_ || c.run_id() != run_id_) return;
+    if (c.event() == msg::RUN_END) {
+      spdlog::info("agent {}: the server ended the run", opt_.id);
+      run_over_ = true;
+      return;
+    }
+    if (c.event() == msg::EPISODE_END) {
+      if (c.episode() == episode_) in_episode_ = false;
+      return;
+    }
+    for (const msg::TeamMember& m : c.team()) {
+      if (m.agent_id() != opt_.id) continue;
+      if (in_episode_ && c.episode() == episode_) return;  // a repeat (transient-local catch-up)
+      episode_ = c.episode();
+      in_episode_ = true;
+      position_ = {m.row(), m.col()};
+      known_step_ = 0;
+      acted_step_.reset();
+      footprint_radius_ = c.footprint_radius_cells();
+      policy_->reset(runner::agent_seed(c.seed(), static_cast<int>(m.robot_index())));
+      frame_.reset();
+      spdlog::debug("agent {}: episode {} starts at ({}, {})", opt_.id, episode_, position_.row, position_.col);
+      return;
+    }
+  }
+
+  void on_frame(const msg::HeatmapFrame& f) {
+    if (!in_episode_ || f.run_id() != run_id_ || f.episode() != episode_) return;
+    if (f.rows() != static_cast<std::uint32_t>(map_->rows()) || f.cols() != static_cast<std::uint32_t>(map_->cols()) ||
+        f.priority_q().size() != map_->free.total()) {
+      ++broken_frames_;
+      return spdlog::warn("agent {}: ignored a heatmap of {} x {} with {} values (the map is {} x {})", opt_.id, f.rows(),
+                          f.cols(), f.priority_q().size(), map_->rows(), map_->cols());
+    }
+    if (f.done()) {
+      in_episode_ = false;
+      return;
+    }
+    frame_ = f;
+    maybe_act();
+  }
+
+  void on_result(const msg::AgentResult& r) {
+    if (!in_episode_ || r.run_id() != run_id_ || r.episode() != episode_) return;
+    if (r.step() <= known_step_ && known_step_ != 0) return;
+    position_ = {r.row(), r.col()};
+    known_step_ = r.step();
+    if (r.done()) {
+      in_episode_ = false;
+      return;
+    }
+    maybe_act();
+  }
+
+  // Acts once per step, when both the frame and this robot's position for that step are known.
+  void maybe_act() {
+    if (!frame_ || frame_->step() != known_step_ || (acted_step_ && *acted_step_ == known_step_)) return;
+    const cv::Mat1f priority =
+        protocol::dequantize_priority(frame_->priority_q(), static_cast<int>(frame_->rows()), static_cast<int>(frame_->cols()));
+    const sim::Action a = policy_->act({priority, *map_, position_, footprint_radius_, static_cast<int>(known_step_)});
+    msg::AgentAction m;
+    m.agent_id(opt_.id);
+    m.run_id(run_id_);
+    m.episode(episode_);
+    m.step(known_step_);
+    m.action(static_cast<std::uint8_t>(a));
+    action_writer_.write(m);
+    acted_step_ = known_step_;
+  }
+
+  AgentOptions opt_;
+  const std::atomic<bool>& stop_;
+  std::unique_ptr<policy::Policy> policy_;
+  std::uint64_t incarnation_;
+  std::shared_ptr<const sim::StationMap> map_;
+  std::uint32_t run_id_ = 0;
+  bool in_episode_ = false;
+  bool run_over_ = false;
+  std::uint32_t episode_ = 0;
+  sim::Cell position_;
+  std::uint32_t known_step_ = 0;
+  std::optional<std::uint32_t> acted_step_;
+  int footprint_radius_ = 1;
+  std::optional<msg::HeatmapFrame> frame_;
+  std::uint64_t broken_frames_ = 0;
+  std::string server_;
+  dds::EventQueue<Event> events_;
+  dds::Node node_;
+  dds::Writer<msg::AgentHello> hello_writer_;
+  dds::Writer<msg::AgentAction> action_writer_;
+  dds::Reader<msg::StationMap> map_reader_;
+  dds::Reader<msg::EpisodeControl> control_reader_;
+  dds::Reader<msg::HeatmapFrame> frame_reader_;
+  dds::Reader<msg::AgentResult> result_reader_;
+};
+
+}  // namespace
+
+int run_agent(const AgentOptions& options, const std::atomic<bool>& stop) {
+  Agent agent(options, stop);
+  return agent.run();
+}
+
+}  // namespace railsan::agent

@@ -1,0 +1,112 @@
+#include "lockstep.h"
+
+#include <algorithm>
+
+namespace railsan::server {
+
+const char* name_of(Rejection r) {
+  switch (r) {
+    case Rejection::kWrongProtocol: return "wrong_protocol";
+    case Rejection::kWrongMap: return "wrong_map";
+    case Rejection::kWrongRun: return "wrong_run";
+    case Rejection::kDuplicateAgent: return "duplicate_agent";
+    case Rejection::kUnknownAgent: return "unknown_agent";
+    case Rejection::kNotOwner: return "not_owner";
+    case Rejection::kNotInTeam: return "not_in_team";
+    case Rejection::kWrongEpisode: return "wrong_episode";
+    case Rejection::kWrongStep: return "wrong_step";
+    case Rejection::kBadAction: return "bad_action";
+    case Rejection::kDuplicateAction: return "duplicate_action";
+    case Rejection::kCount: break;
+  }
+  return "?";
+}
+
+std::uint64_t RejectionCounts::total() const {
+  std::uint64_t t = 0;
+  for (auto c : counts_) t += c;
+  return t;
+}
+
+AgentRegistry::AgentRegistry(std::uint32_t protocol, std::uint32_t run_id, std::uint32_t rows, std::uint32_t cols,
+                             std::uint64_t map_hash)
+    : protocol_(protocol), run_id_(run_id), rows_(rows), cols_(cols), map_hash_(map_hash) {}
+
+std::optional<Rejection> AgentRegistry::offer(const Hello& h) {
+  if (h.protocol != protocol_) return Rejection::kWrongProtocol;
+  if (h.run_id != run_id_) return Rejection::kWrongRun;
+  if (h.map_rows != rows_ || h.map_cols != cols_ || h.map_hash != map_hash_) return Rejection::kWrongMap;
+  auto it = agents_.find(h.agent_id);
+  if (it != agents_.end() && it->second.alive && it->second.owner != h.owner) return Rejection::kDuplicateAgent;
+  agents_[h.agent_id] = AgentInfo{h.agent_id, h.owner, h.incarnation, h.policy, true};
+  return std::nullopt;
+}
+
+std::vector<std::uint32_t> AgentRegistry::lose(const std::string& owner) {
+  std::vector<std::uint32_t> lost;
+  for (auto& [id, info] : agents_) {
+    if (info.alive && info.owner == owner) {
+      info.alive = false;
+      lost.push_back(id);
+    }
+  }
+  return lost;
+}
+
+std::vector<std::uint32_t> AgentRegistry::live_agents() const {
+  std::vector<std::uint32_t> ids;
+  for (const auto& [id, info] : agents_)
+    if (info.alive) ids.push_back(id);
+  return ids;
+}
+
+const AgentInfo* AgentRegistry::find(std::uint32_t id) const {
+  auto it = agents_.find(id);
+  return it == agents_.end() ? nullptr : &it->second;
+}
+
+void LockstepCoordinator::begin(std::uint32_t run_id, std::uint32_t episode, std::uint32_t step,
+                                std::vector<std::uint32_t> team) {
+  run_id_ = run_id;
+  episode_ = episode;
+  step_ = step;
+  if (team != team_) {
+    team_ = std::move(team);
+    dropped_.assign(team_.size(), false);
+  }
+  actions_.assign(team_.size(), std::nullopt);
+}
+
+std::optional<Rejection> LockstepCoordinator::offer(const ActionSample& a, const AgentRegistry& registry) {
+  if (a.run_id != run_id_) return Rejection::kWrongRun;
+  const AgentInfo* info = registry.find(a.agent_id);
+  if (!info) return Rejection::kUnknownAgent;
+  if (info->owner != a.owner) return Rejection::kNotOwner;
+  const auto it = std::find(team_.begin(), team_.end(), a.agent_id);
+  // A dropped (lost) agent stays out until the next episode, even if its process came back.
+  if (it == team_.end() || dropped_[static_cast<std::size_t>(it - team_.begin())]) return Rejection::kNotInTeam;
+  if (a.episode != episode_) return Rejection::kWrongEpisode;
+  if (a.step != step_) return Rejection::kWrongStep;
+  const auto action = sim::action_from_index(a.action);
+  if (!action) return Rejection::kBadAction;
+  auto& slot = actions_[static_cast<std::size_t>(it - team_.begin())];
+  if (slot) return Rejection::kDuplicateAction;
+  slot = *action;
+  return std::nullopt;
+}
+
+void LockstepCoordinator::drop(std::uint32_t agent_id) {
+  const auto it = std::find(team_.begin(), team_.end(), agent_id);
+  if (it != team_.end()) dropped_[static_cast<std::size_t>(it - team_.begin())] = true;
+}
+
+std::vector<std::uint32_t> LockstepCoordinator::waiting_for() const {
+  std::vector<std::uint32_t> ids;
+  for (std::size_t i = 0; i < team_.size(); ++i)
+    if (!actions_[i] && !dropped_[i]) ids.push_back(team_[i]);
+  return ids;
+}
+
+std::vector<std::optional<sim::Action>> LockstepCoordinator::actions() const { return actions_; }
+
+}  // namespace railsan::server

@@ -1,0 +1,113 @@
+#pragma once
+// The server's bookkeeping, free of DDS: who the agents are (AgentRegistry) and which actions a
+// step has collected (LockstepCoordinator). Every incoming sample passes through here; anything
+// hostile or broken is rejected with a reason, counted, and changes nothing.
+#include <array>
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "sim/actions.h"
+
+namespace railsan::server {
+
+enum class Rejection : int {
+  kWrongProtocol,    // a hello from another protocol version
+  kWrongMap,         // a hello whose map size or hash is not the server's
+  kWrongRun,         // a sample addressed to another server run
+  kDuplicateAgent,   // a hello for an id already held by another live process
+  kUnknownAgent,     // an action from an id that never said hello (or was refused)
+  kNotOwner,         // an action for an id, written by a process that does not own it
+  kNotInTeam,        // an action from a known agent that is not playing this episode
+  kWrongEpisode,
+  kWrongStep,        // stale (late) or from the future
+  kBadAction,        // not one of the 8 actions
+  kDuplicateAction,  // a second action for the same step (the first one counts)
+  kCount
+};
+inline constexpr int kRejectionKinds = static_cast<int>(Rejection::kCount);
+const char* name_of(Rejection r);
+
+class RejectionCounts {
+ public:
+  // Counts one; returns the new count of that kind.
+  std::uint64_t add(Rejection r) { return ++counts_[static_cast<std::size_t>(r)]; }
+  std::uint64_t operator[](Rejection r) const { return counts_[static_cast<std::size_t>(r)]; }
+  std::uint64_t total() const;
+
+ private:
+  std::array<std::uint64_t, kRejectionKinds> counts_{};
+};
+
+struct Hello {
+  std::uint32_t agent_id = 0;
+  std::uint32_t protocol = 0;
+  std::uint64_t incarnation = 0;
+  std::string policy;
+  std::uint32_t run_id = 0;
+  std::uint32_t map_rows = 0;
+  std::uint32_t map_cols = 0;
+  std::uint64_t map_hash = 0;
+  std::string owner;  // the participant that wrote it
+};
+
+struct AgentInfo {
+  std::uint32_t id = 0;
+  std::string owner;
+  std::uint64_t incarnation = 0;
+  std::string policy;
+  bool alive = false;
+};
+
+class AgentRegistry {
+ public:
+  AgentRegistry(std::uint32_t protocol, std::uint32_t run_id, std::uint32_t rows, std::uint32_t cols,
+                std::uint64_t map_hash);
+
+  // Accepts a hello (a new agent, a repeat, or a restart of a dead one) or says why not.
+  std::optional<Rejection> offer(const Hello& hello);
+  // A participant is gone: its agents are no longer alive. Returns their ids.
+  std::vector<std::uint32_t> lose(const std::string& owner);
+
+  std::vector<std::uint32_t> live_agents() const;  // ascending
+  const AgentInfo* find(std::uint32_t id) const;
+
+ private:
+  std::uint32_t protocol_, run_id_, rows_, cols_;
+  std::uint64_t map_hash_;
+  std::map<std::uint32_t, AgentInfo> agents_;
+};
+
+struct ActionSample {
+  std::uint32_t agent_id = 0;
+  std::uint32_t run_id = 0;
+  std::uint32_t episode = 0;
+  std::uint32_t step = 0;
+  int action = 0;
+  std::string owner;
+};
+
+class LockstepCoordinator {
+ public:
+  // Opens a step: the team (in robot order) must each send one action for (run, episode, step).
+  void begin(std::uint32_t run_id, std::uint32_t episode, std::uint32_t step, std::vector<std::uint32_t> team);
+  std::optional<Rejection> offer(const ActionSample& sample, const AgentRegistry& registry);
+  // A lost agent is no longer waited for (its robot idles).
+  void drop(std::uint32_t agent_id);
+
+  bool complete() const { return waiting_for().empty(); }
+  std::vector<std::uint32_t> waiting_for() const;
+  // In robot order; nullopt where no action arrived.
+  std::vector<std::optional<sim::Action>> actions() const;
+  const std::vector<std::uint32_t>& team() const { return team_; }
+
+ private:
+  std::uint32_t run_id_ = 0, episode_ = 0, step_ = 0;
+  std::vector<std::uint32_t> team_;
+  std::vector<std::optional<sim::Action>> actions_;
+  std::vector<bool> dropped_;
+};
+
+}  // namespace railsan::server

@@ -1,0 +1,378 @@
+#include "server_app.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <random>
+#include <thread>
+#include <variant>
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+
+#include "config/config_io.h"
+#include "dds/node.h"
+#include "lockstep.h"
+#include "mapio/map_loader.h"
+#include "protocol/codec.h"
+#include "runlog/run_folder.h"
+#include "runner/in_process.h"
+#include "runner/recorder.h"
+#include "sim/episode.h"
+
+namespace railsan::server {
+namespace {
+using Clock = std::chrono::steady_clock;
+
+struct HelloEvent {
+  Hello hello;
+};
+struct ActionEvent {
+  ActionSample sample;
+};
+struct LostEvent {
+  std::string owner;
+  Clock::time_point when;
+};
+using Event = std::variant<HelloEvent, ActionEvent, LostEvent>;
+
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const auto i = static_cast<std::size_t>(p * static_cast<double>(v.size() - 1) + 0.5);
+  return v[std::min(i, v.size() - 1)];
+}
+
+class Server {
+ public:
+  Server(const ServerOptions& opt, const std::atomic<bool>& stop)
+      : opt_(opt),
+        stop_(stop),
+        config_(load_config(opt)),
+        map_(std::make_shared<const sim::StationMap>(mapio::load_station_map(opt.map_path))),
+        run_id_(fresh_run_id()),
+        map_hash_(protocol::map_hash(*map_)),
+        registry_(protocol::kProtocolVersion, run_id_, static_cast<std::uint32_t>(map_->rows()),
+                  static_cast<std::uint32_t>(map_->cols()), map_hash_),
+        folder_(std::make_unique<runlog::RunFolder>(opt.out, opt.force)),
+        recorder_(folder_.get(), opt.frame_every_steps, opt.cell_px),
+        node_(opt.domain, "railsan-server", [this](const std::string& owner) { events_.push(LostEvent{owner, Clock::now()}); }),
+        map_writer_(node_, dds::kStationMapTopic),
+        frame_writer_(node_, dds::kHeatmapTopic),
+        result_writer_(node_, dds::kAgentResultTopic),
+        control_writer_(node_, dds::kEpisodeControlTopic),
+        hello_reader_(node_, dds::kAgentHelloTopic,
+                      [this](msg::AgentHello&& h, const dds::fdds::SampleInfo& info) {
+                        events_.push(HelloEvent{Hello{h.agent_id(), h.protocol(), h.incarnation(), h.policy(), h.run_id(),
+                                                      h.map_rows(), h.map_cols(), h.map_hash(), dds::participant_key(info)}});
+                      }),
+        action_reader_(node_, dds::kAgentActionTopic, [this](msg::AgentAction&& a, const dds::fdds::SampleInfo& info) {
+          events_.push(ActionEvent{ActionSample{a.agent_id(), a.run_id(), a.episode(), a.step(), static_cast<int>(a.action()),
+                                                dds::participant_key(info)}});
+        }) {
+    if (opt_.mode != "lockstep" && opt_.mode != "realtime") {
+      throw std::invalid_argument(fmt::format("--mode {}: expected lockstep or realtime", opt_.mode));
+    }
+  }
+
+  int run() {
+    publish_map();
+    spdlog::info("server: run {:08x}, station '{}' {} x {}, domain {}, {} mode, waiting for {} agent(s)", run_id_,
+                 map_->name, map_->rows(), map_->cols(), opt_.domain, opt_.mode, opt_.min_agents);
+    runner::RunResult result;
+    int status = 0;
+    for (int e = 1; e <= opt_.episodes && !stop_; ++e) {
+      const std::size_t needed = e == 1 ? static_cast<std::size_t>(opt_.min_agents) : 1;
+      if (!wait_for_agents(needed)) {
+        if (stop_) break;
+        spdlog::error("server: only {} of {} agent(s) joined within {} s", registry_.live_agents().size(), needed,
+                      opt_.join_timeout_s);
+        status = 1;
+        break;
+      }
+      if (auto row = play_episode(e)) {
+        result.episodes.push_back(*row);
+      } else {
+        break;  // interrupted
+      }
+    }
+    result.interrupted = static_cast<bool>(stop_);
+    finish(result);
+    if (result.interrupted) return 130;
+    return status;
+  }
+
+ private:
+  static sim::SimConfig load_config(const ServerOptions& opt) {
+    sim::SimConfig c = opt.config_path.empty() ? sim::SimConfig{} : config::load_sim_config(opt.config_path);
+    for (const auto& o : opt.overrides) config::apply_override(c, o);
+    sim::require_valid(c);
+    return c;
+  }
+  static std::uint32_t fresh_run_id() {
+    std::random_device rd;
+    std::uint32_t id = 0;
+    while (id == 0) id = rd();
+    return id;
+  }
+
+  void publish_map() {
+    msg::StationMap m;
+    m.protocol(protocol::kProtocolVersion);
+    m.run_id(run_id_);
+    m.name(map_->name);
+    m.rows(static_cast<std::uint32_t>(map_->rows()));
+    m.cols(static_cast<std::uint32_t>(map_->cols()));
+    m.resolution_m(map_->resolution_m);
+    m.origin_x_m(map_->origin_x_m);
+    m.origin_y_m(map_->origin_y_m);
+    m.origin_yaw_rad(map_->origin_yaw_rad);
+    m.free_bits(protocol::pack_free_mask(map_->free));
+    m.map_hash(map_hash_);
+    map_writer_.write(m);
+  }
+
+  void reject(Rejection r, const std::string& what) {
+    const std::uint64_t n = rejections_.add(r);
+    if (n <= 5 || n % 1000 == 0) spdlog::warn("server: rejected {} ({}; {} so far)", what, name_of(r), n);
+  }
+
+  void handle(const Event& event) {
+    if (const auto* h = std::get_if<HelloEvent>(&event)) {
+      const AgentInfo* before = registry_.find(h->hello.agent_id);
+      const bool was_alive = before && before->alive && before->owner == h->hello.owner;
+      if (auto r = registry_.offer(h->hello)) {
+        reject(*r, fmt::format("hello from agent {}", h->hello.agent_id));
+      } else if (!was_alive) {
+        spdlog::info("server: agent {} joined (policy {}); it plays from the next episode", h->hello.agent_id,
+                     h->hello.policy);
+      }
+    } else if (const auto* a = std::get_if<ActionEvent>(&event)) {
+      if (!step_open_) {
+        reject(Rejection::kWrongStep, fmt::format("action from agent {} between steps", a->sample.agent_id));
+      } else if (auto r = coordinator_.offer(a->sample, registry_)) {
+        reject(*r, fmt::format("action from agent {} for episode {} step {}", a->sample.agent_id, a->sample.episode,
+                               a->sample.step));
+      }
+    } else if (const auto* l = std::get_if<LostEvent>(&event)) {
+      for (std::uint32_t id : registry_.lose(l->owner)) {
+        spdlog::warn("server: agent {} lost (its participant left or its lease expired); the run goes on without it", id);
+        coordinator_.drop(id);
+        ++agents_lost_;
+      }
+    }
+  }
+
+  // Handles events until `done()` holds or the deadline passes; returns done().
+  template <class Done>
+  bool pump_until(Clock::time_point deadline, Done done) {
+    while (!done()) {
+      if (stop_) return false;
+      const auto wake = std::min(deadline, Clock::now() + std::chrono::milliseconds(100));
+      if (auto e = events_.pop_until(wake)) handle(*e);
+      if (Clock::now() >= deadline) return done();
+    }
+    return true;
+  }
+
+  bool wait_for_agents(std::size_t needed) {
+    const auto deadline = Clock::now() + std::chrono::seconds(opt_.join_timeout_s);
+    return pump_until(deadline, [&] { return registry_.live_agents().size() >= needed; });
+  }
+
+  std::string policy_label(const std::vector<std::uint32_t>& team) const {
+    std::vector<std::string> names;
+    for (auto id : team) {
+      const std::string& p = registry_.find(id)->policy;
+      if (std::find(names.begin(), names.end(), p) == names.end()) names.push_back(p);
+    }
+    return names.empty() ? "none" : fmt::format("{}", fmt::join(names, "+"));
+  }
+
+  void publish_control(msg::EpisodeEvent kind, int episode, const sim::Episode* ep, const std::vector<std::uint32_t>& team) {
+    msg::EpisodeControl c;
+    c.run_id(run_id_);
+    c.event(kind);
+    c.episode(static_cast<std::uint32_t>(episode));
+    c.max_steps(static_cast<std::uint32_t>(config_.episode.max_steps));
+    c.footprint_radius_cells(config_.cleaning.footprint_radius_cells);
+    if (ep) {
+      c.seed(ep->seed());
+      for (std::size_t i = 0; i < team.size(); ++i) {
+        msg::TeamMember m;
+        m.agent_id(team[i]);
+        m.robot_index(static_cast<std::uint32_t>(i));
+        m.row(ep->robots()[i].row);
+        m.col(ep->robots()[i].col);
+        c.team().push_back(m);
+      }
+      c.steps(static_cast<std::uint32_t>(ep->steps_taken()));
+      c.reached_goal(ep->reached_goal());
+      c.clean_fraction(ep->metrics().clean_fraction);
+      c.priority_left(ep->metrics().priority_left);
+      c.total_reward(recorder_.total_reward());
+    }
+    control_writer_.write(c);
+  }
+
+  void publish_frame(int episode, const sim::Episode& ep, double team_reward) {
+    msg::HeatmapFrame f;
+    f.run_id(run_id_);
+    f.episode(static_cast<std::uint32_t>(episode));
+    f.step(static_cast<std::uint32_t>(ep.steps_taken()));
+    f.rows(static_cast<std::uint32_t>(map_->rows()));
+    f.cols(static_cast<std::uint32_t>(map_->cols()));
+    f.priority_q(protocol::quantize_priority(ep.priority()));
+    f.clean_fraction(ep.metrics().clean_fraction);
+    f.priority_left(ep.metrics().priority_left);
+    f.team_reward(team_reward);
+    f.total_reward(recorder_.total_reward());
+    f.done(ep.done());
+    f.reached_goal(ep.reached_goal());
+    frame_writer_.write(f);
+  }
+
+  void publish_results(int episode, const sim::Episode& ep, const sim::StepOutcome& out,
+                       const std::vector<std::uint32_t>& team) {
+    for (std::size_t i = 0; i < team.size(); ++i) {
+      const sim::RobotStep& r = out.robots[i];
+      const cv::Rect fp = r.acted ? ep.footprint_of(static_cast<int>(i)) : cv::Rect();
+      msg::AgentResult m;
+      m.agent_id(team[i]);
+      m.run_id(run_id_);
+      m.episode(static_cast<std::uint32_t>(episode));
+      m.step(static_cast<std::uint32_t>(out.step));
+      m.row(r.position.row);
+      m.col(r.position.col);
+      m.moved(r.moved);
+      m.acted(r.acted);
+      m.cleaned_row(fp.y);
+      m.cleaned_col(fp.x);
+      m.cleaned_rows(fp.height);
+      m.cleaned_cols(fp.width);
+      m.cp(r.cp);
+      m.reward(r.reward);
+      m.done(out.done);
+      result_writer_.write(m);
+    }
+  }
+
+  std::optional<runlog::EpisodeRow> play_episode(int e) {
+    const std::vector<std::uint32_t> team = registry_.live_agents();
+    sim::Episode episode(map_, config_, static_cast<int>(team.size()), runner::episode_seed(opt_.seed, e));
+    recorder_.begin(e, episode);
+    spdlog::info("server: episode {}/{} starts with agents [{}], seed {}", e, opt_.episodes, fmt::join(team, ","),
+                 episode.seed());
+    publish_control(msg::EPISODE_START, e, &episode, team);
+    publish_frame(e, episode, 0.0);
+    const bool lockstep = opt_.mode == "lockstep";
+    while (!episode.done()) {
+      const auto opened = Clock::now();
+      coordinator_.begin(run_id_, static_cast<std::uint32_t>(e), static_cast<std::uint32_t>(episode.steps_taken()), team);
+      for (auto id : team) {
+        const AgentInfo* info = registry_.find(id);
+        if (!info || !info->alive) coordinator_.drop(id);
+      }
+      step_open_ = true;
+      const auto deadline = opened + std::chrono::milliseconds(lockstep ? opt_.action_timeout_ms : opt_.tick_ms);
+      const bool complete = lockstep ? pump_until(deadline, [&] { return coordinator_.complete(); })
+                                     : (pump_until(deadline, [] { return false; }), coordinator_.complete());
+      step_open_ = false;
+      if (stop_) return std::nullopt;
+      if (lockstep && complete) {
+        round_trip_us_.push_back(std::chrono::duration<double, std::micro>(Clock::now() - opened).count());
+      } else if (!complete) {
+        ++steps_with_missing_actions_;
+        if (lockstep) {
+          spdlog::warn("server: episode {} step {}: no action from agent(s) [{}] within {} ms; they stay put", e,
+                       episode.steps_taken(), fmt::join(coordinator_.waiting_for(), ","), opt_.action_timeout_ms);
+        }
+      }
+      const auto actions = coordinator_.actions();
+      const sim::StepOutcome out = episode.step(actions);
+      const double team_reward = recorder_.record_step(episode, out, actions);
+      publish_results(e, episode, out, team);
+      publish_frame(e, episode, team_reward);
+      if (opt_.progress) {
+        std::printf("progress %d %d %d %d %.6f %.3f\n", e, opt_.episodes, out.step, config_.episode.max_steps,
+                    out.metrics.clean_fraction, recorder_.total_reward());
+        std::fflush(stdout);
+      }
+    }
+    const std::string label = policy_label(team);
+    runlog::EpisodeRow row = recorder_.finish(episode, label);
+    publish_control(msg::EPISODE_END, e, &episode, team);
+    policy_label_ = label;
+    spdlog::info("server: episode {} ended after {} steps, {:.1f}% clean{}", e, episode.steps_taken(),
+                 100.0 * episode.metrics().clean_fraction, episode.reached_goal() ? " (goal reached)" : "");
+    return row;
+  }
+
+  void finish(const runner::RunResult& result) {
+    publish_control(msg::RUN_END, static_cast<int>(result.episodes.size()), nullptr, {});
+    runner::RunOptions o;
+    o.map = map_;
+    o.map_path = opt_.map_path;
+    o.config = config_;
+    o.robots = result.episodes.empty() ? 0 : result.episodes.front().robots;
+    o.policy = policy_label_;
+    o.episodes = opt_.episodes;
+    o.seed = opt_.seed;
+    nlohmann::json summary = runner::summarize(o, result);
+    summary["runtime"] = "dds";
+    summary["mode"] = opt_.mode;
+    summary["domain"] = opt_.domain;
+    nlohmann::json rejected = nlohmann::json::object();
+    for (int k = 0; k < kRejectionKinds; ++k) rejected[name_of(static_cast<Rejection>(k))] = rejections_[static_cast<Rejection>(k)];
+    summary["rejected"] = rejected;
+    summary["agents_lost"] = agents_lost_;
+    summary["steps_with_missing_actions"] = steps_with_missing_actions_;
+    summary["lockstep_round_trip_us"] = {{"p50", percentile(round_trip_us_, 0.5)},
+                                         {"p90", percentile(round_trip_us_, 0.9)},
+                                         {"p99", percentile(round_trip_us_, 0.99)},
+                                         {"n", round_trip_us_.size()}};
+    folder_->write_summary(summary);
+    // Let the agents hear RUN_END before the participant goes away.
+    control_writer_.flush(2000);
+    spdlog::info("server: {} episode(s) written to {}; {} message(s) rejected", result.episodes.size(), opt_.out,
+                 rejections_.total());
+  }
+
+  ServerOptions opt_;
+  const std::atomic<bool>& stop_;
+  sim::SimConfig config_;
+  std::shared_ptr<const sim::StationMap> map_;
+  std::uint32_t run_id_;
+  std::uint64_t map_hash_;
+  AgentRegistry registry_;
+  LockstepCoordinator coordinator_;
+  RejectionCounts rejections_;
+  std::unique_ptr<runlog::RunFolder> folder_;
+  runner::EpisodeRecorder recorder_;
+  bool step_open_ = false;
+  std::vector<double> round_trip_us_;
+  std::uint64_t agents_lost_ = 0;
+  std::uint64_t steps_with_missing_actions_ = 0;
+  std::string policy_label_ = "none";
+  dds::EventQueue<Event> events_;
+  // DDS entities last: destroyed first, before the state their callbacks touch.
+  dds::Node node_;
+  dds::Writer<msg::StationMap> map_writer_;
+  dds::Writer<msg::HeatmapFrame> frame_writer_;
+  dds::Writer<msg::AgentResult> result_writer_;
+  dds::Writer<msg::EpisodeControl> control_writer_;
+  dds::Reader<msg::AgentHello> hello_reader_;
+  dds::Reader<msg::AgentAction> action_reader_;
+};
+
+}  // namespace
+
+int run_server(const ServerOptions& options, const std::atomic<bool>& stop) {
+  Server server(options, stop);
+  return server.run();
+}
+
+}  // namespace railsan::server

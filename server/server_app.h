@@ -1,0 +1,31 @@
+#pragma once
+#include <atomic>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace railsan::server {
+
+struct ServerOptions {
+  int domain = 0;
+  std::string map_path;
+  std::string config_path;
+  std::vector<std::string> overrides;
+  int min_agents = 1;          // wait for this many agents before the first episode
+  int episodes = 1;
+  std::uint64_t seed = 1;
+  std::string out;
+  bool force = false;
+  int frame_every_steps = 10;
+  int cell_px = 4;
+  std::string mode = "lockstep";  // lockstep | realtime
+  int action_timeout_ms = 2000;   // lockstep: how long a step waits for a silent agent
+  int tick_ms = 100;              // realtime: the fixed step period
+  int join_timeout_s = 60;        // how long to wait for min_agents
+  bool progress = false;          // machine-readable progress lines on stdout (for `railsan run`)
+};
+
+// Runs the server until the episodes are done or `stop` is set. Returns the process exit status.
+int run_server(const ServerOptions& options, const std::atomic<bool>& stop);
+
+}  // namespace railsan::server
