@@ -27,7 +27,7 @@ int main(int argc, char** argv) {
   app.add_option("--map", o.map_path, "station map (ROS map_server YAML)")->required();
   app.add_option("--config", o.config_path, "simulation config YAML");
   app.add_option("--set", o.overrides, "override one config value (repeatable)");
-  app.add_option("--agents", o.min_agents, "agents to wait for before the first episode")->check(CLI::Range(1, 254))
+  app.add_option("--agents", o.min_agents, "agents to wait for before the first episode")->check(CLI::Range(0, 254))
       ->capture_default_str();
   app.add_option("--episodes", o.episodes, "episodes to run")->check(CLI::Range(1, 1'000'000))->capture_default_str();
   app.add_option("--seed", o.seed, "run seed")->capture_default_str();

@@ -85,7 +85,9 @@ class Server {
     runner::RunResult result;
     int status = 0;
     for (int e = 1; e <= opt_.episodes && !stop_; ++e) {
-      const std::size_t needed = e == 1 ? static_cast<std::size_t>(opt_.min_agents) : 1;
+      // The first episode waits for the whole team; later ones need at least one agent (if any).
+      const auto team_size = static_cast<std::size_t>(opt_.min_agents);
+      const std::size_t needed = e == 1 ? team_size : std::min<std::size_t>(team_size, 1);
       if (!wait_for_agents(needed)) {
         if (stop_) break;
         spdlog::error("server: only {} of {} agent(s) joined within {} s", registry_.live_agents().size(), needed,

@@ -11,16 +11,16 @@ using eprosima::fastrtps::Duration_t;
 TopicQos qos_for(const std::string& topic) {
   // Everything is RELIABLE: lockstep needs every frame, result and action. TRANSIENT_LOCAL where a
   // late joiner must catch up without asking: the map, episode control, hellos, the last clusters.
-  if (topic == kStationMapTopic) return {true, true, 1};
-  if (topic == kEpisodeControlTopic) return {true, true, 8};
-  if (topic == kAgentHelloTopic) return {true, true, 1};
-  if (topic == kClustersTopic) return {true, true, 1};
+  if (topic == kStationMapTopic) return {true, true, 1, 1};
+  if (topic == kEpisodeControlTopic) return {true, true, 8, 16};
+  if (topic == kAgentHelloTopic) return {true, true, 1, 16};
+  if (topic == kClustersTopic) return {true, true, 1, 4};
   // Frames, results and actions are TRANSIENT_LOCAL with a small depth too: a reader matched a moment
   // after a sample was written (discovery is per endpoint) still gets the latest one.
-  if (topic == kHeatmapTopic) return {true, true, 2};
-  if (topic == kAgentResultTopic) return {true, true, 1};
-  if (topic == kAgentActionTopic) return {true, true, 1};
-  if (topic == kAgentTelemetryTopic) return {true, false, 16};
+  if (topic == kHeatmapTopic) return {true, true, 2, 2};
+  if (topic == kAgentResultTopic) return {true, true, 1, 16};
+  if (topic == kAgentActionTopic) return {true, true, 1, 16};
+  if (topic == kAgentTelemetryTopic) return {true, false, 16, 64};
   throw std::invalid_argument("no QoS for topic " + topic);
 }
 
@@ -29,7 +29,7 @@ fdds::DataWriterQos writer_qos(const TopicQos& q) {
   qos.reliability().kind = q.reliable ? fdds::RELIABLE_RELIABILITY_QOS : fdds::BEST_EFFORT_RELIABILITY_QOS;
   qos.durability().kind = q.transient_local ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS : fdds::VOLATILE_DURABILITY_QOS;
   qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
-  qos.history().depth = q.depth;
+  qos.history().depth = q.writer_depth;
   qos.liveliness().kind = fdds::AUTOMATIC_LIVELINESS_QOS;
   qos.liveliness().lease_duration = duration_ms(kLeaseMs);
   qos.liveliness().announcement_period = duration_ms(kAnnounceMs);
@@ -43,7 +43,7 @@ fdds::DataReaderQos reader_qos(const TopicQos& q) {
   qos.reliability().kind = q.reliable ? fdds::RELIABLE_RELIABILITY_QOS : fdds::BEST_EFFORT_RELIABILITY_QOS;
   qos.durability().kind = q.transient_local ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS : fdds::VOLATILE_DURABILITY_QOS;
   qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
-  qos.history().depth = q.depth;
+  qos.history().depth = q.reader_depth;
   qos.liveliness().kind = fdds::AUTOMATIC_LIVELINESS_QOS;
   qos.liveliness().lease_duration = duration_ms(kLeaseMs);
   return qos;

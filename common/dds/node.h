@@ -43,7 +43,8 @@ inline constexpr const char* kClustersTopic = "railsan/clusters";
 struct TopicQos {
   bool reliable = true;
   bool transient_local = false;
-  int depth = 1;  // KEEP_LAST depth (per instance on keyed topics)
+  int writer_depth = 1;  // KEEP_LAST, per instance on keyed topics: what a late joiner catches up on
+  int reader_depth = 1;  // KEEP_LAST at the reader: samples of one key arriving together are all kept
 };
 TopicQos qos_for(const std::string& topic);
 

@@ -1,4 +1,5 @@
 #include "commands.h"
+#include "launcher.h"
 
 #include <unistd.h>
 
@@ -100,6 +101,23 @@ std::string default_out_dir(const std::string& policy, int robots) {
                      robots);
 }
 
+// Checked before any process starts, so that nothing earlier is overwritten by accident.
+void refuse_existing_run(const fs::path& dir, bool force) {
+  if (force) return;
+  for (const char* name : {"episodes.csv", "steps.csv", "timeline.csv", "summary.json"}) {
+    std::error_code ec;
+    if (fs::exists(dir / name, ec)) {
+      throw runlog::RunFolderError(fmt::format("{}: already holds a run ({}); choose another --out or pass --force",
+                                               dir.string(), name));
+    }
+  }
+}
+
+std::string current_log_level() {
+  const auto level = spdlog::get_level();
+  return level == spdlog::level::warn ? "warn" : std::string(spdlog::level::to_string_view(level).data());
+}
+
 }  // namespace
 
 void add_run_command(CLI::App& app) {
@@ -120,6 +138,19 @@ void add_run_command(CLI::App& app) {
       ->check(CLI::Range(0, 1'000'000))->capture_default_str();
   cmd->add_option("--cell-px", opt->cell_px, "pixels per cell in frames")->check(CLI::Range(1, 32))->capture_default_str();
   cmd->add_flag("--no-progress", *no_progress, "no live progress bar");
+  auto runtime = std::make_shared<std::string>("dds");
+  auto launch = std::make_shared<LaunchOptions>();
+  cmd->add_option("--runtime", *runtime, "dds: a railsan-server and one railsan-agent process per robot; "
+                                         "in-process: the same simulation in this process")
+      ->check(CLI::IsMember({"dds", "in-process"}))->capture_default_str();
+  cmd->add_option("--transport", launch->transport, "dds: shm (one host), udp, or discovery (a Fast DDS Discovery Server)")
+      ->check(CLI::IsMember({"shm", "udp", "discovery"}))->capture_default_str();
+  cmd->add_option("--domain", launch->domain, "dds: DDS domain id (default: one at random, so runs do not mix)")
+      ->check(CLI::Range(0, 232));
+  cmd->add_option("--mode", launch->mode, "dds: lockstep (wait for every agent) or realtime (fixed tick)")
+      ->check(CLI::IsMember({"lockstep", "realtime"}))->capture_default_str();
+  cmd->add_option("--action-timeout-ms", launch->action_timeout_ms, "dds lockstep: how long a step waits for a silent agent")
+      ->check(CLI::Range(1, 3'600'000))->capture_default_str();
   cmd->callback([=] {
     opt->config = world->config();
     opt->map = world->map();
@@ -129,12 +160,37 @@ void add_run_command(CLI::App& app) {
                                               opt->map->free_cells()));
     }
     const std::string dir = out->empty() ? default_out_dir(opt->policy, opt->robots) : *out;
+    std::signal(SIGINT, on_signal);
+    std::signal(SIGTERM, on_signal);
+    if (*runtime == "dds") {
+      refuse_existing_run(dir, *force);
+      LaunchOptions l = *launch;
+      l.map_path = fs::absolute(world->map_path).string();
+      l.config_path = world->config_path.empty() ? "" : fs::absolute(world->config_path).string();
+      l.overrides = world->overrides;
+      l.robots = opt->robots;
+      l.policy = opt->policy;
+      l.episodes = opt->episodes;
+      l.seed = opt->seed;
+      l.out = dir;
+      l.force = *force;
+      l.frame_every_steps = opt->frame_every_steps;
+      l.cell_px = opt->cell_px;
+      l.log_level = current_log_level();
+      ProgressBar bar(!*no_progress);
+      const int status = launch_distributed(l, g_stop, [&](const LaunchProgress& p) {
+        bar.update({p.episode, p.episodes, p.step, p.max_steps, p.clean_fraction, p.total_reward});
+      });
+      bar.finish();
+      if (status == 0) spdlog::info("run: done; results in {}", dir);
+      if (status == 130) spdlog::warn("run: interrupted; finished episodes are in {}", dir);
+      if (status != 0) throw Exit{status == 130 ? 130 : 1};
+      return;
+    }
     runlog::RunFolder folder(dir, *force);
     spdlog::info("run: {} x {} station '{}' ({} free cells), {} robot(s), policy {}, {} episode(s), seed {} -> {}",
                  opt->map->rows(), opt->map->cols(), opt->map->name, opt->map->free_cells(), opt->robots, opt->policy,
                  opt->episodes, opt->seed, dir);
-    std::signal(SIGINT, on_signal);
-    std::signal(SIGTERM, on_signal);
     ProgressBar bar(!*no_progress);
     const runner::RunResult result =
         runner::run_in_process(*opt, &folder, [&](const runner::Progress& p) { bar.update(p); }, &g_stop);

@@ -1,0 +1,259 @@
+#include "launcher.h"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <optional>
+#include <random>
+#include <sstream>
+#include <thread>
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include "commands.h"
+
+namespace railsan::cli {
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+fs::path own_bin_dir() { return fs::read_symlink("/proc/self/exe").parent_path(); }
+
+// One child process: its own process group (Ctrl-C reaches only the launcher, which forwards it)
+// and a parent-death signal (if the launcher dies, so do its children).
+class Child {
+ public:
+  Child(std::string name, const std::vector<std::string>& argv, const std::vector<std::string>& env,
+        const fs::path& stderr_file, int stdout_fd)
+      : name_(std::move(name)) {
+    const pid_t parent = getpid();
+    pid_ = fork();
+    if (pid_ < 0) throw std::runtime_error("cannot fork " + name_);
+    if (pid_ == 0) {
+      setpgid(0, 0);
+      prctl(PR_SET_PDEATHSIG, SIGTERM);
+      if (getppid() != parent) _exit(127);
+      const int err = open(stderr_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      if (err >= 0) dup2(err, STDERR_FILENO);
+      const int null = open("/dev/null", O_RDWR);
+      dup2(null, STDIN_FILENO);
+      dup2(stdout_fd >= 0 ? stdout_fd : null, STDOUT_FILENO);
+      for (const auto& kv : env) putenv(const_cast<char*>(kv.c_str()));
+      std::vector<char*> args;
+      for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+      args.push_back(nullptr);
+      execv(args[0], args.data());
+      std::fprintf(stderr, "cannot start %s\n", args[0]);
+      _exit(127);
+    }
+  }
+  // Reaps the child if it has ended; returns true once it has.
+  bool poll() {
+    if (done_) return true;
+    int status = 0;
+    if (waitpid(pid_, &status, WNOHANG) == pid_) {
+      done_ = true;
+      signalled_ = WIFSIGNALED(status);
+      status_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    }
+    return done_;
+  }
+  bool wait_for(std::chrono::milliseconds limit) {
+    const auto deadline = Clock::now() + limit;
+    while (!poll() && Clock::now() < deadline) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    return done_;
+  }
+  void signal(int sig) {
+    if (!done_) kill(pid_, sig);
+  }
+  // Asks the child to stop, then insists.
+  void stop(std::chrono::milliseconds grace) {
+    signal(SIGTERM);
+    if (!wait_for(grace)) {
+      spdlog::warn("run: {} did not stop within {} ms; killing it", name_, grace.count());
+      signal(SIGKILL);
+      wait_for(std::chrono::milliseconds(2000));
+      signalled_ = true;
+    }
+  }
+  int status() const { return status_; }
+  bool signalled() const { return signalled_; }
+  const std::string& name() const { return name_; }
+  pid_t pid() const { return pid_; }
+
+ private:
+  std::string name_;
+  pid_t pid_ = -1;
+  bool done_ = false;
+  bool signalled_ = false;
+  int status_ = -1;
+};
+
+std::string tail_of(const fs::path& file, int lines) {
+  std::ifstream in(file);
+  std::vector<std::string> all;
+  for (std::string l; std::getline(in, l);) all.push_back(l);
+  std::string out;
+  for (std::size_t i = all.size() > static_cast<std::size_t>(lines) ? all.size() - lines : 0; i < all.size(); ++i) {
+    out += "  " + all[i] + "\n";
+  }
+  return out;
+}
+
+// Copies the Discovery Server profile with the port this run's discovery server listens on.
+fs::path discovery_profile(const fs::path& logs, int port) {
+  std::ifstream in(fs::path(data_dir()) / "deploy" / "fastdds" / "discovery-server.xml");
+  if (!in) throw std::runtime_error("cannot read deploy/fastdds/discovery-server.xml");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string xml = ss.str();
+  const std::string from = "<port>11811</port>";
+  const auto at = xml.find(from);
+  if (at == std::string::npos) throw std::runtime_error("deploy/fastdds/discovery-server.xml has no <port>11811</port>");
+  xml.replace(at, from.size(), fmt::format("<port>{}</port>", port));
+  const fs::path out = logs / "discovery-server.xml";
+  std::ofstream(out) << xml;
+  return out;
+}
+
+}  // namespace
+
+bool parse_progress_line(const std::string& line, LaunchProgress& p) {
+  std::istringstream in(line);
+  std::string word;
+  LaunchProgress v;
+  if (!(in >> word) || word != "progress") return false;
+  if (!(in >> v.episode >> v.episodes >> v.step >> v.max_steps >> v.clean_fraction >> v.total_reward)) return false;
+  p = v;
+  return true;
+}
+
+int launch_distributed(const LaunchOptions& opt, const std::atomic<bool>& stop,
+                       const std::function<void(const LaunchProgress&)>& on_progress) {
+  const fs::path bin = own_bin_dir();
+  const fs::path out = opt.out;
+  const fs::path logs = out / "logs";
+  std::error_code ec;
+  fs::create_directories(logs, ec);
+  if (ec) throw std::runtime_error(fmt::format("{}: cannot create folder ({})", logs.string(), ec.message()));
+
+  std::mt19937 pick(std::random_device{}());
+  const int domain = opt.domain >= 0 ? opt.domain : std::uniform_int_distribution<int>(1, 232)(pick);
+  std::vector<std::string> env;
+  std::optional<Child> discovery;
+  if (opt.transport == "shm" || opt.transport == "udp") {
+    env.push_back("FASTRTPS_DEFAULT_PROFILES_FILE=" +
+                  (fs::path(data_dir()) / "deploy" / "fastdds" / (opt.transport + ".xml")).string());
+  } else if (opt.transport == "discovery") {
+    const int port = 11811 + domain;
+    env.push_back("FASTRTPS_DEFAULT_PROFILES_FILE=" + discovery_profile(logs, port).string());
+    discovery.emplace("discovery server",
+                      std::vector<std::string>{"/usr/bin/fast-discovery-server", "-i", "0", "-l", "127.0.0.1", "-p",
+                                               std::to_string(port)},
+                      std::vector<std::string>{}, logs / "discovery-server.log", -1);
+  } else {
+    throw std::invalid_argument(fmt::format("--transport {}: expected shm, udp or discovery", opt.transport));
+  }
+
+  int pipe_fds[2];
+  if (pipe(pipe_fds) != 0) throw std::runtime_error("cannot create a pipe");
+  std::vector<std::string> server_args{(bin / "railsan-server").string(),
+                                       "--domain", std::to_string(domain),
+                                       "--map", opt.map_path,
+                                       "--agents", std::to_string(opt.robots),
+                                       "--episodes", std::to_string(opt.episodes),
+                                       "--seed", std::to_string(opt.seed),
+                                       "--out", out.string(),
+                                       "--frame-every", std::to_string(opt.frame_every_steps),
+                                       "--cell-px", std::to_string(opt.cell_px),
+                                       "--mode", opt.mode,
+                                       "--action-timeout-ms", std::to_string(opt.action_timeout_ms),
+                                       "--log-level", opt.log_level,
+                                       "--progress"};
+  if (opt.force) server_args.push_back("--force");
+  if (!opt.config_path.empty()) server_args.insert(server_args.end(), {"--config", opt.config_path});
+  for (const auto& s : opt.overrides) server_args.insert(server_args.end(), {"--set", s});
+
+  spdlog::info("run: railsan-server and {} railsan-agent process(es) on DDS domain {} ({} transport); logs in {}",
+               opt.robots, domain, opt.transport, logs.string());
+  Child server("railsan-server", server_args, env, logs / "server.log", pipe_fds[1]);
+  close(pipe_fds[1]);
+  std::vector<Child> agents;
+  agents.reserve(static_cast<std::size_t>(opt.robots));
+  for (int k = 0; k < opt.robots; ++k) {
+    agents.emplace_back(fmt::format("railsan-agent {}", k),
+                        std::vector<std::string>{(bin / "railsan-agent").string(), "--id", std::to_string(k), "--policy",
+                                                 opt.policy, "--domain", std::to_string(domain), "--log-level",
+                                                 opt.log_level},
+                        env, logs / fmt::format("agent-{}.log", k), -1);
+  }
+
+  // Read progress lines until the server ends; forward a stop request once.
+  std::string pending;
+  bool forwarded = false;
+  std::vector<bool> reported(agents.size(), false);
+  pollfd pfd{pipe_fds[0], POLLIN, 0};
+  while (!server.poll()) {
+    if (stop && !forwarded) {
+      spdlog::warn("run: stopping: asking the server to finish the current step");
+      server.signal(SIGINT);
+      forwarded = true;
+    }
+    if (::poll(&pfd, 1, 100) > 0) {
+      char buf[4096];
+      const ssize_t n = read(pipe_fds[0], buf, sizeof buf);
+      if (n > 0) {
+        pending.append(buf, static_cast<std::size_t>(n));
+        for (std::size_t nl; (nl = pending.find('\n')) != std::string::npos;) {
+          LaunchProgress p;
+          if (parse_progress_line(pending.substr(0, nl), p) && on_progress) on_progress(p);
+          pending.erase(0, nl + 1);
+        }
+      }
+    }
+    for (std::size_t k = 0; k < agents.size(); ++k) {
+      // Agents leave with status 0 once the server announces the end of the run; anything else is news.
+      if (!reported[k] && agents[k].poll()) {
+        reported[k] = true;
+        if (agents[k].status() != 0) {
+          spdlog::warn("run: {} ended with status {}; see {}", agents[k].name(), agents[k].status(),
+                       (logs / fmt::format("agent-{}.log", k)).string());
+        }
+      }
+    }
+  }
+  close(pipe_fds[0]);
+  // The agents leave on the server's RUN_END; give them a moment, then insist.
+  bool any_killed = server.signalled();
+  for (auto& a : agents) {
+    if (!a.wait_for(std::chrono::milliseconds(3000))) a.stop(std::chrono::milliseconds(3000));
+    any_killed = any_killed || a.signalled();
+  }
+  if (discovery) {
+    discovery->signal(SIGINT);  // its graceful shutdown
+    if (!discovery->wait_for(std::chrono::milliseconds(3000))) discovery->stop(std::chrono::milliseconds(2000));
+    any_killed = true;  // even a graceful discovery server leaves its shared-memory port files
+  }
+  if (any_killed) {
+    // A process killed before it could remove its shared-memory segments leaves them in /dev/shm;
+    // `fastdds shm clean` removes only segments no live process uses.
+    std::system("fastdds shm clean >/dev/null 2>&1");
+  }
+  if (server.status() != 0 && server.status() != 130) {
+    spdlog::error("run: railsan-server failed (status {}); the end of {}:\n{}", server.status(),
+                  (logs / "server.log").string(), tail_of(logs / "server.log", 12));
+  }
+  return server.status();
+}
+
+}  // namespace railsan::cli

@@ -1,0 +1,43 @@
+#pragma once
+// `railsan run` over DDS: starts railsan-server and one railsan-agent per robot on this host, shows
+// the server's progress, forwards Ctrl-C and leaves no process or shared-memory segment behind.
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace railsan::cli {
+
+struct LaunchOptions {
+  std::string map_path;
+  std::string config_path;
+  std::vector<std::string> overrides;
+  int robots = 8;
+  std::string policy = "greedy";
+  int episodes = 1;
+  std::uint64_t seed = 1;
+  std::string out;
+  bool force = false;
+  int frame_every_steps = 10;
+  int cell_px = 4;
+  std::string transport = "shm";  // shm | udp | discovery
+  int domain = -1;                // -1: pick one at random
+  std::string mode = "lockstep";
+  int action_timeout_ms = 2000;
+  std::string log_level = "info";
+};
+
+struct LaunchProgress {
+  int episode = 0, episodes = 0, step = 0, max_steps = 0;
+  double clean_fraction = 0.0, total_reward = 0.0;
+};
+
+// Returns the server's exit status (0 done, 130 interrupted, other: failure).
+int launch_distributed(const LaunchOptions& options, const std::atomic<bool>& stop,
+                       const std::function<void(const LaunchProgress&)>& on_progress);
+
+// Parses one "progress E EPISODES STEP MAX CLEAN REWARD" line of railsan-server --progress.
+bool parse_progress_line(const std::string& line, LaunchProgress& out);
+
+}  // namespace railsan::cli
