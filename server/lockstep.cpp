@@ -67,10 +67,12 @@ const AgentInfo* AgentRegistry::find(std::uint32_t id) const {
 
 void LockstepCoordinator::begin(std::uint32_t run_id, std::uint32_t episode, std::uint32_t step,
                                 std::vector<std::uint32_t> team) {
+  // Drops last for an episode: a new episode (or run, or team) starts with everyone in.
+  const bool new_episode = run_id != run_id_ || episode != episode_ || team != team_;
   run_id_ = run_id;
   episode_ = episode;
   step_ = step;
-  if (team != team_) {
+  if (new_episode) {
     team_ = std::move(team);
     dropped_.assign(team_.size(), false);
   }

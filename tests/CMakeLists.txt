@@ -27,3 +27,16 @@ target_link_libraries(calibration_test PRIVATE railsan_runner railsan_mapio)
 railsan_test(cli_test cli_test.cpp)
 target_link_libraries(cli_test PRIVATE nlohmann_json::nlohmann_json OpenCV::imgcodecs)
 add_dependencies(cli_test railsan)
+# Real railsan-server / railsan-agent processes over DDS: one at a time, so that their /dev/shm
+# checks and timings are not disturbed by other tests.
+add_executable(dds_runtime_test dds_runtime_test.cpp)
+target_link_libraries(dds_runtime_test PRIVATE GTest::gtest_main railsan_dds railsan_protocol railsan_mapio
+                      nlohmann_json::nlohmann_json railsan_warnings)
+target_compile_definitions(dds_runtime_test PRIVATE RAILSAN_SOURCE_DATA_DIR="${RAILSAN_DATA_DIR}"
+                           RAILSAN_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+add_dependencies(dds_runtime_test railsan railsan-server railsan-agent)
+gtest_discover_tests(dds_runtime_test DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE TIMEOUT 180)
+railsan_test(protocol_test protocol_test.cpp)
+target_link_libraries(protocol_test PRIVATE railsan_protocol)
+railsan_test(lockstep_test lockstep_test.cpp)
+target_link_libraries(lockstep_test PRIVATE railsan_server_core)

@@ -20,6 +20,7 @@
 #include <spdlog/spdlog.h>
 
 #include "commands.h"
+#include "dds/shm_cleanup.h"
 
 namespace railsan::cli {
 namespace fs = std::filesystem;
@@ -245,9 +246,8 @@ int launch_distributed(const LaunchOptions& opt, const std::atomic<bool>& stop,
     any_killed = true;  // even a graceful discovery server leaves its shared-memory port files
   }
   if (any_killed) {
-    // A process killed before it could remove its shared-memory segments leaves them in /dev/shm;
-    // `fastdds shm clean` removes only segments no live process uses.
-    std::system("fastdds shm clean >/dev/null 2>&1");
+    // A process killed before it could remove its shared-memory segments leaves them in /dev/shm.
+    for (const auto& p : dds::clean_shared_memory()) spdlog::debug("run: removed {}", p.string());
   }
   if (server.status() != 0 && server.status() != 130) {
     spdlog::error("run: railsan-server failed (status {}); the end of {}:\n{}", server.status(),

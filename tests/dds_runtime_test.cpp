@@ -1,0 +1,308 @@
+// The distributed runtime with real railsan-server and railsan-agent processes over real Fast DDS
+// (shared memory on this host). Each test uses its own DDS domain, checks /dev/shm afterwards and
+// kills whatever it started.
+#include <chrono>
+#include <cstdlib>
+#include <fstream>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <sstream>
+#include <thread>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "dds/node.h"
+#include "mapio/map_loader.h"
+#include "process_support.h"
+#include "protocol/codec.h"
+
+namespace railsan::test {
+namespace {
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+
+const std::string kProfile =
+    "FASTRTPS_DEFAULT_PROFILES_FILE=" + std::string(RAILSAN_SOURCE_DATA_DIR) + "/deploy/fastdds/shm.xml";
+
+class DdsRuntime : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    scratch_ = std::make_unique<ScratchDir>("railsan_dds");
+    dir_ = scratch_->path();
+    setenv("FASTRTPS_DEFAULT_PROFILES_FILE", (std::string(RAILSAN_SOURCE_DATA_DIR) + "/deploy/fastdds/shm.xml").c_str(), 1);
+  }
+  void TearDown() override { scratch_.reset(); }
+
+  std::unique_ptr<Process> server(int domain, std::vector<std::string> extra) {
+    std::vector<std::string> argv{bin("railsan-server"), "--domain", std::to_string(domain), "--map", default_map(),
+                                  "--out", (dir_ / "run").string(), "--frame-every", "0", "--progress", "--join-timeout",
+                                  "30"};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    return std::make_unique<Process>(argv, dir_ / "server.out", dir_ / "server.log", std::vector<std::string>{kProfile});
+  }
+  std::unique_ptr<Process> agent(int domain, int id, const std::string& policy = "greedy") {
+    return std::make_unique<Process>(
+        std::vector<std::string>{bin("railsan-agent"), "--id", std::to_string(id), "--domain", std::to_string(domain),
+                                 "--policy", policy},
+        dir_ / ("agent" + std::to_string(id) + ".out"), dir_ / ("agent" + std::to_string(id) + ".log"),
+        std::vector<std::string>{kProfile});
+  }
+  int last_progress_step() const {
+    const auto lines = split_lines(read_file(dir_ / "server.out"));
+    for (auto it = lines.rbegin(); it != lines.rend(); ++it) {
+      std::istringstream in(*it);
+      std::string word;
+      int e = 0, n = 0, step = 0;
+      if (in >> word >> e >> n >> step && word == "progress") return step;
+    }
+    return -1;
+  }
+  nlohmann::json summary() const { return nlohmann::json::parse(read_file(dir_ / "run" / "summary.json")); }
+  std::vector<std::vector<std::string>> episodes() const {
+    std::vector<std::vector<std::string>> rows;
+    const auto lines = split_lines(read_file(dir_ / "run" / "episodes.csv"));
+    for (std::size_t i = 1; i < lines.size(); ++i) rows.push_back(split_csv(lines[i]));
+    return rows;
+  }
+
+  std::unique_ptr<ScratchDir> scratch_;
+  fs::path dir_;
+};
+
+// No process of this test's domain may survive it.
+bool no_process_on_domain(int domain) {
+  for (const auto& e : fs::directory_iterator("/proc")) {
+    const std::string cmd = read_file(e.path() / "cmdline");
+    std::string flat;
+    for (char c : cmd) flat += c == '\0' ? ' ' : c;
+    if (flat.find("railsan-") != std::string::npos && flat.find("--domain " + std::to_string(domain) + " ") != std::string::npos) {
+      return false;
+    }
+  }
+  return true;
+}
+
+TEST_F(DdsRuntime, AFullRunOverDdsEqualsTheInProcessSimulation) {
+  ShmGuard shm;
+  const int domain = test_domain(1);
+  const std::string common = " --robots 3 --episodes 2 --seed 11 --frame-every 0 --no-progress --log-level warn --out ";
+  ASSERT_EQ(std::system((bin("railsan") + " run --runtime dds --domain " + std::to_string(domain) + common +
+                         (dir_ / "dds").string() + " 2>" + (dir_ / "dds.err").string()).c_str()), 0)
+      << read_file(dir_ / "dds.err");
+  ASSERT_EQ(std::system((bin("railsan") + " run --runtime in-process" + common + (dir_ / "local").string()).c_str()), 0);
+  for (const char* file : {"steps.csv", "episodes.csv", "timeline.csv"}) {
+    const std::string dds = read_file(dir_ / "dds" / file), local = read_file(dir_ / "local" / file);
+    EXPECT_GT(dds.size(), 100u) << file;
+    EXPECT_EQ(dds, local) << file << " differs between the distributed and the in-process run";
+  }
+  const auto s = nlohmann::json::parse(read_file(dir_ / "dds" / "summary.json"));
+  EXPECT_EQ(s["runtime"], "dds");
+  EXPECT_EQ(s["agents_lost"], 0);
+  EXPECT_EQ(s["steps_with_missing_actions"], 0);
+  for (const auto& [kind, count] : s["rejected"].items()) EXPECT_EQ(count, 0) << kind;
+  EXPECT_TRUE(fs::exists(dir_ / "dds" / "logs" / "agent-2.log"));
+  EXPECT_TRUE(no_process_on_domain(domain));
+}
+
+TEST_F(DdsRuntime, AnAgentKilledMidEpisodeIsDroppedWithinTwoSecondsAndTheEpisodeFinishes) {
+  ShmGuard shm;
+  const int domain = test_domain(2);
+  // A long episode (6000 steps; a moving crowd keeps re-contaminating, so 100% clean is out of reach)
+  // and a long action timeout: only liveliness can unblock the step the dead agent never answers.
+  auto s = server(domain, {"--agents", "3", "--episodes", "1", "--action-timeout-ms", "20000", "--set",
+                           "episode.max_steps=6000", "--set", "episode.goal_clean_fraction=1", "--set", "crowd.moving=true"});
+  auto a0 = agent(domain, 0), a1 = agent(domain, 1), a2 = agent(domain, 2);
+  ASSERT_TRUE(eventually([&] { return last_progress_step() >= 200; }, 30s)) << read_file(dir_ / "server.log");
+  a1->signal(SIGKILL);
+  const auto killed = std::chrono::steady_clock::now();
+  ASSERT_TRUE(a1->wait_for(5s));
+  ASSERT_TRUE(eventually([&] { return contains(dir_ / "server.log", "agent 1 lost"); }, 10s));
+  const auto detected_ms =
+      std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() - killed).count();
+  std::printf("[ measured ] SIGKILLed agent dropped after %lld ms\n", static_cast<long long>(detected_ms));
+  EXPECT_LT(detected_ms, 2000);
+
+  ASSERT_TRUE(s->wait_for(60s));
+  EXPECT_EQ(s->status(), 0) << read_file(dir_ / "server.log");
+  const auto rows = episodes();
+  ASSERT_EQ(rows.size(), 1u);
+  EXPECT_EQ(rows[0][2], "3");     // the robot stays in the episode...
+  EXPECT_EQ(rows[0][4], "6000");  // ...which runs to its end
+  // ...idle after the kill: agent 1's last step row has acted = 0, the others acted.
+  const auto steps = split_lines(read_file(dir_ / "run" / "steps.csv"));
+  const auto last = split_csv(steps.back());
+  EXPECT_EQ(last[0] + "," + last[1], "1,6000");
+  for (std::size_t i = steps.size() - 3; i < steps.size(); ++i) {
+    const auto f = split_csv(steps[i]);
+    EXPECT_EQ(f[11], f[2] == "1" ? "0" : "1") << steps[i];
+  }
+  EXPECT_EQ(summary()["agents_lost"], 1);
+  EXPECT_EQ(summary()["steps_with_missing_actions"], 0);  // liveliness, not the timeout, released the step
+  ASSERT_TRUE(a0->wait_for(10s));
+  ASSERT_TRUE(a2->wait_for(10s));
+  EXPECT_EQ(a0->status(), 0);
+  // The killed agent could not remove its shared-memory segments: once every process has ended,
+  // clean them as `railsan run` does after a kill (the ShmGuard then checks nothing is left).
+  dds::clean_shared_memory();
+}
+
+TEST_F(DdsRuntime, ALateJoinerReceivesTheMapAndPlaysTheNextEpisode) {
+  ShmGuard shm;
+  const int domain = test_domain(3);
+  auto s = server(domain, {"--agents", "2", "--episodes", "3", "--set", "episode.max_steps=4000", "--set",
+                           "episode.goal_clean_fraction=1", "--set", "crowd.moving=true"});
+  auto a0 = agent(domain, 0), a1 = agent(domain, 1);
+  ASSERT_TRUE(eventually([&] { return contains(dir_ / "server.log", "episode 1/3 starts"); }, 30s));
+  auto late = agent(domain, 2, "random");
+  ASSERT_TRUE(eventually([&] { return contains(dir_ / "agent2.log", "got station 'termini' (100 x 172)"); }, 20s));
+  ASSERT_TRUE(s->wait_for(90s));
+  EXPECT_EQ(s->status(), 0) << read_file(dir_ / "server.log");
+  const auto rows = episodes();
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[0][2], "2");
+  EXPECT_EQ(rows[1][2], "3");
+  EXPECT_EQ(rows[2][2], "3");
+  EXPECT_EQ(rows[1][3], "greedy+random");
+  EXPECT_TRUE(contains(dir_ / "server.log", "agent 2 joined (policy random); it plays from the next episode"));
+  for (auto* a : {a0.get(), a1.get(), late.get()}) {
+    ASSERT_TRUE(a->wait_for(10s));
+    EXPECT_EQ(a->status(), 0);
+  }
+}
+
+// A participant of the test's own plays the intruder on the server's domain.
+class Intruder {
+ public:
+  explicit Intruder(int domain)
+      : node_(domain, "intruder"),
+        hello_(node_, dds::kAgentHelloTopic),
+        action_(node_, dds::kAgentActionTopic),
+        frame_(node_, dds::kHeatmapTopic),
+        map_reader_(node_, dds::kStationMapTopic,
+                    [this](msg::StationMap&& m, const auto&) {
+                      std::lock_guard<std::mutex> lock(mutex_);
+                      map_ = m;
+                    }),
+        control_reader_(node_, dds::kEpisodeControlTopic, [this](msg::EpisodeControl&& c, const auto&) {
+          std::lock_guard<std::mutex> lock(mutex_);
+          if (c.event() == msg::EPISODE_START) starts_.push_back(c);
+        }) {}
+
+  std::optional<msg::StationMap> map() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return map_;
+  }
+  std::optional<msg::EpisodeControl> start_of(std::uint32_t episode) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (const auto& c : starts_)
+      if (c.episode() == episode) return c;
+    return std::nullopt;
+  }
+  void hello(std::uint32_t id, std::uint32_t protocol, std::uint32_t run_id, std::uint64_t hash) {
+    const auto m = *map();
+    msg::AgentHello h;
+    h.agent_id(id);
+    h.protocol(protocol);
+    h.incarnation(1);
+    h.policy("intruder");
+    h.run_id(run_id);
+    h.map_rows(m.rows());
+    h.map_cols(m.cols());
+    h.map_hash(hash);
+    hello_.write(h);
+    std::this_thread::sleep_for(50ms);
+  }
+  void act(std::uint32_t id, std::uint32_t run_id, std::uint32_t episode, std::uint32_t step, int action) {
+    msg::AgentAction a;
+    a.agent_id(id);
+    a.run_id(run_id);
+    a.episode(episode);
+    a.step(step);
+    a.action(static_cast<std::uint8_t>(action));
+    action_.write(a);
+    std::this_thread::sleep_for(50ms);
+  }
+  void bad_frame(std::uint32_t run_id, std::uint32_t episode) {
+    msg::HeatmapFrame f;
+    f.run_id(run_id);
+    f.episode(episode);
+    f.step(0);
+    f.rows(3);
+    f.cols(3);
+    f.priority_q(std::vector<std::uint16_t>(9, 65535));
+    frame_.write(f);
+    std::this_thread::sleep_for(50ms);
+  }
+
+ private:
+  std::mutex mutex_;
+  std::optional<msg::StationMap> map_;
+  std::vector<msg::EpisodeControl> starts_;
+  dds::Node node_;
+  dds::Writer<msg::AgentHello> hello_;
+  dds::Writer<msg::AgentAction> action_;
+  dds::Writer<msg::HeatmapFrame> frame_;
+  dds::Reader<msg::StationMap> map_reader_;
+  dds::Reader<msg::EpisodeControl> control_reader_;
+};
+
+TEST_F(DdsRuntime, HostileMessagesAreRejectedCountedAndTheRunGoesOn) {
+  ShmGuard shm;
+  const int domain = test_domain(4);
+  // Episodes of 4000 steps (long enough for the intruder's first act to happen within episode 1);
+  // a step waits at most 100 ms for a silent agent, so the intruder's episode is slow only until it
+  // leaves and is dropped.
+  auto s = server(domain, {"--agents", "2", "--episodes", "3", "--action-timeout-ms", "100", "--set",
+                           "episode.max_steps=4000", "--set", "episode.goal_clean_fraction=1", "--set",
+                           "crowd.moving=true"});
+  auto a0 = agent(domain, 0), a1 = agent(domain, 1);
+  {
+    Intruder intruder(domain);
+    ASSERT_TRUE(eventually([&] { return intruder.map().has_value() && intruder.start_of(1).has_value(); }, 30s));
+    const auto m = *intruder.map();
+    const std::uint32_t run = m.run_id();
+    const std::uint64_t hash = m.map_hash();
+    intruder.hello(0, protocol::kProtocolVersion, run, hash);       // id held by a live agent: duplicate_agent
+    intruder.hello(50, protocol::kProtocolVersion, run, hash ^ 1);  // not the server's map: wrong_map
+    intruder.hello(51, 99, run, hash);                              // wrong_protocol
+    intruder.hello(52, protocol::kProtocolVersion, run + 1, hash);  // wrong_run
+    intruder.act(77, run, 1, 0, 2);                                 // never said hello: unknown_agent
+    intruder.act(0, run, 1, 0, 2);                                  // agent 0's id, not its process: not_owner
+    intruder.hello(60, protocol::kProtocolVersion, run, hash);      // a valid newcomer...
+    intruder.act(60, run, 1, 0, 2);                                 // ...acting before its episode: not_in_team
+    intruder.bad_frame(run, 1);                                     // a 3 x 3 heatmap: the agents drop it
+    ASSERT_TRUE(eventually([&] { return intruder.start_of(2).has_value(); }, 30s));
+    bool in_team = false;
+    for (const auto& t : intruder.start_of(2)->team()) in_team = in_team || t.agent_id() == 60;
+    ASSERT_TRUE(in_team);
+    intruder.act(60, run, 2, 0, 9);     // bad_action
+    intruder.act(60, run, 7, 0, 1);     // wrong_episode
+    intruder.act(60, run, 2, 5000, 1);  // wrong_step
+  }  // the intruder leaves: the server drops agent 60 and the run goes on
+  ASSERT_TRUE(s->wait_for(90s));
+  EXPECT_EQ(s->status(), 0) << read_file(dir_ / "server.log");
+  const auto r = summary()["rejected"];
+  for (const char* kind : {"duplicate_agent", "wrong_map", "wrong_protocol", "unknown_agent", "not_owner", "bad_action",
+                           "wrong_episode"}) {
+    EXPECT_EQ(r[kind], 1) << kind;
+  }
+  EXPECT_GE(r["wrong_run"], 1);
+  EXPECT_GE(r["not_in_team"], 1);
+  EXPECT_GE(r["wrong_step"], 1);
+  EXPECT_EQ(r["duplicate_action"], 0);
+  const auto rows = episodes();
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[1][2], "3");  // 0, 1 and the intruder's 60
+  EXPECT_EQ(rows[2][2], "2");  // 60 dropped when it left
+  EXPECT_EQ(summary()["agents_lost"], 1);
+  EXPECT_TRUE(contains(dir_ / "agent0.log", "ignored a heatmap of 3 x 3"));
+  for (auto* a : {a0.get(), a1.get()}) {
+    ASSERT_TRUE(a->wait_for(10s));
+    EXPECT_EQ(a->status(), 0);
+  }
+}
+
+}  // namespace
+}  // namespace railsan::test
