@@ -1,6 +1,8 @@
 #include "agent_app.h"
 
 #include <chrono>
+#include <condition_variable>
+#include <mutex>
 #include <memory>
 #include <optional>
 #include <random>
@@ -27,32 +29,43 @@ class Agent {
         stop_(stop),
         policy_(policy::make_policy(opt.policy)),
         incarnation_(std::random_device{}() | (static_cast<std::uint64_t>(std::random_device{}()) << 32)),
-        node_(opt.domain, fmt::format("railsan-agent-{}", opt.id), [this](const std::string& who) { events_.push(who); }),
+        node_(opt.domain, fmt::format("railsan-agent-{}", opt.id), [this](const std::string& who) { handle(Event(who)); }),
         hello_writer_(node_, dds::kAgentHelloTopic),
         action_writer_(node_, dds::kAgentActionTopic),
+        // Samples are handled right on Fast DDS's listener threads (one mutex keeps them in turn):
+        // a hop to another thread per step would cost more than the policy itself.
         map_reader_(node_, dds::kStationMapTopic, [this](msg::StationMap&& m, const auto& info) {
-          server_ = dds::participant_key(info);
-          events_.push(std::move(m));
+          handle(Event(std::move(m)), dds::participant_key(info));
         }),
-        control_reader_(node_, dds::kEpisodeControlTopic, [this](msg::EpisodeControl&& c, const auto&) { events_.push(std::move(c)); }),
-        frame_reader_(node_, dds::kHeatmapTopic, [this](msg::HeatmapFrame&& f, const auto&) { events_.push(std::move(f)); }),
-        result_reader_(node_, dds::kAgentResultTopic, [this](msg::AgentResult&& r, const auto&) {
-          if (r.agent_id() == opt_.id) events_.push(std::move(r));
-        }) {}
+        control_reader_(node_, dds::kEpisodeControlTopic, [this](msg::EpisodeControl&& c, const auto&) { handle(Event(std::move(c))); }),
+        frame_reader_(node_, dds::kHeatmapTopic, [this](msg::HeatmapFrame&& f, const auto&) { handle(Event(std::move(f))); }),
+        // Only this robot's results: they travel in its own partition, so it never receives (or
+        // sees) the other robots'.
+        result_reader_(
+            node_, dds::kAgentResultTopic,
+            [this](msg::AgentResult&& r, const auto&) {
+              if (r.agent_id() == opt_.id) handle(Event(std::move(r)));
+            },
+            dds::agent_partition(opt.id)) {}
 
   int run() {
     spdlog::info("agent {}: policy {}, domain {}, waiting for the server's map", opt_.id, opt_.policy, opt_.domain);
-    while (!stop_ && !run_over_) {
-      if (auto e = events_.pop_until(Clock::now() + std::chrono::milliseconds(100))) handle(*e);
-    }
+    std::unique_lock<std::mutex> lock(mutex_);
+    while (!stop_ && !run_over_) run_over_changed_.wait_for(lock, std::chrono::milliseconds(100));
     return run_over_ ? 0 : 130;
   }
 
  private:
-  void handle(const Event& e) {
+  void handle(Event e, const std::string& writer = {}) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!writer.empty()) server_ = writer;
+    dispatch(e);
+  }
+
+  void dispatch(Event& e) {
     if (const auto* m = std::get_if<msg::StationMap>(&e)) return on_map(*m);
     if (const auto* c = std::get_if<msg::EpisodeControl>(&e)) return on_control(*c);
-    if (const auto* f = std::get_if<msg::HeatmapFrame>(&e)) return on_frame(*f);
+    if (auto* f = std::get_if<msg::HeatmapFrame>(&e)) return on_frame(std::move(*f));
     if (const auto* r = std::get_if<msg::AgentResult>(&e)) return on_result(*r);
     if (const auto* lost = std::get_if<std::string>(&e); lost && *lost == server_) {
       spdlog::warn("agent {}: the server left; waiting for a server to publish a map", opt_.id);
@@ -98,6 +111,7 @@ class Agent {
     if (c.event() == msg::RUN_END) {
       spdlog::info("agent {}: the server ended the run", opt_.id);
       run_over_ = true;
+      run_over_changed_.notify_all();
       return;
     }
     if (c.event() == msg::EPISODE_END) {
@@ -120,7 +134,7 @@ class Agent {
     }
   }
 
-  void on_frame(const msg::HeatmapFrame& f) {
+  void on_frame(msg::HeatmapFrame&& f) {
     if (!in_episode_ || f.run_id() != run_id_ || f.episode() != episode_) return;
     if (f.rows() != static_cast<std::uint32_t>(map_->rows()) || f.cols() != static_cast<std::uint32_t>(map_->cols()) ||
         f.priority_q().size() != map_->free.total()) {
@@ -132,7 +146,7 @@ class Agent {
       in_episode_ = false;
       return;
     }
-    frame_ = f;
+    frame_ = std::move(f);
     maybe_act();
   }
 
@@ -180,7 +194,8 @@ class Agent {
   std::optional<msg::HeatmapFrame> frame_;
   std::uint64_t broken_frames_ = 0;
   std::string server_;
-  dds::EventQueue<Event> events_;
+  std::mutex mutex_;  // guards everything above; the readers' callbacks run on several threads
+  std::condition_variable run_over_changed_;
   dds::Node node_;
   dds::Writer<msg::AgentHello> hello_writer_;
   dds::Writer<msg::AgentAction> action_writer_;

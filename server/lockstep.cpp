@@ -72,6 +72,7 @@ void LockstepCoordinator::begin(std::uint32_t run_id, std::uint32_t episode, std
   run_id_ = run_id;
   episode_ = episode;
   step_ = step;
+  open_ = true;
   if (new_episode) {
     team_ = std::move(team);
     dropped_.assign(team_.size(), false);
@@ -88,7 +89,7 @@ std::optional<Rejection> LockstepCoordinator::offer(const ActionSample& a, const
   // A dropped (lost) agent stays out until the next episode, even if its process came back.
   if (it == team_.end() || dropped_[static_cast<std::size_t>(it - team_.begin())]) return Rejection::kNotInTeam;
   if (a.episode != episode_) return Rejection::kWrongEpisode;
-  if (a.step != step_) return Rejection::kWrongStep;
+  if (a.step != step_ || !open_) return Rejection::kWrongStep;
   const auto action = sim::action_from_index(a.action);
   if (!action) return Rejection::kBadAction;
   auto& slot = actions_[static_cast<std::size_t>(it - team_.begin())];

@@ -94,6 +94,8 @@ class LockstepCoordinator {
   // Opens a step: the team (in robot order) must each send one action for (run, episode, step).
   void begin(std::uint32_t run_id, std::uint32_t episode, std::uint32_t step, std::vector<std::uint32_t> team);
   std::optional<Rejection> offer(const ActionSample& sample, const AgentRegistry& registry);
+  // Closes the step (its actions have been taken): later actions for it are kWrongStep.
+  void close() { open_ = false; }
   // A lost agent is no longer waited for (its robot idles).
   void drop(std::uint32_t agent_id);
 
@@ -105,6 +107,7 @@ class LockstepCoordinator {
 
  private:
   std::uint32_t run_id_ = 0, episode_ = 0, step_ = 0;
+  bool open_ = false;
   std::vector<std::uint32_t> team_;
   std::vector<std::optional<sim::Action>> actions_;
   std::vector<bool> dropped_;

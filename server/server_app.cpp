@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <map>
 #include <memory>
+#include <mutex>
 #include <random>
 #include <thread>
 #include <variant>
@@ -37,7 +39,8 @@ struct LostEvent {
   std::string owner;
   Clock::time_point when;
 };
-using Event = std::variant<HelloEvent, ActionEvent, LostEvent>;
+struct StepComplete {};
+using Event = std::variant<HelloEvent, LostEvent, StepComplete>;
 
 double percentile(std::vector<double> v, double p) {
   if (v.empty()) return 0.0;
@@ -62,16 +65,19 @@ class Server {
         node_(opt.domain, "railsan-server", [this](const std::string& owner) { events_.push(LostEvent{owner, Clock::now()}); }),
         map_writer_(node_, dds::kStationMapTopic),
         frame_writer_(node_, dds::kHeatmapTopic),
-        result_writer_(node_, dds::kAgentResultTopic),
         control_writer_(node_, dds::kEpisodeControlTopic),
         hello_reader_(node_, dds::kAgentHelloTopic,
                       [this](msg::AgentHello&& h, const dds::fdds::SampleInfo& info) {
                         events_.push(HelloEvent{Hello{h.agent_id(), h.protocol(), h.incarnation(), h.policy(), h.run_id(),
                                                       h.map_rows(), h.map_cols(), h.map_hash(), dds::participant_key(info)}});
                       }),
+        // Actions are offered right on the listener thread (under the state lock, which the main
+        // thread gives up only while it waits), and the main thread is woken once per step, when the
+        // last one arrives: one wake-up instead of one per agent.
         action_reader_(node_, dds::kAgentActionTopic, [this](msg::AgentAction&& a, const dds::fdds::SampleInfo& info) {
-          events_.push(ActionEvent{ActionSample{a.agent_id(), a.run_id(), a.episode(), a.step(), static_cast<int>(a.action()),
-                                                dds::participant_key(info)}});
+          std::lock_guard<std::mutex> lock(state_mutex_);
+          on_action(ActionSample{a.agent_id(), a.run_id(), a.episode(), a.step(), static_cast<int>(a.action()),
+                                 dds::participant_key(info)});
         }) {
     if (opt_.mode != "lockstep" && opt_.mode != "realtime") {
       throw std::invalid_argument(fmt::format("--mode {}: expected lockstep or realtime", opt_.mode));
@@ -90,7 +96,7 @@ class Server {
       const std::size_t needed = e == 1 ? team_size : std::min<std::size_t>(team_size, 1);
       if (!wait_for_agents(needed)) {
         if (stop_) break;
-        spdlog::error("server: only {} of {} agent(s) joined within {} s", registry_.live_agents().size(), needed,
+        spdlog::error("server: only {} of {} agent(s) joined within {} s", live_agents().size(), needed,
                       opt_.join_timeout_s);
         status = 1;
         break;
@@ -142,29 +148,47 @@ class Server {
     if (n <= 5 || n % 1000 == 0) spdlog::warn("server: rejected {} ({}; {} so far)", what, name_of(r), n);
   }
 
+  std::vector<std::uint32_t> live_agents() {
+    std::lock_guard<std::mutex> lock(state_mutex_);
+    return registry_.live_agents();
+  }
+
+  // Main thread. The state lock covers our own state only, never a DDS call: a Fast DDS listener
+  // thread may be waiting for it.
   void handle(const Event& event) {
     if (const auto* h = std::get_if<HelloEvent>(&event)) {
-      const AgentInfo* before = registry_.find(h->hello.agent_id);
-      const bool was_alive = before && before->alive && before->owner == h->hello.owner;
-      if (auto r = registry_.offer(h->hello)) {
-        reject(*r, fmt::format("hello from agent {}", h->hello.agent_id));
-      } else if (!was_alive) {
+      bool joined = false;
+      {
+        std::lock_guard<std::mutex> lock(state_mutex_);
+        const AgentInfo* before = registry_.find(h->hello.agent_id);
+        const bool was_alive = before && before->alive && before->owner == h->hello.owner;
+        if (auto r = registry_.offer(h->hello)) {
+          reject(*r, fmt::format("hello from agent {}", h->hello.agent_id));
+        } else {
+          joined = !was_alive;
+        }
+      }
+      if (joined) {
+        result_writer(h->hello.agent_id);  // match its results partition before its first episode
         spdlog::info("server: agent {} joined (policy {}); it plays from the next episode", h->hello.agent_id,
                      h->hello.policy);
       }
-    } else if (const auto* a = std::get_if<ActionEvent>(&event)) {
-      if (!step_open_) {
-        reject(Rejection::kWrongStep, fmt::format("action from agent {} between steps", a->sample.agent_id));
-      } else if (auto r = coordinator_.offer(a->sample, registry_)) {
-        reject(*r, fmt::format("action from agent {} for episode {} step {}", a->sample.agent_id, a->sample.episode,
-                               a->sample.step));
-      }
     } else if (const auto* l = std::get_if<LostEvent>(&event)) {
+      std::lock_guard<std::mutex> lock(state_mutex_);
       for (std::uint32_t id : registry_.lose(l->owner)) {
         spdlog::warn("server: agent {} lost (its participant left or its lease expired); the run goes on without it", id);
         coordinator_.drop(id);
         ++agents_lost_;
       }
+    }
+  }
+
+  // Action listener thread, with the state lock held.
+  void on_action(const ActionSample& a) {
+    if (auto r = coordinator_.offer(a, registry_)) {
+      reject(*r, fmt::format("action from agent {} for episode {} step {}", a.agent_id, a.episode, a.step));
+    } else if (coordinator_.complete()) {
+      events_.push(StepComplete{});
     }
   }
 
@@ -182,10 +206,11 @@ class Server {
 
   bool wait_for_agents(std::size_t needed) {
     const auto deadline = Clock::now() + std::chrono::seconds(opt_.join_timeout_s);
-    return pump_until(deadline, [&] { return registry_.live_agents().size() >= needed; });
+    return pump_until(deadline, [&] { return live_agents().size() >= needed; });
   }
 
-  std::string policy_label(const std::vector<std::uint32_t>& team) const {
+  std::string policy_label(const std::vector<std::uint32_t>& team) {
+    std::lock_guard<std::mutex> lock(state_mutex_);
     std::vector<std::string> names;
     for (auto id : team) {
       const std::string& p = registry_.find(id)->policy;
@@ -237,6 +262,13 @@ class Server {
     frame_writer_.write(f);
   }
 
+  // Each agent's results go to its own partition (created when it first joins).
+  dds::Writer<msg::AgentResult>& result_writer(std::uint32_t agent_id) {
+    auto& w = result_writers_[agent_id];
+    if (!w) w = std::make_unique<dds::Writer<msg::AgentResult>>(node_, dds::kAgentResultTopic, dds::agent_partition(agent_id));
+    return *w;
+  }
+
   void publish_results(int episode, const sim::Episode& ep, const sim::StepOutcome& out,
                        const std::vector<std::uint32_t>& team) {
     for (std::size_t i = 0; i < team.size(); ++i) {
@@ -258,45 +290,59 @@ class Server {
       m.cp(r.cp);
       m.reward(r.reward);
       m.done(out.done);
-      result_writer_.write(m);
+      result_writer(team[i]).write(m);
     }
   }
 
   std::optional<runlog::EpisodeRow> play_episode(int e) {
-    const std::vector<std::uint32_t> team = registry_.live_agents();
+    const std::vector<std::uint32_t> team = live_agents();
     sim::Episode episode(map_, config_, static_cast<int>(team.size()), runner::episode_seed(opt_.seed, e));
     recorder_.begin(e, episode);
     spdlog::info("server: episode {}/{} starts with agents [{}], seed {}", e, opt_.episodes, fmt::join(team, ","),
                  episode.seed());
     publish_control(msg::EPISODE_START, e, &episode, team);
-    publish_frame(e, episode, 0.0);
     const bool lockstep = opt_.mode == "lockstep";
-    while (!episode.done()) {
-      const auto opened = Clock::now();
+    auto open_step = [&] {
+      std::lock_guard<std::mutex> lock(state_mutex_);
       coordinator_.begin(run_id_, static_cast<std::uint32_t>(e), static_cast<std::uint32_t>(episode.steps_taken()), team);
       for (auto id : team) {
         const AgentInfo* info = registry_.find(id);
         if (!info || !info->alive) coordinator_.drop(id);
       }
-      step_open_ = true;
+    };
+    auto complete = [&] {
+      std::lock_guard<std::mutex> lock(state_mutex_);
+      return coordinator_.complete();
+    };
+    // The step opens before its frame goes out, so that no answer can arrive before it.
+    open_step();
+    publish_frame(e, episode, 0.0);
+    while (!episode.done()) {
+      const auto opened = Clock::now();
       const auto deadline = opened + std::chrono::milliseconds(lockstep ? opt_.action_timeout_ms : opt_.tick_ms);
-      const bool complete = lockstep ? pump_until(deadline, [&] { return coordinator_.complete(); })
-                                     : (pump_until(deadline, [] { return false; }), coordinator_.complete());
-      step_open_ = false;
+      const bool all_in = lockstep ? pump_until(deadline, complete) : (pump_until(deadline, [] { return false; }), complete());
+      std::vector<std::optional<sim::Action>> actions;
+      std::vector<std::uint32_t> missing;
+      {
+        std::lock_guard<std::mutex> lock(state_mutex_);
+        coordinator_.close();
+        actions = coordinator_.actions();
+        missing = coordinator_.waiting_for();
+      }
       if (stop_) return std::nullopt;
-      if (lockstep && complete) {
+      if (lockstep && all_in) {
         round_trip_us_.push_back(std::chrono::duration<double, std::micro>(Clock::now() - opened).count());
-      } else if (!complete) {
+      } else if (!all_in) {
         ++steps_with_missing_actions_;
         if (lockstep) {
           spdlog::warn("server: episode {} step {}: no action from agent(s) [{}] within {} ms; they stay put", e,
-                       episode.steps_taken(), fmt::join(coordinator_.waiting_for(), ","), opt_.action_timeout_ms);
+                       episode.steps_taken(), fmt::join(missing, ","), opt_.action_timeout_ms);
         }
       }
-      const auto actions = coordinator_.actions();
       const sim::StepOutcome out = episode.step(actions);
       const double team_reward = recorder_.record_step(episode, out, actions);
       publish_results(e, episode, out, team);
+      if (!episode.done()) open_step();
       publish_frame(e, episode, team_reward);
       if (opt_.progress) {
         std::printf("progress %d %d %d %d %.6f %.3f\n", e, opt_.episodes, out.step, config_.episode.max_steps,
@@ -328,7 +374,12 @@ class Server {
     summary["mode"] = opt_.mode;
     summary["domain"] = opt_.domain;
     nlohmann::json rejected = nlohmann::json::object();
-    for (int k = 0; k < kRejectionKinds; ++k) rejected[name_of(static_cast<Rejection>(k))] = rejections_[static_cast<Rejection>(k)];
+    std::uint64_t rejected_total = 0;
+    {
+      std::lock_guard<std::mutex> lock(state_mutex_);
+      for (int k = 0; k < kRejectionKinds; ++k) rejected[name_of(static_cast<Rejection>(k))] = rejections_[static_cast<Rejection>(k)];
+      rejected_total = rejections_.total();
+    }
     summary["rejected"] = rejected;
     summary["agents_lost"] = agents_lost_;
     summary["steps_with_missing_actions"] = steps_with_missing_actions_;
@@ -340,7 +391,7 @@ class Server {
     // Let the agents hear RUN_END before the participant goes away.
     control_writer_.flush(2000);
     spdlog::info("server: {} episode(s) written to {}; {} message(s) rejected", result.episodes.size(), opt_.out,
-                 rejections_.total());
+                 rejected_total);
   }
 
   ServerOptions opt_;
@@ -354,17 +405,17 @@ class Server {
   RejectionCounts rejections_;
   std::unique_ptr<runlog::RunFolder> folder_;
   runner::EpisodeRecorder recorder_;
-  bool step_open_ = false;
   std::vector<double> round_trip_us_;
   std::uint64_t agents_lost_ = 0;
   std::uint64_t steps_with_missing_actions_ = 0;
   std::string policy_label_ = "none";
   dds::EventQueue<Event> events_;
+  std::mutex state_mutex_;  // registry, coordinator, rejections, agents_lost_: main thread and action listener
   // DDS entities last: destroyed first, before the state their callbacks touch.
   dds::Node node_;
   dds::Writer<msg::StationMap> map_writer_;
   dds::Writer<msg::HeatmapFrame> frame_writer_;
-  dds::Writer<msg::AgentResult> result_writer_;
+  std::map<std::uint32_t, std::unique_ptr<dds::Writer<msg::AgentResult>>> result_writers_;  // one per agent partition
   dds::Writer<msg::EpisodeControl> control_writer_;
   dds::Reader<msg::AgentHello> hello_reader_;
   dds::Reader<msg::AgentAction> action_reader_;

@@ -425,5 +425,16 @@ TEST(RejectionNames, EveryKindHasADistinctNonEmptyName) {
   EXPECT_EQ(kRejectionKinds, 11);  // the enum as documented in lockstep.h
 }
 
+TEST_F(Lockstep, AClosedStepRefusesLateActionsAfterCheckingWhoSentThem) {
+  co_.close();
+  // Identity is checked first: a stranger is still an unknown agent and an outsider still not in
+  // the team, not merely late.
+  expect_rejected(act(99, 2), Rejection::kUnknownAgent);
+  expect_rejected(act(8, 2), Rejection::kNotInTeam);
+  expect_rejected(act(3, 2), Rejection::kWrongStep);
+  co_.begin(kRun, 1, 1, {3, 5});  // the next step opens again
+  EXPECT_EQ(offer(act(3, 2, 1, 1)), std::nullopt);
+}
+
 }  // namespace
 }  // namespace railsan::server

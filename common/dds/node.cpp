@@ -24,8 +24,19 @@ TopicQos qos_for(const std::string& topic) {
   throw std::invalid_argument("no QoS for topic " + topic);
 }
 
+namespace {
+// Keyed topics hold one instance per agent: Fast DDS's default limit of 10 instances would silently
+// refuse the 11th robot.
+void size_for_fleet(fdds::ResourceLimitsQosPolicy& limits, int depth) {
+  limits.max_instances = kMaxInstances;
+  limits.max_samples_per_instance = depth;
+  limits.max_samples = kMaxInstances * depth;
+}
+}  // namespace
+
 fdds::DataWriterQos writer_qos(const TopicQos& q) {
   fdds::DataWriterQos qos = fdds::DATAWRITER_QOS_DEFAULT;
+  size_for_fleet(qos.resource_limits(), q.writer_depth);
   qos.reliability().kind = q.reliable ? fdds::RELIABLE_RELIABILITY_QOS : fdds::BEST_EFFORT_RELIABILITY_QOS;
   qos.durability().kind = q.transient_local ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS : fdds::VOLATILE_DURABILITY_QOS;
   qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
@@ -40,6 +51,7 @@ fdds::DataWriterQos writer_qos(const TopicQos& q) {
 
 fdds::DataReaderQos reader_qos(const TopicQos& q) {
   fdds::DataReaderQos qos = fdds::DATAREADER_QOS_DEFAULT;
+  size_for_fleet(qos.resource_limits(), q.reader_depth);
   qos.reliability().kind = q.reliable ? fdds::RELIABLE_RELIABILITY_QOS : fdds::BEST_EFFORT_RELIABILITY_QOS;
   qos.durability().kind = q.transient_local ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS : fdds::VOLATILE_DURABILITY_QOS;
   qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
@@ -76,6 +88,7 @@ fdds::TypeSupport type_for(const std::string& topic) {
 
 Node::Node(int domain, const std::string& name, std::function<void(const std::string&)> on_participant_lost)
     : on_participant_lost_(std::move(on_participant_lost)) {
+
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   // Start from the default QoS, which an XML profile (FASTRTPS_DEFAULT_PROFILES_FILE, deploy/fastdds/)
   // may have set; shorten the 20 s lease unless the profile chose its own.
@@ -110,6 +123,28 @@ fdds::Topic* Node::topic(const std::string& name) {
   types_.emplace(name, type);
   topics_.emplace(name, t);
   return t;
+}
+
+fdds::Publisher* Node::publisher(const std::string& partition) {
+  if (partition.empty()) return publisher_;
+  if (auto it = partition_publishers_.find(partition); it != partition_publishers_.end()) return it->second;
+  fdds::PublisherQos qos = fdds::PUBLISHER_QOS_DEFAULT;
+  qos.partition().push_back(partition.c_str());
+  fdds::Publisher* p = participant_->create_publisher(qos);
+  if (!p) throw std::runtime_error("cannot create a DDS publisher for partition " + partition);
+  partition_publishers_.emplace(partition, p);
+  return p;
+}
+
+fdds::Subscriber* Node::subscriber(const std::string& partition) {
+  if (partition.empty()) return subscriber_;
+  if (auto it = partition_subscribers_.find(partition); it != partition_subscribers_.end()) return it->second;
+  fdds::SubscriberQos qos = fdds::SUBSCRIBER_QOS_DEFAULT;
+  qos.partition().push_back(partition.c_str());
+  fdds::Subscriber* s = participant_->create_subscriber(qos);
+  if (!s) throw std::runtime_error("cannot create a DDS subscriber for partition " + partition);
+  partition_subscribers_.emplace(partition, s);
+  return s;
 }
 
 std::string Node::key() const { return participant_key(participant_->guid().guidPrefix); }

@@ -11,6 +11,7 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
@@ -50,6 +51,8 @@ TopicQos qos_for(const std::string& topic);
 
 // Participant liveliness: a process that dies without saying goodbye is noticed after the lease.
 inline constexpr int kLeaseMs = 1000;
+// Instances (agents) a keyed reader or writer holds at once.
+inline constexpr int kMaxInstances = 512;
 inline constexpr int kAnnounceMs = 250;
 
 // A Fast DDS duration from milliseconds (its nanosecond field must stay below one second).
@@ -66,7 +69,8 @@ class Node;
 template <class T>
 class Writer {
  public:
-  Writer(Node& node, const std::string& topic);
+  // `partition`: publish only to readers of that partition (agent results: "agent/<id>").
+  Writer(Node& node, const std::string& topic, const std::string& partition = {});
   bool write(T& sample) { return writer_->write(&sample); }
   // Waits until every matched reliable reader acknowledged what was written (bounded).
   bool flush(int timeout_ms) {
@@ -84,7 +88,7 @@ template <class T>
 class Reader : private fdds::DataReaderListener {
  public:
   using Callback = std::function<void(T&&, const fdds::SampleInfo&)>;
-  Reader(Node& node, const std::string& topic, Callback on_sample);
+  Reader(Node& node, const std::string& topic, Callback on_sample, const std::string& partition = {});
   ~Reader() override;
   Reader(const Reader&) = delete;
   Reader& operator=(const Reader&) = delete;
@@ -94,6 +98,7 @@ class Reader : private fdds::DataReaderListener {
   Node& node_;
   fdds::DataReader* reader_ = nullptr;
   Callback on_sample_;
+  std::string partition_;
 };
 
 // The process's participant. `on_participant_lost` is called (on a Fast DDS thread) with the key
@@ -106,8 +111,9 @@ class Node : private fdds::DomainParticipantListener {
   Node& operator=(const Node&) = delete;
 
   fdds::DomainParticipant* participant() { return participant_; }
-  fdds::Publisher* publisher() { return publisher_; }
-  fdds::Subscriber* subscriber() { return subscriber_; }
+  // The default publisher and subscriber, or those of a partition (created on first use).
+  fdds::Publisher* publisher(const std::string& partition = {});
+  fdds::Subscriber* subscriber(const std::string& partition = {});
   fdds::Topic* topic(const std::string& name);  // creates it on first use, typed by its name
   std::string key() const;
 
@@ -117,6 +123,8 @@ class Node : private fdds::DomainParticipantListener {
   fdds::Publisher* publisher_ = nullptr;
   fdds::Subscriber* subscriber_ = nullptr;
   std::map<std::string, fdds::Topic*> topics_;
+  std::map<std::string, fdds::Publisher*> partition_publishers_;
+  std::map<std::string, fdds::Subscriber*> partition_subscribers_;
   std::map<std::string, fdds::TypeSupport> types_;
   std::function<void(const std::string&)> on_participant_lost_;
 };
@@ -150,9 +158,12 @@ class EventQueue {
 fdds::DataWriterQos writer_qos(const TopicQos& q);
 fdds::DataReaderQos reader_qos(const TopicQos& q);
 
+// The partition an agent's results travel in.
+inline std::string agent_partition(std::uint32_t agent_id) { return "agent/" + std::to_string(agent_id); }
+
 template <class T>
-Writer<T>::Writer(Node& node, const std::string& topic) {
-  writer_ = node.publisher()->create_datawriter(node.topic(topic), writer_qos(qos_for(topic)));
+Writer<T>::Writer(Node& node, const std::string& topic, const std::string& partition) {
+  writer_ = node.publisher(partition)->create_datawriter(node.topic(topic), writer_qos(qos_for(topic)));
   if (!writer_) throw std::runtime_error("cannot create a DDS writer for " + topic);
 }
 
@@ -164,9 +175,9 @@ std::size_t Writer<T>::matched() const {
 }
 
 template <class T>
-Reader<T>::Reader(Node& node, const std::string& topic, Callback on_sample)
-    : node_(node), on_sample_(std::move(on_sample)) {
-  reader_ = node.subscriber()->create_datareader(node.topic(topic), reader_qos(qos_for(topic)), this);
+Reader<T>::Reader(Node& node, const std::string& topic, Callback on_sample, const std::string& partition)
+    : node_(node), on_sample_(std::move(on_sample)), partition_(partition) {
+  reader_ = node.subscriber(partition)->create_datareader(node.topic(topic), reader_qos(qos_for(topic)), this);
   if (!reader_) throw std::runtime_error("cannot create a DDS reader for " + topic);
 }
 
@@ -174,7 +185,7 @@ template <class T>
 Reader<T>::~Reader() {
   if (reader_) {
     reader_->set_listener(nullptr);
-    node_.subscriber()->delete_datareader(reader_);
+    node_.subscriber(partition_)->delete_datareader(reader_);
   }
 }
 
