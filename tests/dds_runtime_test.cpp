@@ -172,6 +172,36 @@ TEST_F(DdsRuntime, ALateJoinerReceivesTheMapAndPlaysTheNextEpisode) {
   }
 }
 
+TEST_F(DdsRuntime, RealTimeModeStepsOnAFixedTickWithoutWaiting) {
+  ShmGuard shm;
+  const int domain = test_domain(5);
+  // 60 steps at a 20 ms tick with 2 agents: the tick neither waits for late actions nor runs
+  // ahead, so the episode takes about 1.2 s however fast the agents answer.
+  auto s = server(domain, {"--agents", "2", "--episodes", "1", "--mode", "realtime", "--tick-ms", "20", "--set",
+                           "episode.max_steps=60", "--set", "episode.goal_clean_fraction=1", "--set", "crowd.moving=true"});
+  auto a0 = agent(domain, 0), a1 = agent(domain, 1);
+  ASSERT_TRUE(eventually([&] { return contains(dir_ / "server.log", "episode 1/1 starts"); }, 30s));
+  const auto started = std::chrono::steady_clock::now();
+  ASSERT_TRUE(s->wait_for(30s));
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  EXPECT_EQ(s->status(), 0) << read_file(dir_ / "server.log");
+  EXPECT_GT(seconds, 60 * 0.020 * 0.9);  // the tick paced the episode...
+  const auto rows = episodes();
+  ASSERT_EQ(rows.size(), 1u);
+  EXPECT_EQ(rows[0][4], "60");
+  EXPECT_EQ(summary()["mode"], "realtime");
+  // ...and the robots moved: most steps had both actions in time.
+  std::size_t acted = 0, total = 0;
+  const auto steps = split_lines(read_file(dir_ / "run" / "steps.csv"));
+  for (std::size_t i = 1; i < steps.size(); ++i, ++total) acted += split_csv(steps[i])[11] == "1";
+  EXPECT_EQ(total, 120u);
+  EXPECT_GT(acted, total / 2);
+  for (auto* a : {a0.get(), a1.get()}) {
+    ASSERT_TRUE(a->wait_for(10s));
+    EXPECT_EQ(a->status(), 0);
+  }
+}
+
 // A participant of the test's own plays the intruder on the server's domain.
 class Intruder {
  public:
