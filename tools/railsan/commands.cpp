@@ -151,6 +151,8 @@ void add_run_command(CLI::App& app) {
       ->check(CLI::IsMember({"lockstep", "realtime"}))->capture_default_str();
   cmd->add_option("--action-timeout-ms", launch->action_timeout_ms, "dds lockstep: how long a step waits for a silent agent")
       ->check(CLI::Range(1, 3'600'000))->capture_default_str();
+  cmd->add_option("--tick-ms", launch->tick_ms, "dds realtime: the step period")->check(CLI::Range(1, 3'600'000))
+      ->capture_default_str();
   cmd->callback([=] {
     opt->config = world->config();
     opt->map = world->map();

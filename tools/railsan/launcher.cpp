@@ -179,6 +179,7 @@ int launch_distributed(const LaunchOptions& opt, const std::atomic<bool>& stop,
                                        "--cell-px", std::to_string(opt.cell_px),
                                        "--mode", opt.mode,
                                        "--action-timeout-ms", std::to_string(opt.action_timeout_ms),
+                                       "--tick-ms", std::to_string(opt.tick_ms),
                                        "--log-level", opt.log_level,
                                        "--progress"};
   if (opt.force) server_args.push_back("--force");

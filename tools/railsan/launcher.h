@@ -25,6 +25,7 @@ struct LaunchOptions {
   int domain = -1;                // -1: pick one at random
   std::string mode = "lockstep";
   int action_timeout_ms = 2000;
+  int tick_ms = 100;
   std::string log_level = "info";
 };
 
