@@ -44,8 +44,11 @@ fdds::DataWriterQos writer_qos(const TopicQos& q) {
   qos.liveliness().kind = fdds::AUTOMATIC_LIVELINESS_QOS;
   qos.liveliness().lease_duration = duration_ms(kLeaseMs);
   qos.liveliness().announcement_period = duration_ms(kAnnounceMs);
-  // Faster repair of lost fragments than the defaults (3 s heartbeat) — matters on lossy links.
+  // Reliability by periodic heartbeats only (every 100 ms instead of 3 s, so that lost fragments are
+  // repaired quickly), not one piggybacked on every sample: that doubled the messages, and the
+  // wake-ups, of every lockstep step (8 agents: p50 642 -> 475 us, docs/dds.md).
   qos.reliable_writer_qos().times.heartbeatPeriod = duration_ms(100);
+  qos.reliable_writer_qos().disable_heartbeat_piggyback = true;
   return qos;
 }
 
