@@ -23,15 +23,20 @@ namespace {
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 
-const std::string kProfile =
-    "FASTRTPS_DEFAULT_PROFILES_FILE=" + std::string(RAILSAN_SOURCE_DATA_DIR) + "/deploy/fastdds/shm.xml";
+// The Fast DDS profile of every process a test starts: shared memory unless RAILSAN_TEST_PROFILE
+// names another file of deploy/fastdds/ (e.g. udp.xml).
+std::string profile_path() {
+  const char* name = std::getenv("RAILSAN_TEST_PROFILE");
+  return std::string(RAILSAN_SOURCE_DATA_DIR) + "/deploy/fastdds/" + (name && *name ? name : "shm.xml");
+}
+const std::string kProfile = "FASTRTPS_DEFAULT_PROFILES_FILE=" + profile_path();
 
 class DdsRuntime : public ::testing::Test {
  protected:
   void SetUp() override {
     scratch_ = std::make_unique<ScratchDir>("railsan_dds");
     dir_ = scratch_->path();
-    setenv("FASTRTPS_DEFAULT_PROFILES_FILE", (std::string(RAILSAN_SOURCE_DATA_DIR) + "/deploy/fastdds/shm.xml").c_str(), 1);
+    setenv("FASTRTPS_DEFAULT_PROFILES_FILE", profile_path().c_str(), 1);
   }
   void TearDown() override { scratch_.reset(); }
 
@@ -134,9 +139,15 @@ TEST_F(DdsRuntime, AnAgentKilledMidEpisodeIsDroppedWithinTwoSecondsAndTheEpisode
   const auto steps = split_lines(read_file(dir_ / "run" / "steps.csv"));
   const auto last = split_csv(steps.back());
   EXPECT_EQ(last[0] + "," + last[1], "1,6000");
+  const auto log_tail = [&] {
+    const auto lines = split_lines(read_file(dir_ / "server.log"));
+    std::string tail;
+    for (std::size_t i = lines.size() > 15 ? lines.size() - 15 : 0; i < lines.size(); ++i) tail += lines[i] + "\n";
+    return tail;
+  };
   for (std::size_t i = steps.size() - 3; i < steps.size(); ++i) {
     const auto f = split_csv(steps[i]);
-    EXPECT_EQ(f[11], f[2] == "1" ? "0" : "1") << steps[i];
+    EXPECT_EQ(f[11], f[2] == "1" ? "0" : "1") << steps[i] << "\nserver log:\n" << log_tail();
   }
   EXPECT_EQ(summary()["agents_lost"], 1);
   EXPECT_EQ(summary()["steps_with_missing_actions"], 0);  // liveliness, not the timeout, released the step

@@ -1,4 +1,5 @@
 #include "commands.h"
+#include "app/process.h"
 #include "launcher.h"
 
 #include <unistd.h>
@@ -34,9 +35,6 @@ std::string data_dir() {
 std::string default_map_path() { return (fs::path(data_dir()) / "maps" / "termini" / "termini.yaml").string(); }
 
 namespace {
-
-std::atomic<bool> g_stop{false};
-extern "C" void on_signal(int) { g_stop.store(true); }
 
 // --map, --config, --set: the world every command starts from.
 struct WorldOptions {
@@ -113,11 +111,6 @@ void refuse_existing_run(const fs::path& dir, bool force) {
   }
 }
 
-std::string current_log_level() {
-  const auto level = spdlog::get_level();
-  return level == spdlog::level::warn ? "warn" : std::string(spdlog::level::to_string_view(level).data());
-}
-
 }  // namespace
 
 void add_run_command(CLI::App& app) {
@@ -162,8 +155,7 @@ void add_run_command(CLI::App& app) {
                                               opt->map->free_cells()));
     }
     const std::string dir = out->empty() ? default_out_dir(opt->policy, opt->robots) : *out;
-    std::signal(SIGINT, on_signal);
-    std::signal(SIGTERM, on_signal);
+    const std::atomic<bool>& stop = app::stop_requested();
     if (*runtime == "dds") {
       refuse_existing_run(dir, *force);
       LaunchOptions l = *launch;
@@ -178,9 +170,9 @@ void add_run_command(CLI::App& app) {
       l.force = *force;
       l.frame_every_steps = opt->frame_every_steps;
       l.cell_px = opt->cell_px;
-      l.log_level = current_log_level();
+      l.log_level = app::log_level_name();
       ProgressBar bar(!*no_progress);
-      const int status = launch_distributed(l, g_stop, [&](const LaunchProgress& p) {
+      const int status = launch_distributed(l, stop, [&](const LaunchProgress& p) {
         bar.update({p.episode, p.episodes, p.step, p.max_steps, p.clean_fraction, p.total_reward});
       });
       bar.finish();
@@ -195,7 +187,7 @@ void add_run_command(CLI::App& app) {
                  opt->episodes, opt->seed, dir);
     ProgressBar bar(!*no_progress);
     const runner::RunResult result =
-        runner::run_in_process(*opt, &folder, [&](const runner::Progress& p) { bar.update(p); }, &g_stop);
+        runner::run_in_process(*opt, &folder, [&](const runner::Progress& p) { bar.update(p); }, &stop);
     bar.finish();
     folder.write_summary(runner::summarize(*opt, result));
     int reached = 0;
