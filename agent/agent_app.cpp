@@ -2,8 +2,8 @@
 
 #include <chrono>
 #include <condition_variable>
-#include <mutex>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <random>
 #include <variant>
@@ -18,8 +18,6 @@
 
 namespace railsan::agent {
 namespace {
-using Clock = std::chrono::steady_clock;
-
 using Event = std::variant<msg::StationMap, msg::EpisodeControl, msg::HeatmapFrame, msg::AgentResult, std::string>;
 
 class Agent {

@@ -32,12 +32,8 @@ using Clock = std::chrono::steady_clock;
 struct HelloEvent {
   Hello hello;
 };
-struct ActionEvent {
-  ActionSample sample;
-};
 struct LostEvent {
   std::string owner;
-  Clock::time_point when;
 };
 struct StepComplete {};
 using Event = std::variant<HelloEvent, LostEvent, StepComplete>;
@@ -62,7 +58,7 @@ class Server {
                   static_cast<std::uint32_t>(map_->cols()), map_hash_),
         folder_(std::make_unique<runlog::RunFolder>(opt.out, opt.force)),
         recorder_(folder_.get(), opt.frame_every_steps, opt.cell_px),
-        node_(opt.domain, "railsan-server", [this](const std::string& owner) { events_.push(LostEvent{owner, Clock::now()}); }),
+        node_(opt.domain, "railsan-server", [this](const std::string& owner) { events_.push(LostEvent{owner}); }),
         map_writer_(node_, dds::kStationMapTopic),
         frame_writer_(node_, dds::kHeatmapTopic),
         control_writer_(node_, dds::kEpisodeControlTopic),
