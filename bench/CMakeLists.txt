@@ -2,3 +2,6 @@ find_package(benchmark REQUIRED)
 add_executable(railsan-bench-sim sim_step_bench.cpp)
 target_compile_definitions(railsan-bench-sim PRIVATE RAILSAN_SOURCE_DATA_DIR="${RAILSAN_DATA_DIR}")
 target_link_libraries(railsan-bench-sim PRIVATE railsan_sim railsan_mapio benchmark::benchmark railsan_warnings)
+
+add_executable(railsan-bench-nn nn_bench.cpp)
+target_link_libraries(railsan-bench-nn PRIVATE railsan_nn benchmark::benchmark railsan_warnings)

@@ -1,0 +1,53 @@
+// The paper-family DQN network on the full 2 x 100 x 172 state (conv 32 8x8/4, conv 64 4x4/2,
+// conv 64 3x3/1, FC 512, 8 outputs), one thread: single-state inference and one training step
+// (batch 32: forward, Huber loss, backward, Adam). Issue 4's goals: inference <= 1 ms, train step
+// <= 0.6x PyTorch's time on the same machine and thread count (comparison script: later).
+//   build/bin/railsan-bench-nn --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+#include <benchmark/benchmark.h>
+
+#include "nn/network.h"
+
+namespace {
+using namespace railsan::nn;
+
+Network paper_network(railsan::sim::Rng& rng) {
+  Network net({2, 100, 172});
+  net.conv(32, 8, 4, 0, rng).relu().conv(64, 4, 2, 0, rng).relu().conv(64, 3, 1, 0, rng).relu().flatten();
+  net.linear(512, rng).relu().linear(8, rng);
+  return net;
+}
+
+Matrix random_batch(int batch, int size, railsan::sim::Rng& rng) {
+  Matrix x(batch, size);
+  for (Eigen::Index i = 0; i < x.size(); ++i) x.data()[i] = static_cast<float>(rng.uniform01());
+  return x;
+}
+
+void PaperNetInference(benchmark::State& state) {
+  railsan::sim::Rng rng(1);
+  Network net = paper_network(rng);
+  const Matrix x = random_batch(1, net.input_shape().size(), rng);
+  for (auto _ : state) benchmark::DoNotOptimize(net.forward(x));
+  state.counters["params"] = static_cast<double>(net.parameter_count());
+}
+BENCHMARK(PaperNetInference)->Unit(benchmark::kMillisecond);
+
+void PaperNetTrainStep(benchmark::State& state) {
+  railsan::sim::Rng rng(2);
+  Network net = paper_network(rng);
+  Adam adam(net.params(), AdamConfig{});
+  const auto batch = static_cast<int>(state.range(0));
+  const Matrix x = random_batch(batch, net.input_shape().size(), rng);
+  const Matrix target = random_batch(batch, 8, rng);
+  for (auto _ : state) {
+    const Loss loss = huber(net.forward(x), target);
+    net.backward(loss.grad);
+    adam.step();
+    benchmark::DoNotOptimize(loss.value);
+  }
+}
+BENCHMARK(PaperNetTrainStep)->Arg(32)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();

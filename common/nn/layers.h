@@ -1,0 +1,110 @@
+#pragma once
+// A small neural-network library on Eigen for the DQN agents: batched forward and backward passes
+// of Conv2d, ReLU, Linear and Flatten, MSE and Huber losses, Adam, He initialisation. Deterministic
+// for a seed; single-threaded (one Eigen thread per agent process).
+//
+// Every activation is a row-major matrix with one row per sample; an image of C channels, H rows
+// and W columns is stored channel-major in a row (C*H*W values).
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "sim/rng.h"
+
+namespace railsan::nn {
+
+using Matrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+struct Shape {
+  int channels = 1, rows = 1, cols = 1;
+  int size() const { return channels * rows * cols; }
+  friend bool operator==(const Shape&, const Shape&) = default;
+};
+
+// A trainable tensor and its gradient (accumulated by backward, cleared by zero_grad).
+struct Param {
+  Matrix value;
+  Matrix grad;
+  std::string name;
+};
+
+class Layer {
+ public:
+  virtual ~Layer() = default;
+  virtual Shape output_shape() const = 0;
+  // x: batch x input size. Keeps what backward needs.
+  virtual Matrix forward(const Matrix& x) = 0;
+  // dy: batch x output size, for the last forward; accumulates parameter gradients, returns dx.
+  virtual Matrix backward(const Matrix& dy) = 0;
+  virtual std::vector<Param*> params() { return {}; }
+  virtual std::string describe() const = 0;
+};
+
+class Conv2d final : public Layer {
+ public:
+  Conv2d(Shape in, int out_channels, int kernel, int stride, int padding, sim::Rng& rng);
+  Shape output_shape() const override { return out_; }
+  Matrix forward(const Matrix& x) override;
+  Matrix backward(const Matrix& dy) override;
+  std::vector<Param*> params() override { return {&weight_, &bias_}; }
+  std::string describe() const override;
+
+ private:
+  void im2col(const float* image, Matrix& cols) const;
+  void col2im(const Matrix& cols, float* image) const;
+  Shape in_, out_;
+  int kernel_, stride_, padding_;
+  Param weight_;  // out_channels x (in_channels * kernel * kernel)
+  Param bias_;    // 1 x out_channels
+  std::vector<Matrix> cols_;  // per sample of the last forward: (C*k*k) x (Ho*Wo)
+};
+
+class Linear final : public Layer {
+ public:
+  Linear(int in, int out, sim::Rng& rng);
+  Shape output_shape() const override { return {out_, 1, 1}; }
+  Matrix forward(const Matrix& x) override;
+  Matrix backward(const Matrix& dy) override;
+  std::vector<Param*> params() override { return {&weight_, &bias_}; }
+  std::string describe() const override;
+
+ private:
+  int in_, out_;
+  Param weight_;  // out x in
+  Param bias_;    // 1 x out
+  Matrix x_;
+};
+
+class ReLU final : public Layer {
+ public:
+  explicit ReLU(Shape shape) : shape_(shape) {}
+  Shape output_shape() const override { return shape_; }
+  Matrix forward(const Matrix& x) override;
+  Matrix backward(const Matrix& dy) override;
+  std::string describe() const override { return "ReLU"; }
+
+ private:
+  Shape shape_;
+  Matrix mask_;
+};
+
+// Rows are already flat: Flatten only changes the shape that the next layer sees.
+class Flatten final : public Layer {
+ public:
+  explicit Flatten(Shape in) : in_(in) {}
+  Shape output_shape() const override { return {in_.size(), 1, 1}; }
+  Matrix forward(const Matrix& x) override { return x; }
+  Matrix backward(const Matrix& dy) override { return dy; }
+  std::string describe() const override { return "Flatten"; }
+
+ private:
+  Shape in_;
+};
+
+// Draws N(0, 1) values from the simulation's generator (Box-Muller), for He initialisation.
+float standard_normal(sim::Rng& rng);
+
+}  // namespace railsan::nn

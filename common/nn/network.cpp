@@ -1,0 +1,119 @@
+#include "nn/network.h"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace railsan::nn {
+
+Network& Network::conv(int out_channels, int kernel, int stride, int padding, sim::Rng& rng) {
+  layers_.push_back(std::make_unique<Conv2d>(output_shape(), out_channels, kernel, stride, padding, rng));
+  return *this;
+}
+Network& Network::relu() {
+  layers_.push_back(std::make_unique<ReLU>(output_shape()));
+  return *this;
+}
+Network& Network::flatten() {
+  layers_.push_back(std::make_unique<Flatten>(output_shape()));
+  return *this;
+}
+Network& Network::linear(int out, sim::Rng& rng) {
+  layers_.push_back(std::make_unique<Linear>(output_shape().size(), out, rng));
+  return *this;
+}
+
+Matrix Network::forward(const Matrix& x) {
+  Matrix h = x;
+  for (auto& layer : layers_) h = layer->forward(h);
+  return h;
+}
+
+void Network::backward(const Matrix& dloss) {
+  Matrix g = dloss;
+  for (auto it = layers_.rbegin(); it != layers_.rend(); ++it) g = (*it)->backward(g);
+}
+
+void Network::zero_grad() {
+  for (Param* p : params()) p->grad.setZero();
+}
+
+std::vector<Param*> Network::params() {
+  std::vector<Param*> all;
+  for (auto& layer : layers_)
+    for (Param* p : layer->params()) all.push_back(p);
+  return all;
+}
+
+std::size_t Network::parameter_count() {
+  std::size_t n = 0;
+  for (Param* p : params()) n += static_cast<std::size_t>(p->value.size());
+  return n;
+}
+
+std::string Network::describe() const {
+  std::string s;
+  for (const auto& layer : layers_) s += (s.empty() ? "" : " | ") + layer->describe();
+  return s;
+}
+
+void Network::copy_parameters_from(Network& other) {
+  auto mine = params(), theirs = other.params();
+  if (mine.size() != theirs.size()) throw std::invalid_argument("copy_parameters_from: different architectures");
+  for (std::size_t i = 0; i < mine.size(); ++i) {
+    if (mine[i]->value.rows() != theirs[i]->value.rows() || mine[i]->value.cols() != theirs[i]->value.cols()) {
+      throw std::invalid_argument("copy_parameters_from: different architectures");
+    }
+    mine[i]->value = theirs[i]->value;
+  }
+}
+
+Loss mse(const Matrix& p, const Matrix& t) {
+  const Matrix e = p - t;
+  const auto n = static_cast<double>(e.size());
+  return {static_cast<double>(e.squaredNorm()) / n, static_cast<float>(2.0 / n) * e};
+}
+
+Loss huber(const Matrix& p, const Matrix& t, double delta) {
+  const Matrix e = p - t;
+  const auto n = static_cast<double>(e.size());
+  const auto d = static_cast<float>(delta);
+  double value = 0.0;
+  Matrix grad(e.rows(), e.cols());
+  for (Eigen::Index i = 0; i < e.size(); ++i) {
+    const float x = e.data()[i];
+    if (std::fabs(x) <= d) {
+      value += 0.5 * x * x;
+      grad.data()[i] = x;
+    } else {
+      value += delta * (std::fabs(x) - 0.5 * delta);
+      grad.data()[i] = x > 0 ? d : -d;
+    }
+  }
+  grad /= static_cast<float>(n);
+  return {value / n, grad};
+}
+
+Adam::Adam(std::vector<Param*> params, AdamConfig config) : params_(std::move(params)), config_(config) {
+  for (Param* p : params_) {
+    m_.push_back(Matrix::Zero(p->value.rows(), p->value.cols()));
+    v_.push_back(Matrix::Zero(p->value.rows(), p->value.cols()));
+  }
+}
+
+void Adam::step() {
+  ++t_;
+  const double c1 = 1.0 - std::pow(config_.beta1, static_cast<double>(t_));
+  const double c2 = 1.0 - std::pow(config_.beta2, static_cast<double>(t_));
+  const auto b1 = static_cast<float>(config_.beta1), b2 = static_cast<float>(config_.beta2);
+  const auto step_size = static_cast<float>(config_.learning_rate * std::sqrt(c2) / c1);
+  const auto eps = static_cast<float>(config_.epsilon * std::sqrt(c2));
+  for (std::size_t i = 0; i < params_.size(); ++i) {
+    Param& p = *params_[i];
+    m_[i] = b1 * m_[i] + (1.0f - b1) * p.grad;
+    v_[i] = b2 * v_[i] + (1.0f - b2) * p.grad.cwiseProduct(p.grad);
+    p.value.array() -= step_size * m_[i].array() / (v_[i].array().sqrt() + eps);
+    p.grad.setZero();
+  }
+}
+
+}  // namespace railsan::nn

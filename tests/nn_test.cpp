@@ -1,0 +1,270 @@
+// The network library: each layer's gradients against finite differences, forward passes against
+// direct (loop) computations, the losses and Adam against hand-computed values.
+#include <cmath>
+#include <functional>
+
+#include <gtest/gtest.h>
+
+#include "nn/network.h"
+
+namespace railsan::nn {
+namespace {
+
+Matrix random_matrix(int rows, int cols, sim::Rng& rng, float scale = 1.0f) {
+  Matrix m(rows, cols);
+  for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = scale * standard_normal(rng);
+  return m;
+}
+
+// A scalar of the layer's output, L = sum(y .* r), whose gradient with respect to y is r.
+double probe(Layer& layer, const Matrix& x, const Matrix& r) {
+  return static_cast<double>(layer.forward(x).cwiseProduct(r).sum());
+}
+
+// Checks dL/dx and dL/dparams from backward() against central differences (in float, so h is
+// not tiny and the tolerance is relative).
+void check_gradients(Layer& layer, Matrix x, sim::Rng& rng) {
+  const Shape out = layer.output_shape();
+  const Matrix r = random_matrix(static_cast<int>(x.rows()), out.size(), rng);
+  for (Param* p : layer.params()) p->grad.setZero();
+  layer.forward(x);
+  const Matrix dx = layer.backward(r);
+  const float h = 1e-2f;
+  auto close = [](double analytic, double numeric) {
+    return std::fabs(analytic - numeric) <= 2e-2 * std::max({1.0, std::fabs(analytic), std::fabs(numeric)});
+  };
+  for (Eigen::Index i = 0; i < x.size(); i += std::max<Eigen::Index>(1, x.size() / 40)) {
+    const float keep = x.data()[i];
+    x.data()[i] = keep + h;
+    const double up = probe(layer, x, r);
+    x.data()[i] = keep - h;
+    const double down = probe(layer, x, r);
+    x.data()[i] = keep;
+    EXPECT_TRUE(close(dx.data()[i], (up - down) / (2 * h))) << layer.describe() << " dx[" << i << "] " << dx.data()[i]
+                                                            << " vs " << (up - down) / (2 * h);
+  }
+  for (Param* p : layer.params()) {
+    const Matrix grad = p->grad;
+    for (Eigen::Index i = 0; i < p->value.size(); i += std::max<Eigen::Index>(1, p->value.size() / 40)) {
+      const float keep = p->value.data()[i];
+      p->value.data()[i] = keep + h;
+      const double up = probe(layer, x, r);
+      p->value.data()[i] = keep - h;
+      const double down = probe(layer, x, r);
+      p->value.data()[i] = keep;
+      EXPECT_TRUE(close(grad.data()[i], (up - down) / (2 * h)))
+          << layer.describe() << " " << p->name << "[" << i << "] " << grad.data()[i] << " vs " << (up - down) / (2 * h);
+    }
+  }
+}
+
+TEST(Conv2dLayer, OutputSizeFollowsKernelStrideAndPadding) {
+  sim::Rng rng(1);
+  // The paper network on the 2 x 100 x 172 state: 8x8/4 -> 24 x 42, 4x4/2 -> 11 x 20, 3x3/1 -> 9 x 18.
+  Conv2d c1({2, 100, 172}, 32, 8, 4, 0, rng);
+  EXPECT_EQ(c1.output_shape(), (Shape{32, 24, 42}));
+  Conv2d c2(c1.output_shape(), 64, 4, 2, 0, rng);
+  EXPECT_EQ(c2.output_shape(), (Shape{64, 11, 20}));
+  Conv2d c3(c2.output_shape(), 64, 3, 1, 0, rng);
+  EXPECT_EQ(c3.output_shape(), (Shape{64, 9, 18}));
+  Conv2d padded({1, 5, 5}, 1, 3, 1, 1, rng);
+  EXPECT_EQ(padded.output_shape(), (Shape{1, 5, 5}));
+  EXPECT_THROW(Conv2d({1, 3, 3}, 1, 5, 1, 0, rng), std::invalid_argument);
+}
+
+TEST(Conv2dLayer, ForwardEqualsADirectConvolution) {
+  sim::Rng rng(2);
+  const Shape in{2, 7, 6};
+  Conv2d conv(in, 3, 3, 2, 1, rng);
+  const Matrix x = random_matrix(2, in.size(), rng);
+  Matrix y = conv.forward(x);
+  const Param& w = *conv.params()[0];
+  const Param& b = *conv.params()[1];
+  const Shape out = conv.output_shape();
+  for (int n = 0; n < 2; ++n)
+    for (int k = 0; k < out.channels; ++k)
+      for (int oy = 0; oy < out.rows; ++oy)
+        for (int ox = 0; ox < out.cols; ++ox) {
+          double sum = b.value(0, k);
+          for (int c = 0; c < in.channels; ++c)
+            for (int i = 0; i < 3; ++i)
+              for (int j = 0; j < 3; ++j) {
+                const int yy = oy * 2 - 1 + i, xx = ox * 2 - 1 + j;
+                if (yy < 0 || yy >= in.rows || xx < 0 || xx >= in.cols) continue;
+                sum += w.value(k, (c * 3 + i) * 3 + j) * x(n, (c * in.rows + yy) * in.cols + xx);
+              }
+          EXPECT_NEAR(y(n, (k * out.rows + oy) * out.cols + ox), sum, 1e-4);
+        }
+}
+
+TEST(Conv2dLayer, GradientsMatchFiniteDifferences) {
+  sim::Rng rng(3);
+  Conv2d conv({2, 7, 6}, 3, 3, 2, 1, rng);
+  check_gradients(conv, random_matrix(2, 2 * 7 * 6, rng), rng);
+  Conv2d strided({1, 9, 9}, 2, 4, 2, 0, rng);
+  check_gradients(strided, random_matrix(3, 81, rng), rng);
+}
+
+TEST(LinearLayer, ForwardIsXWtPlusBAndGradientsMatch) {
+  sim::Rng rng(4);
+  Linear lin(5, 3, rng);
+  Param& w = *lin.params()[0];
+  Param& b = *lin.params()[1];
+  b.value << 0.5f, -1.0f, 2.0f;
+  const Matrix x = random_matrix(4, 5, rng);
+  const Matrix y = lin.forward(x);
+  for (int n = 0; n < 4; ++n)
+    for (int o = 0; o < 3; ++o) {
+      double sum = b.value(0, o);
+      for (int i = 0; i < 5; ++i) sum += w.value(o, i) * x(n, i);
+      EXPECT_NEAR(y(n, o), sum, 1e-5);
+    }
+  check_gradients(lin, random_matrix(4, 5, rng), rng);
+}
+
+TEST(ReluLayer, ZeroesNegativesAndPassesGradientOnlyWherePositive) {
+  ReLU relu({1, 1, 4});
+  Matrix x(1, 4);
+  x << -2.0f, -0.5f, 0.5f, 3.0f;
+  EXPECT_EQ(relu.forward(x), (Matrix(1, 4) << 0.0f, 0.0f, 0.5f, 3.0f).finished());
+  Matrix g(1, 4);
+  g << 1.0f, 2.0f, 3.0f, 4.0f;
+  EXPECT_EQ(relu.backward(g), (Matrix(1, 4) << 0.0f, 0.0f, 3.0f, 4.0f).finished());
+  sim::Rng rng(5);
+  Matrix away = random_matrix(3, 10, rng);
+  for (Eigen::Index i = 0; i < away.size(); ++i) away.data()[i] += away.data()[i] > 0 ? 0.2f : -0.2f;  // off the kink
+  ReLU wide({1, 1, 10});
+  check_gradients(wide, away, rng);
+}
+
+TEST(FlattenLayer, KeepsValuesAndReportsAFlatShape) {
+  Flatten f({3, 4, 5});
+  EXPECT_EQ(f.output_shape(), (Shape{60, 1, 1}));
+  sim::Rng rng(6);
+  const Matrix x = random_matrix(2, 60, rng);
+  EXPECT_EQ(f.forward(x), x);
+  EXPECT_EQ(f.backward(x), x);
+}
+
+// The chain rule through a stack of convolutions, a flatten and linear layers. ReLUs are left out
+// here on purpose: finite differences across a ReLU kink are wrong by construction (seen with one
+// seed in six), and ReLU has its own check above, away from the kink.
+TEST(NetworkGradients, TheChainRuleThroughAConvAndLinearStackMatchesFiniteDifferences) {
+  for (std::uint64_t seed : {7, 8, 13}) {
+    sim::Rng rng(seed);
+    Network net({2, 12, 14});
+    net.conv(4, 4, 2, 0, rng).conv(4, 3, 1, 1, rng).flatten().linear(6, rng).linear(8, rng);
+    EXPECT_EQ(net.output_shape(), (Shape{8, 1, 1}));
+    const Matrix x = random_matrix(2, 2 * 12 * 14, rng);
+    const Matrix r = random_matrix(2, 8, rng);
+    net.zero_grad();
+    net.forward(x);
+    net.backward(r);
+    const float h = 1e-3f;
+    for (Param* p : net.params()) {
+      const Matrix grad = p->grad;
+      for (Eigen::Index i = 0; i < p->value.size(); i += std::max<Eigen::Index>(1, p->value.size() / 10)) {
+        const float keep = p->value.data()[i];
+        p->value.data()[i] = keep + h;
+        const double up = net.forward(x).cwiseProduct(r).sum();
+        p->value.data()[i] = keep - h;
+        const double down = net.forward(x).cwiseProduct(r).sum();
+        p->value.data()[i] = keep;
+        const double numeric = (up - down) / (2 * h);
+        EXPECT_NEAR(grad.data()[i], numeric, 3e-2 * std::max({1.0, std::fabs(numeric)}))
+            << "seed " << seed << " " << p->name << "[" << i << "]";
+      }
+    }
+  }
+}
+
+TEST(Initialisation, HeNormalAndTheSameSeedGivesTheSameNetwork) {
+  sim::Rng a(11), b(11), c(12);
+  Linear la(1000, 200, a), lb(1000, 200, b), lc(1000, 200, c);
+  EXPECT_EQ(la.params()[0]->value, lb.params()[0]->value);
+  EXPECT_NE(la.params()[0]->value, lc.params()[0]->value);
+  // 200 000 draws of N(0, 2/1000): the sample deviation within 1% of sqrt(0.002).
+  const Matrix& w = la.params()[0]->value;
+  const double mean = w.mean();
+  const double sd = std::sqrt((w.array() - static_cast<float>(mean)).square().mean());
+  EXPECT_NEAR(mean, 0.0, 5e-4);
+  EXPECT_NEAR(sd, std::sqrt(0.002), 0.01 * std::sqrt(0.002));
+  EXPECT_TRUE(la.params()[1]->value.isZero());
+}
+
+TEST(Losses, MseAndHuberByHand) {
+  Matrix p(1, 4), t(1, 4);
+  p << 0.0f, 1.0f, 3.0f, -2.0f;
+  t << 0.0f, 0.5f, 0.0f, 0.0f;  // errors 0, 0.5, 3, -2
+  const Loss m = mse(p, t);
+  EXPECT_NEAR(m.value, (0 + 0.25 + 9 + 4) / 4.0, 1e-6);
+  EXPECT_EQ(m.grad, (Matrix(1, 4) << 0.0f, 0.25f, 1.5f, -1.0f).finished());  // 2 e / n
+  const Loss h = huber(p, t, 1.0);
+  // 0.5 * 0.25 = 0.125; |3| -> 3 - 0.5 = 2.5; |-2| -> 2 - 0.5 = 1.5
+  EXPECT_NEAR(h.value, (0 + 0.125 + 2.5 + 1.5) / 4.0, 1e-6);
+  EXPECT_EQ(h.grad, (Matrix(1, 4) << 0.0f, 0.125f, 0.25f, -0.25f).finished());  // clip(e, -1, 1) / n
+}
+
+TEST(AdamOptimiser, MatchesTheUpdateRuleComputedByHand) {
+  Param p{Matrix::Constant(1, 2, 1.0f), Matrix::Zero(1, 2), "p"};
+  Adam adam({&p}, AdamConfig{0.1, 0.9, 0.999, 1e-8});
+  // Step 1 with g = (0.5, -2): m_hat = g, v_hat = g^2, so each value moves by lr * g / |g| = 0.1.
+  p.grad << 0.5f, -2.0f;
+  adam.step();
+  EXPECT_NEAR(p.value(0, 0), 0.9, 1e-6);
+  EXPECT_NEAR(p.value(0, 1), 1.1, 1e-6);
+  EXPECT_TRUE(p.grad.isZero());
+  // Step 2 with g = (1, 1), computed here in double from the textbook formulas.
+  p.grad << 1.0f, 1.0f;
+  adam.step();
+  const double g1[2] = {0.5, -2.0};
+  for (int i = 0; i < 2; ++i) {
+    const double m = 0.9 * (0.1 * g1[i]) + 0.1 * 1.0, v = 0.999 * (0.001 * g1[i] * g1[i]) + 0.001 * 1.0;
+    const double m_hat = m / (1 - 0.81), v_hat = v / (1 - 0.999 * 0.999);
+    const double expected = (i == 0 ? 0.9 : 1.1) - 0.1 * m_hat / (std::sqrt(v_hat) + 1e-8);
+    EXPECT_NEAR(p.value(0, i), expected, 1e-5) << i;
+  }
+  EXPECT_EQ(adam.steps(), 2);
+}
+
+TEST(Training, AdamAndHuberFitASmallRegression) {
+  // y = (sum of the inputs, their difference): a 2-layer net gets the loss 10x down.
+  sim::Rng rng(21);
+  Network net({4, 1, 1});
+  net.linear(16, rng).relu().linear(2, rng);
+  Adam adam(net.params(), AdamConfig{1e-2});
+  auto batch = [&](Matrix& x, Matrix& y) {
+    x = random_matrix(32, 4, rng);
+    y.resize(32, 2);
+    y.col(0) = x.rowwise().sum();
+    y.col(1) = x.col(0) - x.col(1);
+  };
+  Matrix x, y;
+  batch(x, y);
+  const double first = huber(net.forward(x), y).value;
+  for (int i = 0; i < 400; ++i) {
+    batch(x, y);
+    const Loss l = huber(net.forward(x), y);
+    net.backward(l.grad);
+    adam.step();
+  }
+  batch(x, y);
+  EXPECT_LT(huber(net.forward(x), y).value, first / 10);
+}
+
+TEST(TargetSync, CopyParametersMakesTheNetworksAgree) {
+  sim::Rng a(1), b(2);
+  Network main_net({3, 1, 1}), target({3, 1, 1});
+  main_net.linear(5, a).relu().linear(2, a);
+  target.linear(5, b).relu().linear(2, b);
+  const Matrix x = random_matrix(4, 3, a);
+  EXPECT_NE(main_net.forward(x), target.forward(x));
+  target.copy_parameters_from(main_net);
+  EXPECT_EQ(main_net.forward(x), target.forward(x));
+  Network other({3, 1, 1});
+  other.linear(6, a);
+  EXPECT_THROW(other.copy_parameters_from(main_net), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace railsan::nn
