@@ -185,6 +185,26 @@ TEST_F(Cli, CtrlCStopsCleanlyAndKeepsFinishedEpisodes) {
   EXPECT_EQ(summary["episodes_completed"], rows);
 }
 
+TEST_F(Cli, WhenEveryAgentFailsTheRunStopsAtOnceAndSaysSo) {
+  // A copy of railsan and railsan-server beside an agent that cannot start (it exits with 3).
+  const fs::path bin = dir_ / "bin";
+  fs::create_directories(bin);
+  fs::copy_file(kRailsan, bin / "railsan");
+  fs::copy_file(std::string(RAILSAN_BIN_DIR) + "/railsan-server", bin / "railsan-server");
+  std::ofstream(bin / "railsan-agent") << "#!/bin/sh\necho 'agent: cannot start' >&2\nexit 3\n";
+  fs::permissions(bin / "railsan-agent", fs::perms::owner_all);
+  const auto started = std::chrono::steady_clock::now();
+  const std::string cmd = (bin / "railsan").string() + " run --robots 2 --no-progress --out " + (dir_ / "run").string() +
+                          " >" + (dir_ / "out").string() + " 2>" + (dir_ / "err").string();
+  const int status = std::system(cmd.c_str());
+  const auto seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  EXPECT_EQ(WEXITSTATUS(status), 1);
+  EXPECT_LT(seconds, 30.0);  // not the server's 60 s join timeout
+  const std::string err = slurp(dir_ / "err");
+  EXPECT_NE(err.find("every railsan-agent failed"), std::string::npos) << err;
+  EXPECT_NE(err.find("agent: cannot start"), std::string::npos) << err;
+}
+
 TEST_F(Cli, PanelPutsTeamsSideBySide) {
   const fs::path png = dir_ / "panel.png";
   const Result r = run("panel --robots 0,2,8 --steps 20 --cell-px 2 --out " + png.string());

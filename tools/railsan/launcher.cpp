@@ -203,6 +203,7 @@ int launch_distributed(const LaunchOptions& opt, const std::atomic<bool>& stop,
   // Read progress lines until the server ends; forward a stop request once.
   std::string pending;
   bool forwarded = false;
+  bool all_agents_failed = false;
   std::vector<bool> reported(agents.size(), false);
   pollfd pfd{pipe_fds[0], POLLIN, 0};
   while (!server.poll()) {
@@ -223,6 +224,7 @@ int launch_distributed(const LaunchOptions& opt, const std::atomic<bool>& stop,
         }
       }
     }
+    std::size_t failed = 0;
     for (std::size_t k = 0; k < agents.size(); ++k) {
       // Agents leave with status 0 once the server announces the end of the run; anything else is news.
       if (!reported[k] && agents[k].poll()) {
@@ -232,6 +234,15 @@ int launch_distributed(const LaunchOptions& opt, const std::atomic<bool>& stop,
                        (logs / fmt::format("agent-{}.log", k)).string());
         }
       }
+      failed += reported[k] && agents[k].status() != 0;
+    }
+    // Every agent failed: the server would only wait for its join timeout. Stop it now.
+    if (!agents.empty() && failed == agents.size() && !forwarded) {
+      spdlog::error("run: every railsan-agent failed; stopping the server (the end of {}:\n{})",
+                    (logs / "agent-0.log").string(), tail_of(logs / "agent-0.log", 5));
+      server.signal(SIGINT);
+      forwarded = true;
+      all_agents_failed = true;
     }
   }
   close(pipe_fds[0]);
@@ -250,6 +261,7 @@ int launch_distributed(const LaunchOptions& opt, const std::atomic<bool>& stop,
     // A process killed before it could remove its shared-memory segments leaves them in /dev/shm.
     for (const auto& p : dds::clean_shared_memory()) spdlog::debug("run: removed {}", p.string());
   }
+  if (all_agents_failed) return 1;
   if (server.status() != 0 && server.status() != 130) {
     spdlog::error("run: railsan-server failed (status {}); the end of {}:\n{}", server.status(),
                   (logs / "server.log").string(), tail_of(logs / "server.log", 12));
