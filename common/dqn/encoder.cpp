@@ -1,0 +1,67 @@
+#include "dqn/encoder.h"
+
+#include <algorithm>
+#include <stdexcept>
+
+#include <opencv2/imgproc.hpp>
+
+#include "protocol/codec.h"
+
+namespace railsan::dqn {
+
+FullStateEncoder::FullStateEncoder(std::shared_ptr<const sim::StationMap> map, int footprint_radius_cells)
+    : rows_(map->rows()), cols_(map->cols()), radius_(footprint_radius_cells) {}
+
+void FullStateEncoder::encode(const RawObservation& obs, float* out) const {
+  const auto& q = *obs.priority_q;
+  const std::size_t cells = static_cast<std::size_t>(rows_) * static_cast<std::size_t>(cols_);
+  if (q.size() != cells) throw std::invalid_argument("observation does not match the map size");
+  for (std::size_t i = 0; i < cells; ++i) out[i] = static_cast<float>(q[i] / protocol::kPriorityScale);
+  float* mask = out + cells;
+  std::fill(mask, mask + cells, 0.0f);
+  for (int r = std::max(0, obs.cell.row - radius_); r <= std::min(rows_ - 1, obs.cell.row + radius_); ++r)
+    for (int c = std::max(0, obs.cell.col - radius_); c <= std::min(cols_ - 1, obs.cell.col + radius_); ++c)
+      mask[static_cast<std::size_t>(r) * cols_ + c] = 1.0f;
+}
+
+EgocentricEncoder::EgocentricEncoder(std::shared_ptr<const sim::StationMap> map, int half_window, int scale)
+    : map_(std::move(map)), half_(half_window), scale_(scale) {
+  if (half_window < 1 || scale < 1) throw std::invalid_argument("egocentric window and scale must be >= 1");
+  cv::Mat1f free;
+  map_->free.convertTo(free, CV_32F);
+  cv::resize(free, coarse_free_, cv::Size((map_->cols() + scale - 1) / scale, (map_->rows() + scale - 1) / scale), 0, 0,
+             cv::INTER_AREA);
+}
+
+void EgocentricEncoder::encode(const RawObservation& obs, float* out) const {
+  const int rows = map_->rows(), cols = map_->cols();
+  const auto& q = *obs.priority_q;
+  if (q.size() != static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols)) {
+    throw std::invalid_argument("observation does not match the map size");
+  }
+  const cv::Mat1f priority = protocol::dequantize_priority(q, rows, cols);
+  cv::Mat1f coarse;
+  cv::resize(priority, coarse, coarse_free_.size(), 0, 0, cv::INTER_AREA);
+  const int side = 2 * half_ + 1;
+  const std::size_t plane = static_cast<std::size_t>(side) * side;
+  float* fine_p = out;
+  float* fine_free = out + plane;
+  float* coarse_p = out + 2 * plane;
+  float* coarse_f = out + 3 * plane;
+  const int cr = obs.cell.row / scale_, cc = obs.cell.col / scale_;
+  for (int i = 0; i < side; ++i) {
+    for (int j = 0; j < side; ++j) {
+      const std::size_t k = static_cast<std::size_t>(i) * side + j;
+      const int r = obs.cell.row - half_ + i, c = obs.cell.col - half_ + j;
+      const bool inside = r >= 0 && c >= 0 && r < rows && c < cols;
+      fine_p[k] = inside ? priority(r, c) : 0.0f;
+      fine_free[k] = inside ? static_cast<float>(map_->free(r, c)) : 0.0f;
+      const int R = cr - half_ + i, C = cc - half_ + j;
+      const bool coarse_inside = R >= 0 && C >= 0 && R < coarse.rows && C < coarse.cols;
+      coarse_p[k] = coarse_inside ? coarse(R, C) : 0.0f;
+      coarse_f[k] = coarse_inside ? coarse_free_(R, C) : 0.0f;
+    }
+  }
+}
+
+}  // namespace railsan::dqn

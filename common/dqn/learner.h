@@ -1,0 +1,92 @@
+#pragma once
+// One robot's Deep Q-learner: main and target networks, its own replay buffer, epsilon-greedy
+// actions on a schedule, a training step every `train_every` transitions, a target sync every
+// `target_sync_every` training steps, discount gamma, optionally Double DQN.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "dqn/encoder.h"
+#include "dqn/replay.h"
+#include "nn/network.h"
+#include "sim/rng.h"
+
+namespace railsan::dqn {
+
+// A named, versioned hyperparameter set (the presets below).
+struct DqnConfig {
+  std::string preset = "fast";
+  int version = 1;
+  std::size_t replay_capacity = 10'000;
+  int batch_size = 32;
+  double gamma = 0.99;
+  double learning_rate = 2.5e-4;
+  int train_every = 4;          // transitions between training steps
+  int target_sync_every = 2'500;  // training steps between two target syncs
+  int learn_start = 1'000;      // transitions collected before the first training step
+  EpsilonSchedule epsilon;
+  bool double_dqn = false;
+  double huber_delta = 1.0;
+  // State encoding: "full" (the paper's 2 x m x n) or "egocentric" (two-scale window).
+  std::string encoder = "full";
+  int window_half = 10;
+  int window_scale = 4;
+};
+
+// The paper-family network and hyperparameters: conv 32 8x8/4, conv 64 4x4/2, conv 64 3x3/1,
+// FC 512, 8 outputs on the full state; Adam 2.5e-4, gamma 0.99, replay 10^4, batch 32, target sync
+// 10^4, train every 4.
+DqnConfig paper_preset();
+// Small and fast (the default): the egocentric two-scale window and a small network.
+DqnConfig fast_preset();
+DqnConfig preset(const std::string& name);  // throws std::invalid_argument for an unknown name
+
+// Builds the preset's network for an encoder's input shape.
+nn::Network build_network(const DqnConfig& config, nn::Shape input, sim::Rng& rng);
+std::unique_ptr<Encoder> build_encoder(const DqnConfig& config, std::shared_ptr<const sim::StationMap> map,
+                                       int footprint_radius_cells);
+
+// The TD targets of a batch: y = r + gamma * (1 - done) * Q_target(s', a*), where a* is the argmax
+// of Q_target(s', .) (DQN) or of Q_main(s', .) (Double DQN).
+std::vector<float> td_targets(const nn::Matrix& q_next_target, const nn::Matrix& q_next_main,
+                              const std::vector<float>& rewards, const std::vector<bool>& done, double gamma,
+                              bool double_dqn);
+
+class DqnLearner {
+ public:
+  DqnLearner(DqnConfig config, std::unique_ptr<Encoder> encoder, std::uint64_t seed);
+
+  // Epsilon-greedy (explore) or greedy (evaluation) action for an observation.
+  int act(const RawObservation& obs, bool explore);
+  // Stores a transition; trains and syncs the target when due. Returns true when it trained.
+  bool observe(Transition t);
+  // One training step on a sampled batch (public for tests); returns the loss.
+  double train_step();
+
+  double epsilon() const { return config_.epsilon.at(env_steps_); }
+  long env_steps() const { return env_steps_; }
+  long train_steps() const { return train_steps_; }
+  double last_loss() const { return last_loss_; }
+  double last_mean_q() const { return last_mean_q_; }
+  const DqnConfig& config() const { return config_; }
+  nn::Network& main_network() { return main_; }
+  nn::Network& target_network() { return target_; }
+  const ReplayBuffer& replay() const { return replay_; }
+
+ private:
+  nn::Matrix encode_batch(const std::vector<const RawObservation*>& obs) const;
+
+  DqnConfig config_;
+  std::unique_ptr<Encoder> encoder_;
+  sim::Rng rng_;
+  nn::Network main_;
+  nn::Network target_;
+  nn::Adam adam_;
+  ReplayBuffer replay_;
+  long env_steps_ = 0;
+  long train_steps_ = 0;
+  double last_loss_ = 0.0;
+  double last_mean_q_ = 0.0;
+};
+
+}  // namespace railsan::dqn

@@ -1,0 +1,181 @@
+// The DQN pieces: replay, epsilon schedule, encoders, TD targets, and a learner that learns.
+#include <gtest/gtest.h>
+
+#include "dqn/learner.h"
+#include "sim/actions.h"
+#include "protocol/codec.h"
+#include "sim_test_support.h"
+
+namespace railsan::dqn {
+namespace {
+
+RawObservation obs_of(const cv::Mat1f& priority, sim::Cell cell) {
+  return {std::make_shared<const std::vector<std::uint16_t>>(protocol::quantize_priority(priority)), cell};
+}
+
+TEST(ReplayBuffer, KeepsTheNewestCapacityTransitionsInOrder) {
+  ReplayBuffer replay(3);
+  for (int i = 0; i < 5; ++i) {
+    Transition t;
+    t.action = i;
+    replay.add(t);
+  }
+  ASSERT_EQ(replay.size(), 3u);
+  EXPECT_EQ(replay.at(0).action, 2);  // 0 and 1 were replaced
+  EXPECT_EQ(replay.at(1).action, 3);
+  EXPECT_EQ(replay.at(2).action, 4);
+  EXPECT_THROW(replay.at(3), std::out_of_range);
+  EXPECT_THROW(ReplayBuffer(0), std::invalid_argument);
+}
+
+TEST(ReplayBuffer, SamplesUniformlyAndRepeatablyForASeed) {
+  ReplayBuffer replay(4);
+  for (int i = 0; i < 4; ++i) {
+    Transition t;
+    t.action = i;
+    replay.add(t);
+  }
+  sim::Rng a(5), b(5);
+  std::array<int, 4> counts{};
+  for (int k = 0; k < 100; ++k) {
+    const auto sa = replay.sample(10, a);
+    const auto sb = replay.sample(10, b);
+    for (std::size_t i = 0; i < 10; ++i) {
+      ASSERT_EQ(sa[i], sb[i]);
+      ++counts[static_cast<std::size_t>(sa[i]->action)];
+    }
+  }
+  // 1000 draws over 4 items: each near 250 (sd ~14); allow 5 sd.
+  for (int c : counts) EXPECT_NEAR(c, 250, 70);
+  EXPECT_THROW(ReplayBuffer(2).sample(1, a), std::invalid_argument);
+}
+
+TEST(EpsilonSchedule, DecaysLinearlyThenStays) {
+  const EpsilonSchedule e{1.0, 0.1, 100};
+  EXPECT_DOUBLE_EQ(e.at(0), 1.0);
+  EXPECT_DOUBLE_EQ(e.at(50), 0.55);
+  EXPECT_DOUBLE_EQ(e.at(100), 0.1);
+  EXPECT_DOUBLE_EQ(e.at(10'000), 0.1);
+  EXPECT_DOUBLE_EQ(e.at(-5), 1.0);
+}
+
+TEST(FullStateEncoder, IsThePriorityMapAndTheFootprintMask) {
+  const auto map = test::open_map(3, 4);
+  FullStateEncoder enc(map, 1);
+  EXPECT_EQ(enc.shape(), (nn::Shape{2, 3, 4}));
+  cv::Mat1f s(3, 4, 0.0f);
+  s(0, 0) = 1.0f;
+  s(2, 3) = 0.5f;
+  std::vector<float> x(24);
+  enc.encode(obs_of(s, {0, 3}), x.data());
+  EXPECT_FLOAT_EQ(x[0], 1.0f);
+  EXPECT_NEAR(x[11], 0.5f, 1e-5);  // (2, 3)
+  // Footprint of radius 1 around (0, 3): rows 0..1, cols 2..3.
+  const std::vector<float> mask(x.begin() + 12, x.end());
+  EXPECT_EQ(mask, (std::vector<float>{0, 0, 1, 1, 0, 0, 1, 1, 0, 0, 0, 0}));
+}
+
+TEST(EgocentricEncoder, CentresTheRobotAndShowsTwoScales) {
+  const auto map = test::drawn_map({"........",
+                                    "........",
+                                    "....#...",
+                                    "........"});
+  EgocentricEncoder enc(map, 1, 2);  // 3 x 3 windows, 2 x 2 blocks
+  EXPECT_EQ(enc.shape(), (nn::Shape{4, 3, 3}));
+  cv::Mat1f s(4, 8, 0.0f);
+  s(1, 3) = 1.0f;
+  s(0, 5) = 0.5f;
+  std::vector<float> x(36);
+  enc.encode(obs_of(s, {1, 3}), x.data());
+  EXPECT_FLOAT_EQ(x[4], 1.0f);             // fine priority at the centre = the robot's cell
+  EXPECT_FLOAT_EQ(x[9 + 4 + 3 + 1], 0.0f);  // fine free: (2, 4) is the obstacle, below-right of the centre
+  EXPECT_FLOAT_EQ(x[9 + 0], 1.0f);         // (0, 2) is free
+  // Coarse: the robot's block is (0, 1), at the window's centre; the window shows blocks
+  // rows -1..1, cols 0..2. Block (0, 1) averages cells (0..1, 2..3): 1 / 4 = 0.25.
+  EXPECT_NEAR(x[18 + 4], 0.25f, 1e-5);
+  EXPECT_NEAR(x[18 + 5], 0.125f, 1e-5);    // block (0, 2): (0, 5) = 0.5 over 4 cells
+  EXPECT_FLOAT_EQ(x[18 + 0], 0.0f);        // block (-1, 0): outside the map
+  EXPECT_FLOAT_EQ(x[27 + 0], 0.0f);        // ...and not free
+  EXPECT_NEAR(x[27 + 7], 1.0f, 1e-5);      // block (1, 1): cells (2..3, 2..3) all free
+  EXPECT_NEAR(x[27 + 8], 0.75f, 1e-5);     // block (1, 2): the obstacle (2, 4) is one of 4 cells
+}
+
+TEST(TdTargets, DqnAndDoubleDqnByHand) {
+  nn::Matrix target(2, 3), main(2, 3);
+  target << 1.0f, 5.0f, 2.0f,
+            4.0f, 0.0f, 3.0f;
+  main << 9.0f, 0.0f, 0.0f,   // main prefers action 0 in s'
+          0.0f, 0.0f, 9.0f;   // and action 2
+  const std::vector<float> r{1.0f, -2.0f};
+  // DQN: r + 0.5 * max target = 1 + 2.5, and the second is terminal: -2.
+  EXPECT_EQ(td_targets(target, main, r, {false, true}, 0.5, false), (std::vector<float>{3.5f, -2.0f}));
+  // Double DQN: r + 0.5 * target(s', argmax main) = 1 + 0.5 * 1, -2 + 0.5 * 3.
+  EXPECT_EQ(td_targets(target, main, r, {false, false}, 0.5, true), (std::vector<float>{1.5f, -0.5f}));
+}
+
+TEST(Presets, ThePaperNetworkAndTheFastOne) {
+  const DqnConfig paper = paper_preset();
+  EXPECT_EQ(paper.replay_capacity, 10'000u);
+  EXPECT_EQ(paper.batch_size, 32);
+  EXPECT_DOUBLE_EQ(paper.gamma, 0.99);
+  EXPECT_DOUBLE_EQ(paper.learning_rate, 2.5e-4);
+  EXPECT_EQ(paper.train_every, 4);
+  EXPECT_EQ(paper.target_sync_every * paper.train_every, 10'000);  // 10^4 environment steps
+  sim::Rng rng(1);
+  nn::Network net = build_network(paper, {2, 100, 172}, rng);
+  EXPECT_EQ(net.output_shape(), (nn::Shape{8, 1, 1}));
+  // 32*2*64+32 + 64*32*16+64 + 64*64*9+64 + 64*9*18*512+512 + 512*8+8
+  EXPECT_EQ(net.parameter_count(), 4128u + 32832u + 36928u + 5308928u + 4104u);
+  EXPECT_EQ(preset("fast").encoder, "egocentric");
+  EXPECT_THROW(preset("huge"), std::invalid_argument);
+}
+
+// A corridor: reward 1 for moving E, -1 otherwise, episodes of one step. The learner must come to
+// prefer E from every cell.
+TEST(DqnLearner, LearnsTheBetterActionOfAOneStepTask) {
+  const auto map = test::open_map(1, 9);
+  DqnConfig c = fast_preset();
+  c.window_half = 2;
+  c.window_scale = 2;
+  c.learn_start = 64;
+  c.train_every = 1;
+  c.target_sync_every = 20;
+  c.epsilon = {1.0, 1.0, 1};  // always explore while learning: every action is tried
+  DqnLearner learner(c, build_encoder(c, map, 1), 42);
+  const cv::Mat1f empty(1, 9, 0.0f);
+  sim::Rng pick(3);
+  for (int i = 0; i < 1500; ++i) {
+    const sim::Cell cell{0, static_cast<int>(pick.below(9))};
+    const RawObservation o = obs_of(empty, cell);
+    const int a = learner.act(o, true);
+    Transition t{o, a, a == static_cast<int>(sim::Action::E) ? 1.0f : -1.0f, o, true};
+    learner.observe(t);
+  }
+  EXPECT_GT(learner.train_steps(), 1000);
+  for (int col = 0; col < 9; ++col) EXPECT_EQ(learner.act(obs_of(empty, {0, col}), false), static_cast<int>(sim::Action::E)) << col;
+  EXPECT_LT(learner.last_loss(), 0.1);
+}
+
+TEST(DqnLearner, TheTargetNetworkStartsEqualAndFollowsAtSyncs) {
+  const auto map = test::open_map(3, 3);
+  DqnConfig c = fast_preset();
+  c.window_half = 1;
+  c.learn_start = 8;
+  c.train_every = 1;
+  c.target_sync_every = 5;
+  DqnLearner learner(c, build_encoder(c, map, 1), 7);
+  const cv::Mat1f s(3, 3, 0.5f);
+  const RawObservation o = obs_of(s, {1, 1});
+  nn::Matrix x(1, learner.main_network().input_shape().size());
+  EgocentricEncoder(map, 1, c.window_scale).encode(o, x.data());
+  EXPECT_EQ(learner.main_network().forward(x), learner.target_network().forward(x));
+  for (int i = 0; i < 11; ++i) learner.observe({o, i % 8, 1.0f, o, false});  // trains at 8, 9, 10, 11
+  EXPECT_EQ(learner.train_steps(), 4);
+  EXPECT_NE(learner.main_network().forward(x), learner.target_network().forward(x));  // not yet synced
+  learner.observe({o, 0, 1.0f, o, false});  // the 5th training step syncs
+  EXPECT_EQ(learner.train_steps(), 5);
+  EXPECT_EQ(learner.main_network().forward(x), learner.target_network().forward(x));
+}
+
+}  // namespace
+}  // namespace railsan::dqn
