@@ -25,7 +25,6 @@ class Agent {
   Agent(const AgentOptions& opt, const std::atomic<bool>& stop)
       : opt_(opt),
         stop_(stop),
-        policy_(policy::make_policy(opt.policy)),
         incarnation_(std::random_device{}() | (static_cast<std::uint64_t>(std::random_device{}()) << 32)),
         node_(opt.domain, fmt::format("railsan-agent-{}", opt.id), [this](const std::string& who) { handle(Event(who)); }),
         hello_writer_(node_, dds::kAgentHelloTopic),
@@ -94,7 +93,7 @@ class Agent {
     h.agent_id(opt_.id);
     h.protocol(protocol::kProtocolVersion);
     h.incarnation(incarnation_);
-    h.policy(std::string(policy_->name()));
+    h.policy(opt_.policy);
     h.run_id(run_id_);
     h.map_rows(m.rows());
     h.map_cols(m.cols());
@@ -125,6 +124,12 @@ class Agent {
       known_step_ = 0;
       acted_step_.reset();
       footprint_radius_ = c.footprint_radius_cells();
+      if (!policy_) {
+        // Created at the first episode, which brings the footprint; a learner keeps learning across
+        // episodes from then on.
+        policy_ = runner::make_robot_policy(opt_.policy, map_, footprint_radius_, runner::learner_seed(c.seed(), opt_.id),
+                                            opt_.dqn_preset);
+      }
       policy_->reset(runner::agent_seed(c.seed(), static_cast<int>(m.robot_index())));
       frame_.reset();
       spdlog::debug("agent {}: episode {} starts at ({}, {})", opt_.id, episode_, position_.row, position_.col);
@@ -153,6 +158,7 @@ class Agent {
     if (r.step() <= known_step_ && known_step_ != 0) return;
     position_ = {r.row(), r.col()};
     known_step_ = r.step();
+    if (r.acted()) policy_->feedback(r.reward(), r.done());
     if (r.done()) {
       in_episode_ = false;
       return;

@@ -9,6 +9,7 @@ struct AgentOptions {
   int domain = 0;
   std::uint32_t id = 0;
   std::string policy = "greedy";
+  std::string dqn_preset = "fast";
 };
 
 // Plays the episodes the server includes this agent in, until the server ends the run (exit 0) or

@@ -111,6 +111,21 @@ TEST_F(DdsRuntime, AFullRunOverDdsEqualsTheInProcessSimulation) {
   EXPECT_TRUE(no_process_on_domain(domain));
 }
 
+TEST_F(DdsRuntime, LearningAgentsOverDdsEqualTheInProcessRunToo) {
+  ShmGuard shm;
+  const int domain = test_domain(6);
+  const std::string common =
+      " --robots 2 --policy dqn --dqn-preset small --episodes 1 --seed 5 --frame-every 0 --no-progress --log-level warn --out ";
+  ASSERT_EQ(std::system((bin("railsan") + " run --runtime dds --domain " + std::to_string(domain) + common +
+                         (dir_ / "dds").string() + " 2>" + (dir_ / "dds.err").string()).c_str()), 0)
+      << read_file(dir_ / "dds.err");
+  ASSERT_EQ(std::system((bin("railsan") + " run --runtime in-process" + common + (dir_ / "local").string()).c_str()), 0);
+  const std::string dds = read_file(dir_ / "dds" / "steps.csv");
+  EXPECT_GT(split_lines(dds).size(), 2u * 100u);  // the learners took over 100 steps each...
+  EXPECT_EQ(dds, read_file(dir_ / "local" / "steps.csv"));  // ...the same ones in both runtimes
+  EXPECT_EQ(split_csv(split_lines(read_file(dir_ / "dds" / "episodes.csv"))[1])[3], "dqn");
+}
+
 TEST_F(DdsRuntime, AnAgentKilledMidEpisodeIsDroppedWithinTwoSecondsAndTheEpisodeFinishes) {
   ShmGuard shm;
   const int domain = test_domain(2);

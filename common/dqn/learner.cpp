@@ -37,10 +37,24 @@ DqnConfig fast_preset() {
   return c;
 }
 
+DqnConfig small_preset() {
+  DqnConfig c = fast_preset();
+  c.preset = "small";
+  c.replay_capacity = 10'000;
+  c.gamma = 0.9;
+  c.target_sync_every = 100;
+  c.learn_start = 200;
+  c.epsilon = {1.0, 0.05, 4'000};
+  c.window_half = 5;
+  c.window_scale = 2;
+  return c;
+}
+
 DqnConfig preset(const std::string& name) {
   if (name == "paper") return paper_preset();
   if (name == "fast") return fast_preset();
-  throw std::invalid_argument("unknown DQN preset '" + name + "' (available: fast, paper)");
+  if (name == "small") return small_preset();
+  throw std::invalid_argument("unknown DQN preset '" + name + "' (available: fast, paper, small)");
 }
 
 nn::Network build_network(const DqnConfig& config, nn::Shape input, sim::Rng& rng) {

@@ -39,6 +39,8 @@ struct DqnConfig {
 DqnConfig paper_preset();
 // Small and fast (the default): the egocentric two-scale window and a small network.
 DqnConfig fast_preset();
+// For small maps (tests, demos): the fast design with an 11 x 11 window and a quick schedule.
+DqnConfig small_preset();
 DqnConfig preset(const std::string& name);  // throws std::invalid_argument for an unknown name
 
 // Builds the preset's network for an encoder's input shape.

@@ -29,6 +29,9 @@ class Policy {
   // Called at every episode start with a per-agent, per-episode seed.
   virtual void reset(std::uint64_t seed) = 0;
   virtual sim::Action act(const Observation& observation) = 0;
+  // After every step: this robot's reward (Eq. 2) and whether the episode ended. Learning
+  // policies build their transitions from it; the baselines ignore it.
+  virtual void feedback(double /*reward*/, bool /*done*/) {}
   virtual std::string_view name() const = 0;
 };
 

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "config/config_io.h"
+#include "dqn/dqn_policy.h"
 #include "policy/policy.h"
 #include "protocol/codec.h"
 #include "runner/recorder.h"
@@ -18,6 +19,22 @@ std::uint64_t agent_seed(std::uint64_t episode_seed_value, int agent) {
   return sim::derive_seed(episode_seed_value, 1'000'000 + static_cast<std::uint64_t>(agent));
 }
 
+std::unique_ptr<policy::Policy> make_robot_policy(const std::string& name, std::shared_ptr<const sim::StationMap> map,
+                                                  int footprint_radius_cells, std::uint64_t seed,
+                                                  const std::string& dqn_preset) {
+  if (name == "dqn") {
+    return std::make_unique<dqn::DqnPolicy>(dqn::preset(dqn_preset), std::move(map), footprint_radius_cells, seed);
+  }
+  if (name == "random" || name == "greedy") return policy::make_policy(name);
+  throw std::invalid_argument("unknown policy '" + name + "' (available: random, greedy, dqn)");
+}
+
+std::vector<std::string> robot_policy_names() { return {"random", "greedy", "dqn"}; }
+
+std::uint64_t learner_seed(std::uint64_t first_episode_seed, std::uint32_t agent_id) {
+  return sim::derive_seed(first_episode_seed, 3'000'000 + static_cast<std::uint64_t>(agent_id));
+}
+
 std::vector<sim::Action> act_all(const sim::Episode& episode, std::vector<std::unique_ptr<policy::Policy>>& policies) {
   const cv::Mat1f observed = protocol::observed_priority(episode.priority());
   std::vector<sim::Action> actions(policies.size());
@@ -30,9 +47,22 @@ std::vector<sim::Action> act_all(const sim::Episode& episode, std::vector<std::u
 
 RunResult run_in_process(const RunOptions& opt, runlog::RunFolder* folder,
                          const std::function<void(const Progress&)>& on_step, const std::atomic<bool>* stop) {
-  RunResult result;
   std::vector<std::unique_ptr<policy::Policy>> policies;
-  for (int k = 0; k < opt.robots; ++k) policies.push_back(policy::make_policy(opt.policy));
+  for (int k = 0; k < opt.robots; ++k) {
+    policies.push_back(make_robot_policy(opt.policy, opt.map, opt.config.cleaning.footprint_radius_cells,
+                                         learner_seed(episode_seed(opt.seed, 1), static_cast<std::uint32_t>(k)),
+                                         opt.dqn_preset));
+  }
+  return run_in_process(opt, folder, on_step, stop, policies);
+}
+
+RunResult run_in_process(const RunOptions& opt, runlog::RunFolder* folder,
+                         const std::function<void(const Progress&)>& on_step, const std::atomic<bool>* stop,
+                         std::vector<std::unique_ptr<policy::Policy>>& policies) {
+  if (policies.size() != static_cast<std::size_t>(opt.robots)) {
+    throw std::invalid_argument("run_in_process: one policy per robot is needed");
+  }
+  RunResult result;
   EpisodeRecorder recorder(folder, opt.frame_every_steps, opt.cell_px);
 
   for (int e = 1; e <= opt.episodes; ++e) {
@@ -44,6 +74,7 @@ RunResult run_in_process(const RunOptions& opt, runlog::RunFolder* folder,
       const std::vector<sim::Action> chosen = act_all(episode, policies);
       const std::vector<std::optional<sim::Action>> actions(chosen.begin(), chosen.end());
       const sim::StepOutcome out = episode.step(actions);
+      for (int k = 0; k < opt.robots; ++k) policies[k]->feedback(out.robots[k].reward, out.done);
       recorder.record_step(episode, out, actions);
       if (on_step) {
         on_step({e, opt.episodes, out.step, opt.config.episode.max_steps, out.metrics.clean_fraction,

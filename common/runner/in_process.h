@@ -27,6 +27,7 @@ struct RunOptions {
   int episodes = 1;
   std::uint64_t seed = 1;
   int frame_every_steps = 10;  // 0: only the first and last frame of each episode
+  std::string dqn_preset = "fast";  // for --policy dqn
   int cell_px = 4;
 };
 
@@ -38,6 +39,16 @@ struct Progress {
   double clean_fraction = 0.0;
   double total_reward = 0.0;
 };
+
+// A robot's policy by name: the baselines of common/policy, or "dqn" (a learner of its own,
+// seeded per robot, learning online). Throws std::invalid_argument naming the known ones.
+std::unique_ptr<policy::Policy> make_robot_policy(const std::string& name, std::shared_ptr<const sim::StationMap> map,
+                                                  int footprint_radius_cells, std::uint64_t seed,
+                                                  const std::string& dqn_preset = "fast");
+std::vector<std::string> robot_policy_names();
+// The seed of agent `agent_id`'s policy, from the seed of the first episode it plays: the same in
+// one process and in a railsan-agent, so that learning runs agree between the runtimes too.
+std::uint64_t learner_seed(std::uint64_t first_episode_seed, std::uint32_t agent_id);
 
 // Every robot's next action: each policy sees the priority map as it crosses the wire (16-bit,
 // protocol::observed_priority) and its own cell, exactly as a railsan-agent process does.
@@ -58,6 +69,12 @@ struct RunResult {
 // step; stops after the current step once `stop` becomes true.
 RunResult run_in_process(const RunOptions& options, runlog::RunFolder* folder,
                          const std::function<void(const Progress&)>& on_step, const std::atomic<bool>* stop);
+
+// The same with the caller's policies (one per robot), which keep what they learned: train with
+// one call, then evaluate with another.
+RunResult run_in_process(const RunOptions& options, runlog::RunFolder* folder,
+                         const std::function<void(const Progress&)>& on_step, const std::atomic<bool>* stop,
+                         std::vector<std::unique_ptr<policy::Policy>>& policies);
 
 // summary.json: the configuration and the aggregate figures.
 nlohmann::json summarize(const RunOptions& options, const RunResult& result);

@@ -60,8 +60,8 @@ struct WorldOptions {
 
 std::string policy_help() {
   std::string names;
-  for (const auto& n : policy::policy_names()) names += (names.empty() ? "" : "|") + n;
-  return names;
+  for (const auto& n : runner::robot_policy_names()) names += (names.empty() ? "" : "|") + n;
+  return names + " (dqn: each robot learns online with its own network)";
 }
 
 // A one-line live progress bar on a terminal; nothing otherwise (logs say what happened).
@@ -122,7 +122,10 @@ void add_run_command(CLI::App& app) {
   auto no_progress = std::make_shared<bool>(false);
   world->add_to(*cmd);
   cmd->add_option("--robots", opt->robots, "team size")->check(CLI::Range(0, 254))->capture_default_str();
-  cmd->add_option("--policy", opt->policy, policy_help())->check(CLI::IsMember(policy::policy_names()))->capture_default_str();
+  cmd->add_option("--policy", opt->policy, policy_help())->check(CLI::IsMember(runner::robot_policy_names()))
+      ->capture_default_str();
+  cmd->add_option("--dqn-preset", opt->dqn_preset, "dqn: hyperparameter preset")
+      ->check(CLI::IsMember({"fast", "paper", "small"}))->capture_default_str();
   cmd->add_option("--episodes", opt->episodes, "episodes to run")->check(CLI::Range(1, 1'000'000))->capture_default_str();
   cmd->add_option("--seed", opt->seed, "run seed (episode e uses a seed derived from it)")->capture_default_str();
   cmd->add_option("--out", *out, "run folder (default: runs/<UTC time>-<policy>-<robots>r)");
@@ -164,6 +167,7 @@ void add_run_command(CLI::App& app) {
       l.overrides = world->overrides;
       l.robots = opt->robots;
       l.policy = opt->policy;
+      l.dqn_preset = opt->dqn_preset;
       l.episodes = opt->episodes;
       l.seed = opt->seed;
       l.out = dir;

@@ -195,8 +195,8 @@ int launch_distributed(const LaunchOptions& opt, const std::atomic<bool>& stop,
   for (int k = 0; k < opt.robots; ++k) {
     agents.emplace_back(fmt::format("railsan-agent {}", k),
                         std::vector<std::string>{(bin / "railsan-agent").string(), "--id", std::to_string(k), "--policy",
-                                                 opt.policy, "--domain", std::to_string(domain), "--log-level",
-                                                 opt.log_level},
+                                                 opt.policy, "--dqn-preset", opt.dqn_preset, "--domain",
+                                                 std::to_string(domain), "--log-level", opt.log_level},
                         env, logs / fmt::format("agent-{}.log", k), -1);
   }
 

@@ -15,6 +15,7 @@ struct LaunchOptions {
   std::vector<std::string> overrides;
   int robots = 8;
   std::string policy = "greedy";
+  std::string dqn_preset = "fast";
   int episodes = 1;
   std::uint64_t seed = 1;
   std::string out;

@@ -1,0 +1,44 @@
+#include "dqn/dqn_policy.h"
+
+#include "protocol/codec.h"
+
+namespace railsan::dqn {
+
+DqnPolicy::DqnPolicy(DqnConfig config, std::shared_ptr<const sim::StationMap> map, int footprint_radius_cells,
+                     std::uint64_t seed, bool learn)
+    : learner_(config, build_encoder(config, map, footprint_radius_cells), seed), learn_(learn) {}
+
+void DqnPolicy::reset(std::uint64_t) {
+  // The learner keeps its networks, replay and exploration schedule across episodes; only the
+  // half-built transition of the last episode is dropped (it ended with feedback(done)).
+  last_obs_.reset();
+  pending_reward_.reset();
+  episode_return_ = 0.0;
+}
+
+sim::Action DqnPolicy::act(const policy::Observation& observation) {
+  // The observation is the wire map, so re-quantizing it gives back the exact wire values.
+  RawObservation obs{std::make_shared<const std::vector<std::uint16_t>>(protocol::quantize_priority(observation.priority)),
+                     observation.self};
+  if (learn_ && last_obs_ && pending_reward_) {
+    learner_.observe({*last_obs_, last_action_, static_cast<float>(*pending_reward_), obs, false});
+  }
+  pending_reward_.reset();
+  last_action_ = learner_.act(obs, learn_);
+  last_obs_ = std::move(obs);
+  return static_cast<sim::Action>(last_action_);
+}
+
+void DqnPolicy::feedback(double reward, bool done) {
+  episode_return_ += reward;
+  if (!done) {
+    pending_reward_ = reward;
+    return;
+  }
+  // The episode ended: the transition is terminal (no bootstrap), its s' unused.
+  if (learn_ && last_obs_) learner_.observe({*last_obs_, last_action_, static_cast<float>(reward), *last_obs_, true});
+  last_obs_.reset();
+  pending_reward_.reset();
+}
+
+}  // namespace railsan::dqn

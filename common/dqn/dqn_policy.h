@@ -1,0 +1,35 @@
+#pragma once
+// A robot driven by its own DqnLearner, behind the common policy interface: it learns online from
+// the rewards fed back after each step (or only acts greedily in evaluation).
+#include <memory>
+#include <optional>
+
+#include "dqn/learner.h"
+#include "policy/policy.h"
+
+namespace railsan::dqn {
+
+class DqnPolicy final : public policy::Policy {
+ public:
+  DqnPolicy(DqnConfig config, std::shared_ptr<const sim::StationMap> map, int footprint_radius_cells,
+            std::uint64_t seed, bool learn = true);
+  void reset(std::uint64_t seed) override;
+  sim::Action act(const policy::Observation& observation) override;
+  void feedback(double reward, bool done) override;
+  std::string_view name() const override { return "dqn"; }
+
+  DqnLearner& learner() { return learner_; }
+  bool learning() const { return learn_; }
+  void set_learning(bool learn) { learn_ = learn; }
+  double episode_return() const { return episode_return_; }
+
+ private:
+  DqnLearner learner_;
+  bool learn_;
+  std::optional<RawObservation> last_obs_;  // s of the transition being completed
+  int last_action_ = 0;
+  std::optional<double> pending_reward_;    // r, waiting for s'
+  double episode_return_ = 0.0;
+};
+
+}  // namespace railsan::dqn
