@@ -2,6 +2,7 @@
 // One DDS participant of a railsan process, its topics, and typed writers and readers with the QoS
 // of docs/dds.md. Incoming samples are handed to callbacks on Fast DDS's threads; railsan's
 // processes push them into an EventQueue and handle them on their main thread.
+#include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
@@ -11,6 +12,7 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
@@ -99,6 +101,8 @@ class Reader : private fdds::DataReaderListener {
   fdds::DataReader* reader_ = nullptr;
   Callback on_sample_;
   std::string partition_;
+  std::atomic<int> active_{0};  // callbacks running now
+  std::atomic<bool> closing_{false};
 };
 
 // The process's participant. `on_participant_lost` is called (on a Fast DDS thread) with the key
@@ -181,21 +185,27 @@ Reader<T>::Reader(Node& node, const std::string& topic, Callback on_sample, cons
   if (!reader_) throw std::runtime_error("cannot create a DDS reader for " + topic);
 }
 
+// A callback may be running on a Fast DDS thread when the owner shuts down (e.g. the one that
+// delivered "end of run"): stop new ones, wait for it to finish, and only then delete the reader.
 template <class T>
 Reader<T>::~Reader() {
-  if (reader_) {
-    reader_->set_listener(nullptr);
-    node_.subscriber(partition_)->delete_datareader(reader_);
-  }
+  if (!reader_) return;
+  closing_.store(true);
+  reader_->set_listener(nullptr);
+  while (active_.load() > 0) std::this_thread::yield();
+  node_.subscriber(partition_)->delete_datareader(reader_);
 }
 
 template <class T>
 void Reader<T>::on_data_available(fdds::DataReader* reader) {
+  ++active_;
   T sample;
   fdds::SampleInfo info;
-  while (reader->take_next_sample(&sample, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+  while (!closing_.load() &&
+         reader->take_next_sample(&sample, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
     if (info.valid_data) on_sample_(std::move(sample), info);
   }
+  --active_;
 }
 
 }  // namespace railsan::dds
