@@ -96,18 +96,20 @@ std::vector<float> td_targets(const nn::Matrix& q_next_target, const nn::Matrix&
   return y;
 }
 
+namespace {
+// Main and target networks start from the same weights: the same stream of the learner's seed.
+nn::Network initial_network(const DqnConfig& config, nn::Shape input, std::uint64_t seed) {
+  sim::Rng init(sim::derive_seed(seed, 1));
+  return build_network(config, input, init);
+}
+}  // namespace
+
 DqnLearner::DqnLearner(DqnConfig config, std::unique_ptr<Encoder> encoder, std::uint64_t seed)
     : config_(std::move(config)),
       encoder_(std::move(encoder)),
       rng_(seed),
-      main_([&] {
-        sim::Rng init(sim::derive_seed(seed, 1));
-        return build_network(config_, encoder_->shape(), init);
-      }()),
-      target_([&] {
-        sim::Rng init(sim::derive_seed(seed, 1));
-        return build_network(config_, encoder_->shape(), init);
-      }()),
+      main_(initial_network(config_, encoder_->shape(), seed)),
+      target_(initial_network(config_, encoder_->shape(), seed)),
       adam_(main_.params(), nn::AdamConfig{config_.learning_rate}),
       replay_(config_.replay_capacity) {}
 
