@@ -5,3 +5,6 @@ target_link_libraries(railsan-bench-sim PRIVATE railsan_sim railsan_mapio benchm
 
 add_executable(railsan-bench-nn nn_bench.cpp)
 target_link_libraries(railsan-bench-nn PRIVATE railsan_nn benchmark::benchmark railsan_warnings)
+
+add_executable(railsan-bench-wake wake_bench.cpp)
+target_link_libraries(railsan-bench-wake PRIVATE railsan_warnings)

@@ -66,6 +66,35 @@ TEST(QuantizePriority, ClampsValuesOutsideTheUnitInterval) {
   EXPECT_EQ(quantize_priority(s), (std::vector<std::uint16_t>{65535, 0, 65535, 0}));
 }
 
+TEST(QuantizePriority, NanAndInfinitiesAreClampedToo) {
+  cv::Mat1f s(1, 3);
+  s(0, 0) = std::numeric_limits<float>::quiet_NaN();
+  s(0, 1) = std::numeric_limits<float>::infinity();
+  s(0, 2) = -std::numeric_limits<float>::infinity();
+  EXPECT_EQ(quantize_priority(s), (std::vector<std::uint16_t>{0, 65535, 0}));
+}
+
+// The quantizer rounds without calling std::lround; it must agree with it everywhere, most of all
+// at the floats nearest each half step (k + 0.5) / 65535, where a rounding shortcut would slip.
+TEST(QuantizePriority, AgreesWithLroundAtEveryHalfStepAndAtRandom) {
+  std::vector<float> values;
+  for (int k = 0; k < 65535; ++k) {
+    const float half = static_cast<float>((k + 0.5) / 65535.0);
+    values.push_back(std::nextafter(half, 0.0f));
+    values.push_back(half);
+    values.push_back(std::nextafter(half, 1.0f));
+  }
+  Lcg lcg(77);
+  for (int i = 0; i < 200000; ++i) values.push_back(lcg.unit());
+  cv::Mat1f s(1, static_cast<int>(values.size()));
+  for (std::size_t i = 0; i < values.size(); ++i) s(0, static_cast<int>(i)) = values[i];
+  const std::vector<std::uint16_t> q = quantize_priority(s);
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < values.size(); ++i)
+    if (q[i] != std::lround(static_cast<double>(values[i]) * 65535.0)) ++differ;
+  EXPECT_EQ(differ, 0u);
+}
+
 TEST(QuantizePriority, IsRowMajor) {
   cv::Mat1f s(2, 3);
   s(0, 0) = 0.0f;    // 0
@@ -144,6 +173,21 @@ TEST(DequantizePriority, HandComputedValuesInRowMajorOrder) {
   EXPECT_EQ(s(1, 0), static_cast<float>(1.0 / 65535.0));
   EXPECT_EQ(s(1, 1), 0.2f);  // 13107 = 65535 / 5
   EXPECT_EQ(s(1, 2), static_cast<float>(2.0 / 65535.0));
+}
+
+TEST(DequantizePriority, EveryCodeIsWithinAFloatStepOfItsExactValue) {
+  std::vector<std::uint16_t> q(65536);
+  for (std::size_t i = 0; i < q.size(); ++i) q[i] = static_cast<std::uint16_t>(i);
+  const cv::Mat1f s = dequantize_priority(q, 256, 256);
+  double worst = 0.0;
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    const double exact = static_cast<double>(i) / 65535.0;
+    worst = std::max(worst, std::abs(static_cast<double>(s(static_cast<int>(i / 256), static_cast<int>(i % 256))) - exact));
+  }
+  // Half a float step at 1 is 2^-25 = 2.98e-8; a multiply by the rounded reciprocal adds a little.
+  EXPECT_LE(worst, 3.1e-8);
+  EXPECT_EQ(s(0, 0), 0.0f);
+  EXPECT_EQ(s(255, 255), 1.0f);
 }
 
 TEST(DequantizePriority, ThrowsWhenTheValueCountDoesNotMatch) {
