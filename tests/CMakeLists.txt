@@ -46,3 +46,6 @@ railsan_test(dqn_test dqn_test.cpp)
 target_link_libraries(dqn_test PRIVATE railsan_dqn railsan_protocol)
 railsan_test(learning_test learning_test.cpp)
 target_link_libraries(learning_test PRIVATE railsan_runner railsan_dqn)
+
+railsan_test(checkpoint_test checkpoint_test.cpp)
+target_link_libraries(checkpoint_test PRIVATE railsan_checkpoint railsan_protocol)

@@ -74,6 +74,18 @@ class DqnLearner {
   nn::Network& main_network() { return main_; }
   nn::Network& target_network() { return target_; }
   const ReplayBuffer& replay() const { return replay_; }
+  const Encoder& encoder() const { return *encoder_; }
+
+  // For checkpoints (common/checkpoint): the rest of the learner's state.
+  ReplayBuffer& replay() { return replay_; }
+  nn::Adam& optimizer() { return adam_; }
+  sim::Rng& rng() { return rng_; }
+  void restore_counters(long env_steps, long train_steps, double last_loss, double last_mean_q) {
+    env_steps_ = env_steps;
+    train_steps_ = train_steps;
+    last_loss_ = last_loss;
+    last_mean_q_ = last_mean_q;
+  }
 
  private:
   nn::Matrix encode_batch(const std::vector<const RawObservation*>& obs) const;

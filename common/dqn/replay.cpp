@@ -31,6 +31,15 @@ std::vector<const Transition*> ReplayBuffer::sample(std::size_t n, sim::Rng& rng
   return out;
 }
 
+void ReplayBuffer::restore(std::vector<Transition> slots, std::size_t next_slot) {
+  if (slots.size() > capacity_) throw std::invalid_argument("replay snapshot holds more transitions than the capacity");
+  if (next_slot != 0 && (slots.size() < capacity_ || next_slot >= capacity_)) {
+    throw std::invalid_argument("replay snapshot's next slot does not fit its size");
+  }
+  items_ = std::move(slots);
+  next_ = next_slot;
+}
+
 double EpsilonSchedule::at(long step) const {
   if (decay_steps <= 0 || step >= decay_steps) return end;
   if (step <= 0) return start;

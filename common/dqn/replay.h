@@ -37,6 +37,13 @@ class ReplayBuffer {
   // n transitions drawn uniformly with replacement (n >= 1, the buffer not empty).
   std::vector<const Transition*> sample(std::size_t n, sim::Rng& rng) const;
 
+  // Slot-level access for checkpoints: restore(slots, next_slot) rebuilds a buffer that samples
+  // exactly as this one does. restore throws std::invalid_argument for an impossible layout.
+  std::size_t slots() const { return items_.size(); }
+  const Transition& slot(std::size_t i) const { return items_.at(i); }
+  std::size_t next_slot() const { return next_; }
+  void restore(std::vector<Transition> slots, std::size_t next_slot);
+
  private:
   std::size_t capacity_;
   std::size_t next_ = 0;  // where the next add goes once full

@@ -2,7 +2,9 @@
 // Deterministic random numbers for the simulation. The standard library's distributions are
 // implementation-defined, so "same seed, same episode, bit for bit" needs our own: xoshiro256**
 // seeded through splitmix64, with distributions built from raw 64-bit draws.
+#include <array>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 
 namespace railsan::sim {
@@ -32,6 +34,12 @@ class Rng {
       x = mix64(x);
       word = x;
     }
+  }
+
+  // The generator's whole state (for checkpoints): set_state(state()) continues the same stream.
+  std::array<std::uint64_t, 4> state() const { return {s_[0], s_[1], s_[2], s_[3]}; }
+  void set_state(const std::array<std::uint64_t, 4>& s) {
+    for (std::size_t i = 0; i < 4; ++i) s_[i] = s[i];
   }
 
   std::uint64_t next() {

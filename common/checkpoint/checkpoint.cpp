@@ -1,0 +1,414 @@
+#include "checkpoint/checkpoint.h"
+
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <ctime>
+#include <fstream>
+#include <iterator>
+#include <map>
+#include <sstream>
+#include <unordered_map>
+
+#include <fmt/format.h>
+#include <google/protobuf/util/message_differencer.h>
+
+#include "checkpoint.pb.h"
+
+namespace railsan::checkpoint {
+namespace {
+namespace fs = std::filesystem;
+
+constexpr std::size_t kHeaderBytes = 24;
+constexpr std::size_t kTrailerBytes = 8;
+constexpr char kCheckpointMagic[8] = {'R', 'S', 'C', 'K', 'P', 'T', '\r', '\n'};
+constexpr char kReplayMagic[8] = {'R', 'S', 'R', 'P', 'L', 'Y', '\r', '\n'};
+
+std::uint64_t fnv1a(const std::string& bytes) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  for (unsigned char c : bytes) {
+    h ^= c;
+    h *= 0x100000001b3ULL;
+  }
+  return h;
+}
+
+void put_le(std::string& out, std::uint64_t v, int bytes) {
+  for (int i = 0; i < bytes; ++i) out.push_back(static_cast<char>((v >> (8 * i)) & 0xff));
+}
+
+std::uint64_t get_le(const std::string& in, std::size_t at, int bytes) {
+  std::uint64_t v = 0;
+  for (int i = 0; i < bytes; ++i) v |= static_cast<std::uint64_t>(static_cast<unsigned char>(in[at + i])) << (8 * i);
+  return v;
+}
+
+std::string utc_now() {
+  const std::time_t t = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+// Header + payload + checksum, to a temporary file renamed over `file`.
+void write_framed(const fs::path& file, const char (&magic)[8], const google::protobuf::MessageLite& message,
+                  const char* what) {
+  std::string payload;
+  if (!message.SerializeToString(&payload)) throw CheckpointError(fmt::format("cannot serialize the {} for {}", what, file.string()));
+  std::string data(magic, magic + 8);
+  put_le(data, kSchemaVersion, 4);
+  put_le(data, 0, 4);
+  put_le(data, payload.size(), 8);
+  data += payload;
+  put_le(data, fnv1a(payload), 8);
+
+  std::error_code ec;
+  if (file.has_parent_path()) fs::create_directories(file.parent_path(), ec);
+  const fs::path tmp = file.string() + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    out.write(data.data(), static_cast<std::streamsize>(data.size()));
+    out.flush();
+    if (!out) {
+      fs::remove(tmp, ec);
+      throw CheckpointError(fmt::format("cannot write the {} {}: {}", what, tmp.string(), std::strerror(errno)));
+    }
+  }
+  fs::rename(tmp, file, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    throw CheckpointError(fmt::format("cannot move the {} into place at {}: {}", what, file.string(), ec.message()));
+  }
+}
+
+// Reads and checks the frame; returns the payload. `other` is the other kind of file, named in the
+// error when somebody passes one for the other.
+struct Kind {
+  const char* magic;
+  const char* what;
+};
+constexpr Kind kCheckpointKind{kCheckpointMagic, "checkpoint"};
+constexpr Kind kReplayKind{kReplayMagic, "replay snapshot"};
+
+std::string read_framed(const fs::path& file, const Kind& kind, const Kind& other) {
+  const char* what = kind.what;
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw CheckpointError(fmt::format("cannot read the {} {}: {}", what, file.string(), std::strerror(errno)));
+  std::string data((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (data.size() < 8 || std::memcmp(data.data(), kind.magic, 8) != 0) {
+    std::string why;
+    if (data.size() < 8) {
+      why = fmt::format(" (only {} bytes)", data.size());
+    } else if (std::memcmp(data.data(), other.magic, 8) == 0) {
+      why = fmt::format(" (it is a {})", other.what);
+    }
+    throw CheckpointError(fmt::format("{} is not a railsan {}{}", file.string(), what, why));
+  }
+  if (data.size() < kHeaderBytes + kTrailerBytes) {
+    throw CheckpointError(fmt::format("{} is truncated: {} bytes, shorter than the {}-byte frame of a {}", file.string(),
+                                      data.size(), kHeaderBytes + kTrailerBytes, what));
+  }
+  const auto schema = static_cast<std::uint32_t>(get_le(data, 8, 4));
+  if (schema != kSchemaVersion) {
+    throw CheckpointError(fmt::format("{} has schema version {}; this railsan reads version {}", file.string(), schema,
+                                      kSchemaVersion));
+  }
+  const std::uint64_t length = get_le(data, 16, 8);
+  const std::uint64_t holds = data.size() - kHeaderBytes - kTrailerBytes;
+  if (length != holds) {
+    throw CheckpointError(fmt::format("{} is {}: its header announces {} bytes of payload, the file holds {}", file.string(),
+                                      length > holds ? "truncated" : "damaged (extra bytes)", length, holds));
+  }
+  std::string payload = data.substr(kHeaderBytes, length);
+  if (fnv1a(payload) != get_le(data, kHeaderBytes + length, 8)) {
+    throw CheckpointError(fmt::format("{} is corrupt: the payload does not match its checksum", file.string()));
+  }
+  return payload;
+}
+
+pb::Hyperparameters hyperparameters_of(dqn::DqnLearner& learner, int footprint_radius_cells) {
+  const dqn::DqnConfig& c = learner.config();
+  pb::Hyperparameters h;
+  h.set_preset(c.preset);
+  h.set_preset_version(c.version);
+  h.set_replay_capacity(c.replay_capacity);
+  h.set_batch_size(c.batch_size);
+  h.set_gamma(c.gamma);
+  h.set_learning_rate(c.learning_rate);
+  h.set_train_every(c.train_every);
+  h.set_target_sync_every(c.target_sync_every);
+  h.set_learn_start(c.learn_start);
+  h.set_epsilon_start(c.epsilon.start);
+  h.set_epsilon_end(c.epsilon.end);
+  h.set_epsilon_decay_steps(c.epsilon.decay_steps);
+  h.set_double_dqn(c.double_dqn);
+  h.set_huber_delta(c.huber_delta);
+  h.set_encoder(c.encoder);
+  h.set_window_half(c.window_half);
+  h.set_window_scale(c.window_scale);
+  const nn::Shape in = learner.encoder().shape();
+  h.add_input_shape(in.channels);
+  h.add_input_shape(in.rows);
+  h.add_input_shape(in.cols);
+  h.set_footprint_radius_cells(footprint_radius_cells);
+  h.set_architecture(learner.main_network().describe());
+  return h;
+}
+
+void put_tensors(const std::vector<nn::Matrix*>& values, google::protobuf::RepeatedPtrField<pb::Tensor>* out) {
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    pb::Tensor* t = out->Add();
+    t->set_name(fmt::format("p{}", i));
+    t->add_shape(values[i]->rows());
+    t->add_shape(values[i]->cols());
+    t->mutable_values()->Add(values[i]->data(), values[i]->data() + values[i]->size());
+  }
+}
+
+std::vector<nn::Matrix*> values_of(nn::Network& net) {
+  std::vector<nn::Matrix*> v;
+  for (nn::Param* p : net.params()) v.push_back(&p->value);
+  return v;
+}
+
+// Checks a stored tensor list against the expected shapes; returns the matrices to assign.
+std::vector<nn::Matrix> take_tensors(const fs::path& file, const char* part,
+                                     const google::protobuf::RepeatedPtrField<pb::Tensor>& stored,
+                                     const std::vector<nn::Matrix*>& expected) {
+  if (static_cast<std::size_t>(stored.size()) != expected.size()) {
+    throw CheckpointError(fmt::format("{}: {} holds {} tensors, the network has {}", file.string(), part, stored.size(),
+                                      expected.size()));
+  }
+  std::vector<nn::Matrix> out;
+  for (std::size_t i = 0; i < expected.size(); ++i) {
+    const pb::Tensor& t = stored[static_cast<int>(i)];
+    const nn::Matrix& e = *expected[i];
+    if (t.shape_size() != 2 || t.shape(0) != e.rows() || t.shape(1) != e.cols() ||
+        t.values_size() != static_cast<int>(e.size())) {
+      throw CheckpointError(fmt::format("{}: {} tensor {} has shape [{}] and {} values, the network expects {} x {}",
+                                        file.string(), part, t.name(), fmt::join(t.shape(), ", "), t.values_size(),
+                                        e.rows(), e.cols()));
+    }
+    nn::Matrix m(e.rows(), e.cols());
+    for (int k = 0; k < t.values_size(); ++k) {
+      if (!std::isfinite(t.values(k))) {
+        throw CheckpointError(fmt::format("{}: {} tensor {} holds a non-finite value at {}", file.string(), part, t.name(), k));
+      }
+      m.data()[k] = t.values(k);
+    }
+    out.push_back(std::move(m));
+  }
+  return out;
+}
+
+pb::Checkpoint parse_checkpoint(const fs::path& file) {
+  pb::Checkpoint c;
+  if (!c.ParseFromString(read_framed(file, kCheckpointKind, kReplayKind))) {
+    throw CheckpointError(fmt::format("{}: the checkpoint payload does not parse", file.string()));
+  }
+  if (c.schema_version() != kSchemaVersion) {
+    throw CheckpointError(fmt::format("{}: payload schema version {} does not match its header", file.string(),
+                                      c.schema_version()));
+  }
+  return c;
+}
+
+Provenance provenance_of(const pb::Provenance& p) {
+  return {p.agent_id(), p.station(), p.map_rows(), p.map_cols(), p.map_hash(), p.episodes(), p.created_at()};
+}
+
+}  // namespace
+
+void save(const fs::path& file, dqn::DqnLearner& learner, int footprint_radius_cells, const Provenance& provenance,
+          Content content) {
+  pb::Checkpoint c;
+  c.set_schema_version(kSchemaVersion);
+  *c.mutable_config() = hyperparameters_of(learner, footprint_radius_cells);
+  pb::Provenance* p = c.mutable_provenance();
+  p->set_agent_id(provenance.agent_id);
+  p->set_station(provenance.station);
+  p->set_map_rows(provenance.map_rows);
+  p->set_map_cols(provenance.map_cols);
+  p->set_map_hash(provenance.map_hash);
+  p->set_episodes(provenance.episodes);
+  p->set_created_by(fmt::format("railsan {}", RAILSAN_VERSION));
+  p->set_created_at(utc_now());
+
+  pb::Learner* l = c.mutable_learner();
+  put_tensors(values_of(learner.main_network()), l->mutable_main());
+  if (content == Content::full) {
+    put_tensors(values_of(learner.target_network()), l->mutable_target());
+    std::vector<nn::Matrix*> m, v;
+    for (auto& x : learner.optimizer().first_moments()) m.push_back(&x);
+    for (auto& x : learner.optimizer().second_moments()) v.push_back(&x);
+    put_tensors(m, l->mutable_adam_m());
+    put_tensors(v, l->mutable_adam_v());
+    l->set_adam_steps(learner.optimizer().steps());
+    for (std::uint64_t w : learner.rng().state()) l->add_rng_state(w);
+  }
+  l->set_env_steps(learner.env_steps());
+  l->set_train_steps(learner.train_steps());
+  l->set_last_loss(learner.last_loss());
+  l->set_last_mean_q(learner.last_mean_q());
+  write_framed(file, kCheckpointMagic, c, "checkpoint");
+}
+
+Provenance load(const fs::path& file, dqn::DqnLearner& learner, int footprint_radius_cells) {
+  const pb::Checkpoint c = parse_checkpoint(file);
+  const pb::Hyperparameters want = hyperparameters_of(learner, footprint_radius_cells);
+  google::protobuf::util::MessageDifferencer diff;
+  std::string report;
+  diff.ReportDifferencesToString(&report);
+  if (!diff.Compare(c.config(), want)) {
+    std::string one_line;
+    for (char ch : report) one_line += ch == '\n' ? std::string("; ") : std::string(1, ch);
+    while (!one_line.empty() && (one_line.back() == ' ' || one_line.back() == ';')) one_line.pop_back();
+    throw CheckpointError(fmt::format("{} was made for another configuration (checkpoint -> this agent: {})", file.string(),
+                                      one_line));
+  }
+  const pb::Learner& l = c.learner();
+  const bool full = l.target_size() > 0;
+  std::vector<nn::Matrix> main = take_tensors(file, "main", l.main(), values_of(learner.main_network()));
+  std::vector<nn::Matrix> target, m, v;
+  std::array<std::uint64_t, 4> rng{};
+  if (full) {
+    target = take_tensors(file, "target", l.target(), values_of(learner.target_network()));
+    std::vector<nn::Matrix*> em, ev;
+    for (auto& x : learner.optimizer().first_moments()) em.push_back(&x);
+    for (auto& x : learner.optimizer().second_moments()) ev.push_back(&x);
+    m = take_tensors(file, "adam_m", l.adam_m(), em);
+    v = take_tensors(file, "adam_v", l.adam_v(), ev);
+    if (l.rng_state_size() != 4 || (l.rng_state(0) | l.rng_state(1) | l.rng_state(2) | l.rng_state(3)) == 0) {
+      throw CheckpointError(fmt::format("{}: the random state must be four words, not all zero", file.string()));
+    }
+    for (int i = 0; i < 4; ++i) rng[static_cast<std::size_t>(i)] = l.rng_state(i);
+    if (l.adam_steps() < 0) throw CheckpointError(fmt::format("{}: negative optimiser step count", file.string()));
+  } else if (l.adam_m_size() || l.adam_v_size() || l.rng_state_size()) {
+    throw CheckpointError(fmt::format("{}: optimiser state without a target network", file.string()));
+  }
+  if (l.env_steps() < 0 || l.train_steps() < 0) throw CheckpointError(fmt::format("{}: negative step counters", file.string()));
+
+  // Everything checked: only now does the learner change.
+  auto mains = values_of(learner.main_network());
+  for (std::size_t i = 0; i < mains.size(); ++i) *mains[i] = std::move(main[i]);
+  if (full) {
+    auto targets = values_of(learner.target_network());
+    for (std::size_t i = 0; i < targets.size(); ++i) *targets[i] = std::move(target[i]);
+    for (std::size_t i = 0; i < m.size(); ++i) learner.optimizer().first_moments()[i] = std::move(m[i]);
+    for (std::size_t i = 0; i < v.size(); ++i) learner.optimizer().second_moments()[i] = std::move(v[i]);
+    learner.optimizer().set_steps(l.adam_steps());
+    learner.rng().set_state(rng);
+  } else {
+    learner.target_network().copy_parameters_from(learner.main_network());
+    for (auto& x : learner.optimizer().first_moments()) x.setZero();
+    for (auto& x : learner.optimizer().second_moments()) x.setZero();
+    learner.optimizer().set_steps(0);
+  }
+  learner.restore_counters(l.env_steps(), l.train_steps(), l.last_loss(), l.last_mean_q());
+  return provenance_of(c.provenance());
+}
+
+Info inspect(const fs::path& file) {
+  const pb::Checkpoint c = parse_checkpoint(file);
+  Info info;
+  info.provenance = provenance_of(c.provenance());
+  info.preset = c.config().preset();
+  info.architecture = c.config().architecture();
+  info.weights_only = c.learner().target_size() == 0;
+  info.env_steps = c.learner().env_steps();
+  info.train_steps = c.learner().train_steps();
+  for (const pb::Tensor& t : c.learner().main()) info.parameters += static_cast<std::size_t>(t.values_size());
+  return info;
+}
+
+void save_replay(const fs::path& file, const dqn::ReplayBuffer& replay, int rows, int cols) {
+  const auto map_cells = static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols);
+  pb::ReplaySnapshot s;
+  s.set_schema_version(kSchemaVersion);
+  s.set_capacity(replay.capacity());
+  s.set_next_slot(replay.next_slot());
+  s.set_map_cells(static_cast<std::uint32_t>(map_cells));
+  std::unordered_map<const std::vector<std::uint16_t>*, std::uint32_t> index;
+  auto map_id = [&](const dqn::RawObservation& o) {
+    const auto* key = o.priority_q.get();
+    if (!key || key->size() != map_cells) throw CheckpointError("replay observation without a map of the station's size");
+    auto [it, fresh] = index.emplace(key, static_cast<std::uint32_t>(index.size()));
+    if (fresh) {
+      std::string bytes;
+      bytes.reserve(map_cells * 2);
+      for (std::uint16_t q : *key) put_le(bytes, q, 2);
+      s.add_maps(std::move(bytes));
+    }
+    return it->second;
+  };
+  for (std::size_t i = 0; i < replay.slots(); ++i) {
+    const dqn::Transition& t = replay.slot(i);
+    pb::StoredTransition* st = s.add_items();
+    st->set_state_map(map_id(t.state));
+    st->set_state_row(t.state.cell.row);
+    st->set_state_col(t.state.cell.col);
+    st->set_action(t.action);
+    st->set_reward(t.reward);
+    st->set_next_map(map_id(t.next));
+    st->set_next_row(t.next.cell.row);
+    st->set_next_col(t.next.cell.col);
+    st->set_done(t.done);
+  }
+  write_framed(file, kReplayMagic, s, "replay snapshot");
+}
+
+void load_replay(const fs::path& file, dqn::ReplayBuffer& replay, int rows, int cols) {
+  const auto map_cells = static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols);
+  pb::ReplaySnapshot s;
+  if (!s.ParseFromString(read_framed(file, kReplayKind, kCheckpointKind))) {
+    throw CheckpointError(fmt::format("{}: the replay payload does not parse", file.string()));
+  }
+  if (s.capacity() != replay.capacity()) {
+    throw CheckpointError(fmt::format("{}: replay capacity {}, this agent's is {}", file.string(), s.capacity(),
+                                      replay.capacity()));
+  }
+  if (s.map_cells() != map_cells) {
+    throw CheckpointError(fmt::format("{}: maps of {} cells, this station has {}", file.string(), s.map_cells(), map_cells));
+  }
+  std::vector<std::shared_ptr<const std::vector<std::uint16_t>>> maps;
+  for (const std::string& bytes : s.maps()) {
+    if (bytes.size() != map_cells * 2) {
+      throw CheckpointError(fmt::format("{}: map {} holds {} bytes, expected {}", file.string(), maps.size(), bytes.size(),
+                                        map_cells * 2));
+    }
+    auto q = std::make_shared<std::vector<std::uint16_t>>(map_cells);
+    for (std::size_t i = 0; i < map_cells; ++i) (*q)[i] = static_cast<std::uint16_t>(get_le(bytes, 2 * i, 2));
+    maps.push_back(std::move(q));
+  }
+  std::vector<dqn::Transition> slots;
+  for (const pb::StoredTransition& st : s.items()) {
+    if (st.state_map() >= maps.size() || st.next_map() >= maps.size()) {
+      throw CheckpointError(fmt::format("{}: transition {} refers to a map that is not stored", file.string(), slots.size()));
+    }
+    for (auto [r, c] : {std::pair{st.state_row(), st.state_col()}, std::pair{st.next_row(), st.next_col()}}) {
+      if (r < 0 || r >= rows || c < 0 || c >= cols) {
+        throw CheckpointError(fmt::format("{}: transition {} has cell ({}, {}) outside the {} x {} station", file.string(),
+                                          slots.size(), r, c, rows, cols));
+      }
+    }
+    if (st.action() < 0 || st.action() > 7 || !std::isfinite(st.reward())) {
+      throw CheckpointError(fmt::format("{}: transition {} has action {} and reward {}", file.string(), slots.size(),
+                                        st.action(), st.reward()));
+    }
+    slots.push_back({{maps[st.state_map()], {st.state_row(), st.state_col()}},
+                     st.action(),
+                     st.reward(),
+                     {maps[st.next_map()], {st.next_row(), st.next_col()}},
+                     st.done()});
+  }
+  try {
+    replay.restore(std::move(slots), s.next_slot());
+  } catch (const std::invalid_argument& e) {
+    throw CheckpointError(fmt::format("{}: {}", file.string(), e.what()));
+  }
+}
+
+}  // namespace railsan::checkpoint

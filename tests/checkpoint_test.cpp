@@ -1,0 +1,329 @@
+// Checkpoints: a saved learner loads back bit for bit and continues exactly as the original would;
+// weights-only checkpoints act the same; every kind of broken file is refused with a clear error
+// and leaves the learner untouched.
+#include <cstdint>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "checkpoint/checkpoint.h"
+#include "protocol/codec.h"
+#include "scratch_dir.h"
+#include "sim/rng.h"
+#include "sim_test_support.h"
+
+namespace railsan::checkpoint {
+namespace {
+using dqn::DqnLearner;
+using test::ScratchDir;
+
+constexpr int kRows = 12, kCols = 14, kFootprint = 1;
+
+std::shared_ptr<const sim::StationMap> station() {
+  static const auto map = test::drawn_map({
+      "..............",
+      "..............",
+      "...##.........",
+      "...##.........",
+      "..............",
+      "........###...",
+      "..............",
+      "..............",
+      ".....#........",
+      ".....#........",
+      "..............",
+      "..............",
+  });
+  return map;
+}
+
+dqn::DqnConfig config() {
+  dqn::DqnConfig c = dqn::small_preset();
+  c.learn_start = 40;
+  c.replay_capacity = 64;  // small enough to wrap around in the test
+  c.target_sync_every = 7;
+  return c;
+}
+
+std::unique_ptr<DqnLearner> learner(std::uint64_t seed, dqn::DqnConfig c = config()) {
+  return std::make_unique<DqnLearner>(c, dqn::build_encoder(c, station(), kFootprint), seed);
+}
+
+// A reproducible stream of observations: random priority maps, random free cells.
+class World {
+ public:
+  explicit World(std::uint64_t seed) : rng_(seed) {}
+  dqn::RawObservation next() {
+    cv::Mat1f p(kRows, kCols);
+    for (int r = 0; r < kRows; ++r)
+      for (int c = 0; c < kCols; ++c) p(r, c) = static_cast<float>(rng_.uniform01());
+    sim::Cell cell;
+    do {
+      cell = {static_cast<int>(rng_.below(kRows)), static_cast<int>(rng_.below(kCols))};
+    } while (!station()->free(cell.row, cell.col));
+    return {std::make_shared<const std::vector<std::uint16_t>>(protocol::quantize_priority(p)), cell};
+  }
+  float reward() { return rng_.uniform01() < 0.3 ? static_cast<float>(rng_.uniform01()) : -2.0f; }
+
+ private:
+  sim::Rng rng_;
+};
+
+// Plays n steps: act (exploring), observe a transition. Returns the actions taken and the losses.
+struct Trace {
+  std::vector<int> actions;
+  std::vector<double> losses;
+};
+Trace play(DqnLearner& l, World& w, int n) {
+  Trace t;
+  dqn::RawObservation s = w.next();
+  for (int i = 0; i < n; ++i) {
+    const int a = l.act(s, true);
+    dqn::RawObservation s2 = w.next();
+    const bool done = i % 25 == 24;
+    if (l.observe({s, a, w.reward(), s2, done})) t.losses.push_back(l.last_loss());
+    t.actions.push_back(a);
+    s = std::move(s2);
+  }
+  return t;
+}
+
+std::vector<float> flat(nn::Network& net) {
+  std::vector<float> v;
+  for (nn::Param* p : net.params()) v.insert(v.end(), p->value.data(), p->value.data() + p->value.size());
+  return v;
+}
+
+Provenance provenance() { return {3, "drawn", kRows, kCols, 0x1234, 17, ""}; }
+
+void write_bytes(const std::filesystem::path& f, const std::string& bytes) {
+  std::ofstream(f, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+}
+
+TEST(Checkpoint, FullRoundTripRestoresEveryPartOfTheLearner) {
+  ScratchDir dir("ckpt");
+  auto a = learner(1);
+  World w(9);
+  play(*a, w, 146);  // past learn_start, several target syncs, the replay wrapped
+  ASSERT_GT(a->train_steps(), 10);
+  ASSERT_NE(a->train_steps() % 7, 0);  // between two syncs: the target lags the main network
+  save(dir / "a.ckpt", *a, kFootprint, provenance());
+
+  auto b = learner(2);  // other seed: other weights, other random state
+  ASSERT_NE(flat(a->main_network()), flat(b->main_network()));
+  const Provenance p = load(dir / "a.ckpt", *b, kFootprint);
+  EXPECT_EQ(p.agent_id, 3u);
+  EXPECT_EQ(p.station, "drawn");
+  EXPECT_EQ(p.episodes, 17u);
+  EXPECT_EQ(p.map_hash, 0x1234u);
+  EXPECT_FALSE(p.created_at.empty());
+  EXPECT_EQ(flat(b->main_network()), flat(a->main_network()));
+  EXPECT_EQ(flat(b->target_network()), flat(a->target_network()));
+  EXPECT_NE(flat(a->target_network()), flat(a->main_network()));  // the target lags: both really stored
+  EXPECT_EQ(b->optimizer().steps(), a->optimizer().steps());
+  for (std::size_t i = 0; i < a->optimizer().first_moments().size(); ++i) {
+    EXPECT_EQ(b->optimizer().first_moments()[i], a->optimizer().first_moments()[i]);
+    EXPECT_EQ(b->optimizer().second_moments()[i], a->optimizer().second_moments()[i]);
+  }
+  EXPECT_EQ(b->rng().state(), a->rng().state());
+  EXPECT_EQ(b->env_steps(), a->env_steps());
+  EXPECT_EQ(b->train_steps(), a->train_steps());
+  EXPECT_EQ(b->last_loss(), a->last_loss());
+}
+
+TEST(Checkpoint, ResumedLearnerTakesTheSameNextActionsAndLossesAsTheOriginal) {
+  ScratchDir dir("ckpt");
+  auto a = learner(1);
+  World w(9);
+  play(*a, w, 150);
+  save(dir / "a.ckpt", *a, kFootprint, provenance());
+  save_replay(dir / "a.replay", a->replay(), kRows, kCols);
+
+  auto b = learner(5);
+  load(dir / "a.ckpt", *b, kFootprint);
+  load_replay(dir / "a.replay", b->replay(), kRows, kCols);
+  ASSERT_EQ(b->replay().slots(), a->replay().slots());
+  ASSERT_EQ(b->replay().next_slot(), a->replay().next_slot());
+
+  World wa(33), wb(33);
+  const Trace ta = play(*a, wa, 200);
+  const Trace tb = play(*b, wb, 200);
+  EXPECT_EQ(tb.actions, ta.actions);
+  EXPECT_EQ(tb.losses, ta.losses);
+  ASSERT_GT(ta.losses.size(), 40u);
+  EXPECT_EQ(flat(b->main_network()), flat(a->main_network()));
+}
+
+TEST(Checkpoint, WithoutTheReplayTheResumeDiffersOnlyInWhatItSamples) {
+  // The replay is a separate file: a checkpoint alone resumes weights, optimiser and counters, and
+  // the learner refills an empty buffer. (Shows the replay file is what makes the resume exact.)
+  ScratchDir dir("ckpt");
+  auto a = learner(1);
+  World w(9);
+  play(*a, w, 150);
+  save(dir / "a.ckpt", *a, kFootprint, provenance());
+  auto b = learner(5);
+  load(dir / "a.ckpt", *b, kFootprint);
+  EXPECT_EQ(b->replay().size(), 0u);
+  World wa(33), wb(33);
+  EXPECT_NE(play(*b, wb, 200).losses, play(*a, wa, 200).losses);
+}
+
+TEST(Checkpoint, WeightsOnlyIsSmallerAndActsTheSameGreedily) {
+  ScratchDir dir("ckpt");
+  auto a = learner(1);
+  World w(9);
+  play(*a, w, 150);
+  save(dir / "full.ckpt", *a, kFootprint, provenance());
+  save(dir / "weights.ckpt", *a, kFootprint, provenance(), Content::weights_only);
+  const auto full = std::filesystem::file_size(dir / "full.ckpt");
+  const auto weights = std::filesystem::file_size(dir / "weights.ckpt");
+  // Main, target and two Adam moments against main alone: about a quarter.
+  EXPECT_LT(weights * 3, full);
+  EXPECT_GT(weights * 5, full);
+
+  auto b = learner(5);
+  load(dir / "weights.ckpt", *b, kFootprint);
+  EXPECT_EQ(flat(b->main_network()), flat(a->main_network()));
+  EXPECT_EQ(flat(b->target_network()), flat(a->main_network()));  // the target starts as main
+  EXPECT_EQ(b->optimizer().steps(), 0);
+  EXPECT_EQ(b->env_steps(), a->env_steps());  // so exploration goes on where it was
+  World wa(4), wb(4);
+  for (int i = 0; i < 50; ++i) {
+    const auto o = wa.next();
+    wb.next();
+    EXPECT_EQ(b->act(o, false), a->act(o, false));
+  }
+
+  const Info info = inspect(dir / "weights.ckpt");
+  EXPECT_TRUE(info.weights_only);
+  EXPECT_EQ(info.preset, "small");
+  EXPECT_EQ(info.parameters, a->main_network().parameter_count());
+  EXPECT_EQ(info.env_steps, a->env_steps());
+  EXPECT_FALSE(inspect(dir / "full.ckpt").weights_only);
+}
+
+// Loads `file` into a fresh learner and expects an error mentioning `expected`; the learner must
+// be exactly as it was before.
+void expect_refused(const std::filesystem::path& file, const std::string& expected, dqn::DqnConfig c = config(),
+                    int footprint = kFootprint) {
+  auto b = learner(5, c);
+  const auto before = flat(b->main_network());
+  const auto rng_before = b->rng().state();
+  try {
+    load(file, *b, footprint);
+    ADD_FAILURE() << "loaded " << file << " without an error";
+  } catch (const CheckpointError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(expected), std::string::npos) << what;
+    EXPECT_NE(what.find(file.filename().string()), std::string::npos) << "the error names the file: " << what;
+  }
+  EXPECT_EQ(flat(b->main_network()), before);
+  EXPECT_EQ(b->rng().state(), rng_before);
+  EXPECT_EQ(b->env_steps(), 0);
+}
+
+class BrokenCheckpoint : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    auto a = learner(1);
+    World w(9);
+    play(*a, w, 60);
+    save(dir_ / "good.ckpt", *a, kFootprint, provenance());
+    good_ = test::read_file(dir_ / "good.ckpt");
+    ASSERT_GT(good_.size(), 1000u);
+  }
+  std::filesystem::path with(const std::string& name, const std::string& bytes) {
+    write_bytes(dir_ / name, bytes);
+    return dir_ / name;
+  }
+  ScratchDir dir_{"ckpt"};
+  std::string good_;
+};
+
+TEST_F(BrokenCheckpoint, MissingFile) { expect_refused(dir_ / "absent.ckpt", "cannot read"); }
+
+TEST_F(BrokenCheckpoint, EmptyAndForeignFiles) {
+  expect_refused(with("empty.ckpt", ""), "not a railsan checkpoint (only 0 bytes)");
+  expect_refused(with("text.ckpt", "weights: [1, 2, 3]\n"), "not a railsan checkpoint");
+}
+
+TEST_F(BrokenCheckpoint, TruncatedAnywhere) {
+  expect_refused(with("t1.ckpt", good_.substr(0, 12)), "truncated");
+  expect_refused(with("t2.ckpt", good_.substr(0, 30)), "truncated");
+  expect_refused(with("t3.ckpt", good_.substr(0, good_.size() / 2)), "truncated");
+  expect_refused(with("t4.ckpt", good_.substr(0, good_.size() - 1)), "truncated");
+  expect_refused(with("long.ckpt", good_ + "x"), "extra bytes");
+}
+
+TEST_F(BrokenCheckpoint, FlippedBytesFailTheChecksum) {
+  for (std::size_t at : {std::size_t{24}, good_.size() / 3, good_.size() - 9}) {
+    std::string bad = good_;
+    bad[at] = static_cast<char>(bad[at] ^ 0x10);
+    expect_refused(with("flip" + std::to_string(at) + ".ckpt", bad), "checksum");
+  }
+}
+
+TEST_F(BrokenCheckpoint, AnotherSchemaVersion) {
+  std::string bad = good_;
+  bad[8] = 2;
+  expect_refused(with("v2.ckpt", bad), "schema version 2; this railsan reads version 1");
+}
+
+TEST_F(BrokenCheckpoint, AReplaySnapshotIsNotACheckpoint) {
+  auto a = learner(1);
+  World w(9);
+  play(*a, w, 10);
+  save_replay(dir_ / "a.replay", a->replay(), kRows, kCols);
+  expect_refused(dir_ / "a.replay", "it is a replay snapshot");
+  dqn::ReplayBuffer r(config().replay_capacity);
+  EXPECT_THROW(load_replay(dir_ / "good.ckpt", r, kRows, kCols), CheckpointError);
+}
+
+TEST_F(BrokenCheckpoint, AnotherConfigurationIsNamedField_by_Field) {
+  dqn::DqnConfig other = config();
+  other.gamma = 0.5;
+  expect_refused(dir_ / "good.ckpt", "gamma", other);
+  expect_refused(dir_ / "good.ckpt", "footprint_radius_cells", config(), 2);
+  dqn::DqnConfig wider = config();
+  wider.window_half = 6;  // another input shape and network
+  expect_refused(dir_ / "good.ckpt", "input_shape", wider);
+}
+
+TEST_F(BrokenCheckpoint, NonFiniteWeightsAreRefused) {
+  auto a = learner(1);
+  a->main_network().params()[0]->value(0, 0) = std::numeric_limits<float>::quiet_NaN();
+  save(dir_ / "nan.ckpt", *a, kFootprint, provenance());
+  expect_refused(dir_ / "nan.ckpt", "non-finite");
+}
+
+TEST(ReplaySnapshot, RefusesAnotherCapacityOrStationAndCellsOutside) {
+  ScratchDir dir("ckpt");
+  auto a = learner(1);
+  World w(9);
+  play(*a, w, 30);
+  save_replay(dir / "a.replay", a->replay(), kRows, kCols);
+  dqn::ReplayBuffer other(32);
+  EXPECT_THROW(load_replay(dir / "a.replay", other, kRows, kCols), CheckpointError);
+  dqn::ReplayBuffer same(config().replay_capacity);
+  EXPECT_THROW(load_replay(dir / "a.replay", same, kRows + 1, kCols), CheckpointError);
+  EXPECT_EQ(same.size(), 0u);  // nothing half-loaded
+  // Cells must lie inside the station: a buffer of a 12 x 14 map loaded as 4 x 14 (same cell
+  // count, so only the cells can tell) is refused.
+  const std::string text = [&] {
+    try {
+      load_replay(dir / "a.replay", same, 42, 4);
+    } catch (const CheckpointError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  }();
+  EXPECT_NE(text.find("outside"), std::string::npos) << text;
+  load_replay(dir / "a.replay", same, kRows, kCols);
+  EXPECT_EQ(same.size(), 30u);
+}
+
+}  // namespace
+}  // namespace railsan::checkpoint
