@@ -1,6 +1,9 @@
 #include "agent_app.h"
 
 #include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <limits>
 #include <condition_variable>
 #include <memory>
 #include <mutex>
@@ -11,7 +14,9 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include "checkpoint/checkpoint.h"
 #include "dds/node.h"
+#include "dqn/dqn_policy.h"
 #include "policy/policy.h"
 #include "protocol/codec.h"
 #include "runner/in_process.h"
@@ -29,6 +34,7 @@ class Agent {
         node_(opt.domain, fmt::format("railsan-agent-{}", opt.id), [this](const std::string& who) { handle(Event(who)); }),
         hello_writer_(node_, dds::kAgentHelloTopic),
         action_writer_(node_, dds::kAgentActionTopic),
+        telemetry_writer_(node_, dds::kAgentTelemetryTopic),
         // Samples are handled right on Fast DDS's listener threads (one mutex keeps them in turn):
         // a hop to another thread per step would cost more than the policy itself.
         map_reader_(node_, dds::kStationMapTopic, [this](msg::StationMap&& m, const auto& info) {
@@ -48,15 +54,30 @@ class Agent {
   int run() {
     spdlog::info("agent {}: policy {}, domain {}, waiting for the server's map", opt_.id, opt_.policy, opt_.domain);
     std::unique_lock<std::mutex> lock(mutex_);
-    while (!stop_ && !run_over_) run_over_changed_.wait_for(lock, std::chrono::milliseconds(100));
-    return run_over_ ? 0 : 130;
+    while (!stop_ && !run_over_ && fatal_.empty()) run_over_changed_.wait_for(lock, std::chrono::milliseconds(100));
+    if (!fatal_.empty()) {
+      spdlog::error("agent {}: {}", opt_.id, fatal_);
+      return 1;
+    }
+    if (!run_over_) {
+      save_checkpoint(true);  // interrupted: keep what was learnt
+      return 130;
+    }
+    return 0;
   }
 
  private:
   void handle(Event e, const std::string& writer = {}) {
     std::lock_guard<std::mutex> lock(mutex_);
+    if (!fatal_.empty()) return;
     if (!writer.empty()) server_ = writer;
-    dispatch(e);
+    try {
+      dispatch(e);
+    } catch (const std::exception& err) {
+      // A checkpoint that cannot be read or written: this robot cannot do what it was asked.
+      fatal_ = err.what();
+      run_over_changed_.notify_all();
+    }
   }
 
   void dispatch(Event& e) {
@@ -84,6 +105,7 @@ class Agent {
       map->name = m.name();
       if (protocol::map_hash(*map) != m.map_hash()) throw protocol::DecodeError("map hash does not match its mask");
       map_ = std::move(map);
+      map_hash_ = m.map_hash();
     } catch (const protocol::DecodeError& err) {
       return spdlog::warn("agent {}: ignored a broken station map: {}", opt_.id, err.what());
     }
@@ -107,6 +129,7 @@ class Agent {
     if (!map_ || c.run_id() != run_id_) return;
     if (c.event() == msg::RUN_END) {
       spdlog::info("agent {}: the server ended the run", opt_.id);
+      save_checkpoint(true);
       run_over_ = true;
       run_over_changed_.notify_all();
       return;
@@ -129,7 +152,10 @@ class Agent {
         // episodes from then on.
         policy_ = runner::make_robot_policy(opt_.policy, map_, footprint_radius_, runner::learner_seed(c.seed(), opt_.id),
                                             opt_.dqn_preset);
+        dqn_ = dynamic_cast<dqn::DqnPolicy*>(policy_.get());
+        load_checkpoint();
       }
+      episode_return_ = 0.0;
       policy_->reset(runner::agent_seed(c.seed(), static_cast<int>(m.robot_index())));
       frame_.reset();
       spdlog::debug("agent {}: episode {} starts at ({}, {})", opt_.id, episode_, position_.row, position_.col);
@@ -158,12 +184,79 @@ class Agent {
     if (r.step() <= known_step_ && known_step_ != 0) return;
     position_ = {r.row(), r.col()};
     known_step_ = r.step();
+    episode_return_ += r.reward();
     if (r.acted()) policy_->feedback(r.reward(), r.done());
     if (r.done()) {
       in_episode_ = false;
+      end_episode(r.step());
       return;
     }
     maybe_act();
+  }
+
+  // dqn: starts from the team folder's checkpoint when there is one (evaluation requires one).
+  void load_checkpoint() {
+    if (!dqn_) return;
+    if (opt_.eval) dqn_->set_learning(false);
+    if (opt_.load_dir.empty()) return;
+    const auto file = checkpoint::agent_checkpoint(opt_.load_dir, opt_.id);
+    std::error_code ec;
+    if (!std::filesystem::exists(file, ec)) {
+      if (opt_.eval) throw std::runtime_error(fmt::format("evaluation needs a checkpoint, and {} does not exist", file.string()));
+      spdlog::info("agent {}: no checkpoint at {}; starting a new learner", opt_.id, file.string());
+      return;
+    }
+    const checkpoint::Provenance p = checkpoint::load(file, dqn_->learner(), footprint_radius_);
+    episodes_before_ = p.episodes;
+    std::string replay_note;
+    const auto replay = checkpoint::agent_replay(opt_.load_dir, opt_.id);
+    if (!opt_.eval && std::filesystem::exists(replay, ec)) {
+      checkpoint::load_replay(replay, dqn_->learner().replay(), map_->rows(), map_->cols());
+      replay_note = fmt::format(", replay of {} transitions", dqn_->learner().replay().size());
+    }
+    if (p.map_hash != map_hash_) {
+      spdlog::warn("agent {}: {} was trained on station '{}' ({} x {}), not this one; it still loads (the network sees "
+                   "a window, not the whole map)", opt_.id, file.string(), p.station, p.map_rows, p.map_cols);
+    }
+    spdlog::info("agent {}: loaded {} ({} episodes, {} transitions, {} training steps{}){}", opt_.id, file.string(),
+                 p.episodes, dqn_->learner().env_steps(), dqn_->learner().train_steps(), replay_note,
+                 opt_.eval ? "; evaluating: greedy, no learning" : "");
+  }
+
+  // Writes the checkpoint (at the end, also the replay when asked). Only learning robots do.
+  void save_checkpoint(bool final) {
+    if (!dqn_ || opt_.save_dir.empty() || !dqn_->learning() || !map_) return;
+    const checkpoint::Provenance p{opt_.id, map_->name, static_cast<std::uint32_t>(map_->rows()),
+                                   static_cast<std::uint32_t>(map_->cols()), map_hash_, episodes_before_ + episodes_played_,
+                                   ""};
+    const auto file = checkpoint::agent_checkpoint(opt_.save_dir, opt_.id);
+    checkpoint::save(file, dqn_->learner(), footprint_radius_, p);
+    if (final && opt_.save_replay) {
+      checkpoint::save_replay(checkpoint::agent_replay(opt_.save_dir, opt_.id), dqn_->learner().replay(), map_->rows(),
+                              map_->cols());
+    }
+    spdlog::info("agent {}: saved {} after {} episode(s){}", opt_.id, file.string(), p.episodes,
+                 final && opt_.save_replay ? " with its replay" : "");
+  }
+
+  void end_episode(std::uint32_t last_step) {
+    ++episodes_played_;
+    constexpr double kNone = std::numeric_limits<double>::quiet_NaN();
+    msg::AgentTelemetry t;
+    t.agent_id(opt_.id);
+    t.run_id(run_id_);
+    t.episode(episode_);
+    t.step(last_step);
+    t.episode_return(episode_return_);
+    t.loss(dqn_ && dqn_->learner().train_steps() > 0 ? dqn_->learner().last_loss() : kNone);
+    t.mean_q(dqn_ && dqn_->learner().train_steps() > 0 ? dqn_->learner().last_mean_q() : kNone);
+    t.epsilon(dqn_ ? (dqn_->learning() ? dqn_->learner().epsilon() : 0.0) : kNone);
+    t.env_steps(dqn_ ? static_cast<std::uint64_t>(dqn_->learner().env_steps()) : 0);
+    t.train_steps(dqn_ ? static_cast<std::uint64_t>(dqn_->learner().train_steps()) : 0);
+    telemetry_writer_.write(t);
+    if (opt_.checkpoint_every > 0 && episodes_played_ % static_cast<std::uint64_t>(opt_.checkpoint_every) == 0) {
+      save_checkpoint(false);
+    }
   }
 
   // Acts once per step, when both the frame and this robot's position for that step are known.
@@ -185,6 +278,12 @@ class Agent {
   AgentOptions opt_;
   const std::atomic<bool>& stop_;
   std::unique_ptr<policy::Policy> policy_;
+  dqn::DqnPolicy* dqn_ = nullptr;  // policy_, when it is a learner
+  std::uint64_t map_hash_ = 0;
+  std::uint64_t episodes_before_ = 0;  // played before the checkpoint this learner started from
+  std::uint64_t episodes_played_ = 0;
+  double episode_return_ = 0.0;
+  std::string fatal_;
   std::uint64_t incarnation_;
   std::shared_ptr<const sim::StationMap> map_;
   std::uint32_t run_id_ = 0;
@@ -203,6 +302,7 @@ class Agent {
   dds::Node node_;
   dds::Writer<msg::AgentHello> hello_writer_;
   dds::Writer<msg::AgentAction> action_writer_;
+  dds::Writer<msg::AgentTelemetry> telemetry_writer_;
   dds::Reader<msg::StationMap> map_reader_;
   dds::Reader<msg::EpisodeControl> control_reader_;
   dds::Reader<msg::HeatmapFrame> frame_reader_;

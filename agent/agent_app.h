@@ -10,6 +10,13 @@ struct AgentOptions {
   std::uint32_t id = 0;
   std::string policy = "greedy";
   std::string dqn_preset = "fast";
+  // dqn: a team folder to start from (agent-<id>.ckpt and, if present, agent-<id>.replay) ...
+  std::string load_dir;
+  // ... and one to write checkpoints to, every `checkpoint_every` episodes and at the end.
+  std::string save_dir;
+  int checkpoint_every = 10;  // 0: only at the end
+  bool save_replay = false;   // also write the replay buffer at the end (exact resume)
+  bool eval = false;          // greedy and no learning; needs a checkpoint in load_dir
 };
 
 // Plays the episodes the server includes this agent in, until the server ends the run (exit 0) or

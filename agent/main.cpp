@@ -18,9 +18,23 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember(railsan::runner::robot_policy_names()))->capture_default_str();
   app.add_option("--dqn-preset", o.dqn_preset, "dqn: hyperparameter preset")
       ->check(CLI::IsMember({"fast", "paper", "small"}))->capture_default_str();
+  app.add_option("--load", o.load_dir, "dqn: team folder to start from (agent-<id>.ckpt, and agent-<id>.replay if present)");
+  app.add_option("--save", o.save_dir, "dqn: team folder to write checkpoints to");
+  app.add_option("--checkpoint-every", o.checkpoint_every, "dqn: episodes between checkpoints (0: only at the end)")
+      ->check(CLI::Range(0, 1'000'000))->capture_default_str();
+  app.add_flag("--save-replay", o.save_replay, "dqn: at the end, also write the replay buffer (for an exact resume)");
+  app.add_flag("--eval", o.eval, "dqn: act greedily and do not learn; needs a checkpoint in --load");
   app.add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
   railsan::app::add_log_level_option(app);
   CLI11_PARSE(app, argc, argv);
+  if ((o.eval || !o.load_dir.empty() || !o.save_dir.empty()) && o.policy != "dqn") {
+    spdlog::error("agent {}: --eval, --load and --save are for --policy dqn (this agent runs {})", o.id, o.policy);
+    return 2;
+  }
+  if (o.eval && o.load_dir.empty()) {
+    spdlog::error("agent {}: --eval needs --load TEAM_DIR (the checkpoints to evaluate)", o.id);
+    return 2;
+  }
   try {
     return railsan::agent::run_agent(o, railsan::app::stop_requested());
   } catch (const std::exception& e) {

@@ -19,6 +19,8 @@ int main(int argc, char** argv) {
   app.add_option("--agents", o.min_agents, "agents to wait for before the first episode")->check(CLI::Range(0, 254))
       ->capture_default_str();
   app.add_option("--episodes", o.episodes, "episodes to run")->check(CLI::Range(1, 1'000'000))->capture_default_str();
+  app.add_option("--first-episode", o.first_episode, "number of the first episode (its seed follows from it)")
+      ->check(CLI::Range(1, 1'000'000'000))->capture_default_str();
   app.add_option("--seed", o.seed, "run seed")->capture_default_str();
   app.add_option("--out", o.out, "run folder")->required();
   app.add_flag("--force", o.force, "replace the run files of an existing run folder");

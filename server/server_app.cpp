@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <fstream>
+#include <set>
 #include <cstdio>
 #include <map>
 #include <memory>
@@ -36,7 +39,14 @@ struct LostEvent {
   std::string owner;
 };
 struct StepComplete {};
-using Event = std::variant<HelloEvent, LostEvent, StepComplete>;
+struct TelemetryEvent {
+  msg::AgentTelemetry t;
+  std::string owner;
+};
+using Event = std::variant<HelloEvent, LostEvent, StepComplete, TelemetryEvent>;
+
+// A CSV number; NaN (a value the policy does not have) as an empty field.
+std::string csv_number(double v) { return std::isfinite(v) ? fmt::format("{:.9g}", v) : std::string(); }
 
 double percentile(std::vector<double> v, double p) {
   if (v.empty()) return 0.0;
@@ -70,6 +80,10 @@ class Server {
         // Actions are offered right on the listener thread (under the state lock, which the main
         // thread gives up only while it waits), and the main thread is woken once per step, when the
         // last one arrives: one wake-up instead of one per agent.
+        telemetry_reader_(node_, dds::kAgentTelemetryTopic,
+                          [this](msg::AgentTelemetry&& t, const dds::fdds::SampleInfo& info) {
+                            events_.push(TelemetryEvent{std::move(t), dds::participant_key(info)});
+                          }),
         action_reader_(node_, dds::kAgentActionTopic, [this](msg::AgentAction&& a, const dds::fdds::SampleInfo& info) {
           std::lock_guard<std::mutex> lock(state_mutex_);
           on_action(ActionSample{a.agent_id(), a.run_id(), a.episode(), a.step(), static_cast<int>(a.action()),
@@ -86,10 +100,11 @@ class Server {
                  map_->name, map_->rows(), map_->cols(), opt_.domain, opt_.mode, opt_.min_agents);
     runner::RunResult result;
     int status = 0;
-    for (int e = 1; e <= opt_.episodes && !stop_; ++e) {
+    const int last = opt_.first_episode + opt_.episodes - 1;
+    for (int e = opt_.first_episode; e <= last && !stop_; ++e) {
       // The first episode waits for the whole team; later ones need at least one agent (if any).
       const auto team_size = static_cast<std::size_t>(opt_.min_agents);
-      const std::size_t needed = e == 1 ? team_size : std::min<std::size_t>(team_size, 1);
+      const std::size_t needed = e == opt_.first_episode ? team_size : std::min<std::size_t>(team_size, 1);
       if (!wait_for_agents(needed)) {
         if (stop_) break;
         spdlog::error("server: only {} of {} agent(s) joined within {} s", live_agents().size(), needed,
@@ -169,6 +184,8 @@ class Server {
         spdlog::info("server: agent {} joined (policy {}); it plays from the next episode", h->hello.agent_id,
                      h->hello.policy);
       }
+    } else if (const auto* t = std::get_if<TelemetryEvent>(&event)) {
+      on_telemetry(*t);
     } else if (const auto* l = std::get_if<LostEvent>(&event)) {
       std::lock_guard<std::mutex> lock(state_mutex_);
       for (std::uint32_t id : registry_.lose(l->owner)) {
@@ -296,6 +313,9 @@ class Server {
     recorder_.begin(e, episode);
     spdlog::info("server: episode {}/{} starts with agents [{}], seed {}", e, opt_.episodes, fmt::join(team, ","),
                  episode.seed());
+    played_.insert(static_cast<std::uint32_t>(e));
+    last_team_ = team;
+    last_episode_ = static_cast<std::uint32_t>(e);
     publish_control(msg::EPISODE_START, e, &episode, team);
     const bool lockstep = opt_.mode == "lockstep";
     auto open_step = [&] {
@@ -341,7 +361,7 @@ class Server {
       if (!episode.done()) open_step();
       publish_frame(e, episode, team_reward);
       if (opt_.progress) {
-        std::printf("progress %d %d %d %d %.6f %.3f\n", e, opt_.episodes, out.step, config_.episode.max_steps,
+        std::printf("progress %d %d %d %d %.6f %.3f\n", e - opt_.first_episode + 1, opt_.episodes, out.step, config_.episode.max_steps,
                     out.metrics.clean_fraction, recorder_.total_reward());
         std::fflush(stdout);
       }
@@ -355,7 +375,49 @@ class Server {
     return row;
   }
 
+  // One row of telemetry.csv per agent and finished episode, from agents of this run only.
+  void on_telemetry(const TelemetryEvent& ev) {
+    const msg::AgentTelemetry& t = ev.t;
+    bool known = false;
+    {
+      std::lock_guard<std::mutex> lock(state_mutex_);
+      const AgentInfo* info = registry_.find(t.agent_id());
+      known = info && info->owner == ev.owner;
+    }
+    const bool fresh = played_.count(t.episode()) && telemetry_seen_.insert({t.episode(), t.agent_id()}).second;
+    if (!known || t.run_id() != run_id_ || !fresh) {
+      ++telemetry_rejected_;
+      if (telemetry_rejected_ <= 5) {
+        spdlog::warn("server: ignored telemetry from agent {} for episode {} (unknown sender, another run, an episode "
+                     "not played, or a repeat)", t.agent_id(), t.episode());
+      }
+      return;
+    }
+    if (!telemetry_) {
+      telemetry_ = std::make_unique<std::ofstream>(std::filesystem::path(opt_.out) / "telemetry.csv", std::ios::trunc);
+      *telemetry_ << "episode,agent_id,steps,episode_return,epsilon,loss,mean_q,env_steps,train_steps\n";
+    }
+    *telemetry_ << t.episode() << ',' << t.agent_id() << ',' << t.step() << ',' << csv_number(t.episode_return()) << ','
+                << csv_number(t.epsilon()) << ',' << csv_number(t.loss()) << ',' << csv_number(t.mean_q()) << ','
+                << t.env_steps() << ',' << t.train_steps() << '\n';
+    telemetry_->flush();
+  }
+
+  // Waits (up to 2 s) for the last episode's telemetry from every agent still alive that played it.
+  void collect_last_telemetry() {
+    if (last_team_.empty()) return;
+    pump_until(Clock::now() + std::chrono::seconds(2), [&] {
+      std::lock_guard<std::mutex> lock(state_mutex_);
+      for (std::uint32_t id : last_team_) {
+        const AgentInfo* info = registry_.find(id);
+        if (info && info->alive && !telemetry_seen_.count({last_episode_, id})) return false;
+      }
+      return true;
+    });
+  }
+
   void finish(const runner::RunResult& result) {
+    if (!stop_) collect_last_telemetry();
     publish_control(msg::RUN_END, static_cast<int>(result.episodes.size()), nullptr, {});
     runner::RunOptions o;
     o.map = map_;
@@ -378,6 +440,9 @@ class Server {
     }
     summary["rejected"] = rejected;
     summary["agents_lost"] = agents_lost_;
+    summary["first_episode"] = opt_.first_episode;
+    summary["telemetry_rows"] = telemetry_seen_.size();
+    summary["telemetry_rejected"] = telemetry_rejected_;
     summary["steps_with_missing_actions"] = steps_with_missing_actions_;
     summary["lockstep_round_trip_us"] = {{"p50", percentile(round_trip_us_, 0.5)},
                                          {"p90", percentile(round_trip_us_, 0.9)},
@@ -405,6 +470,12 @@ class Server {
   std::uint64_t agents_lost_ = 0;
   std::uint64_t steps_with_missing_actions_ = 0;
   std::string policy_label_ = "none";
+  std::set<std::uint32_t> played_;                                  // episodes played (main thread)
+  std::set<std::pair<std::uint32_t, std::uint32_t>> telemetry_seen_;  // (episode, agent)
+  std::vector<std::uint32_t> last_team_;
+  std::uint32_t last_episode_ = 0;
+  std::uint64_t telemetry_rejected_ = 0;
+  std::unique_ptr<std::ofstream> telemetry_;
   dds::EventQueue<Event> events_;
   std::mutex state_mutex_;  // registry, coordinator, rejections, agents_lost_: main thread and action listener
   // DDS entities last: destroyed first, before the state their callbacks touch.
@@ -414,6 +485,7 @@ class Server {
   std::map<std::uint32_t, std::unique_ptr<dds::Writer<msg::AgentResult>>> result_writers_;  // one per agent partition
   dds::Writer<msg::EpisodeControl> control_writer_;
   dds::Reader<msg::AgentHello> hello_reader_;
+  dds::Reader<msg::AgentTelemetry> telemetry_reader_;
   dds::Reader<msg::AgentAction> action_reader_;
 };
 

@@ -13,6 +13,7 @@ struct ServerOptions {
   std::vector<std::string> overrides;
   int min_agents = 1;          // wait for this many agents before the first episode
   int episodes = 1;
+  int first_episode = 1;       // episode numbers (and seeds) continue from here: a resumed training
   std::uint64_t seed = 1;
   std::string out;
   bool force = false;

@@ -158,7 +158,7 @@ TEST(DqnLearner, LearnsTheBetterActionOfAOneStepTask) {
 
 TEST(DqnLearner, TheTargetNetworkStartsEqualAndFollowsAtSyncs) {
   const auto map = test::open_map(3, 3);
-  DqnConfig c = fast_preset();
+  DqnConfig c = small_preset();  // the two-convolution design, which a 3 x 3 window fits
   c.window_half = 1;
   c.learn_start = 8;
   c.train_every = 1;

@@ -222,6 +222,11 @@ Provenance provenance_of(const pb::Provenance& p) {
 
 }  // namespace
 
+fs::path agent_checkpoint(const fs::path& team_dir, std::uint32_t id) {
+  return team_dir / fmt::format("agent-{}.ckpt", id);
+}
+fs::path agent_replay(const fs::path& team_dir, std::uint32_t id) { return team_dir / fmt::format("agent-{}.replay", id); }
+
 void save(const fs::path& file, dqn::DqnLearner& learner, int footprint_radius_cells, const Provenance& provenance,
           Content content) {
   pb::Checkpoint c;
@@ -322,6 +327,17 @@ Info inspect(const fs::path& file) {
   info.train_steps = c.learner().train_steps();
   for (const pb::Tensor& t : c.learner().main()) info.parameters += static_cast<std::size_t>(t.values_size());
   return info;
+}
+
+void export_weights_only(const fs::path& from, const fs::path& to) {
+  pb::Checkpoint c = parse_checkpoint(from);
+  pb::Learner* l = c.mutable_learner();
+  l->clear_target();
+  l->clear_adam_m();
+  l->clear_adam_v();
+  l->clear_rng_state();
+  l->set_adam_steps(0);
+  write_framed(to, kCheckpointMagic, c, "checkpoint");
 }
 
 void save_replay(const fs::path& file, const dqn::ReplayBuffer& replay, int rows, int cols) {

@@ -47,11 +47,17 @@ struct Info {
   std::size_t parameters = 0;
 };
 
+// Where agent `id` keeps its files in a team folder: agent-<id>.ckpt and agent-<id>.replay.
+std::filesystem::path agent_checkpoint(const std::filesystem::path& team_dir, std::uint32_t id);
+std::filesystem::path agent_replay(const std::filesystem::path& team_dir, std::uint32_t id);
+
 void save(const std::filesystem::path& file, dqn::DqnLearner& learner, int footprint_radius_cells,
           const Provenance& provenance, Content content = Content::full);
 // Loads into a learner built with the same configuration, encoder and footprint.
 Provenance load(const std::filesystem::path& file, dqn::DqnLearner& learner, int footprint_radius_cells);
 Info inspect(const std::filesystem::path& file);
+// Copies a checkpoint without its target network, optimiser and random state (to ship a team).
+void export_weights_only(const std::filesystem::path& from, const std::filesystem::path& to);
 
 // The replay buffer, slot by slot, its observation maps (rows x cols) stored once each.
 void save_replay(const std::filesystem::path& file, const dqn::ReplayBuffer& replay, int rows, int cols);

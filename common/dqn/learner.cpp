@@ -22,6 +22,7 @@ DqnConfig paper_preset() {
 DqnConfig fast_preset() {
   DqnConfig c;
   c.preset = "fast";
+  c.version = 2;  // 2: a third convolution, so the dense layer is 512 x 128 (81k parameters, was 416k)
   c.replay_capacity = 20'000;
   c.batch_size = 32;
   c.gamma = 0.95;
@@ -40,6 +41,7 @@ DqnConfig fast_preset() {
 DqnConfig small_preset() {
   DqnConfig c = fast_preset();
   c.preset = "small";
+  c.version = 1;
   c.replay_capacity = 10'000;
   c.gamma = 0.9;
   c.target_sync_every = 100;
@@ -62,6 +64,10 @@ nn::Network build_network(const DqnConfig& config, nn::Shape input, sim::Rng& rn
   if (config.preset == "paper") {
     net.conv(32, 8, 4, 0, rng).relu().conv(64, 4, 2, 0, rng).relu().conv(64, 3, 1, 0, rng).relu().flatten();
     net.linear(512, rng).relu().linear(8, rng);
+  } else if (config.preset == "fast") {
+    // 21 x 21 window: 16 x 21 x 21, 32 x 10 x 10, 32 x 4 x 4, then 128 and 8.
+    net.conv(16, 3, 1, 1, rng).relu().conv(32, 3, 2, 0, rng).relu().conv(32, 3, 2, 0, rng).relu().flatten();
+    net.linear(128, rng).relu().linear(8, rng);
   } else {
     net.conv(16, 3, 1, 1, rng).relu().conv(32, 3, 2, 0, rng).relu().flatten().linear(128, rng).relu().linear(8, rng);
   }

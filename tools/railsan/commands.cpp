@@ -1,6 +1,7 @@
 #include "commands.h"
 #include "app/process.h"
 #include "launcher.h"
+#include "world_options.h"
 
 #include <unistd.h>
 
@@ -35,28 +36,6 @@ std::string data_dir() {
 std::string default_map_path() { return (fs::path(data_dir()) / "maps" / "termini" / "termini.yaml").string(); }
 
 namespace {
-
-// --map, --config, --set: the world every command starts from.
-struct WorldOptions {
-  std::string map_path = default_map_path();
-  std::string config_path;
-  std::vector<std::string> overrides;
-
-  void add_to(CLI::App& cmd) {
-    cmd.add_option("--map", map_path, "station map (ROS map_server YAML)")->capture_default_str();
-    cmd.add_option("--config", config_path, "simulation config YAML (defaults: `railsan config`)");
-    cmd.add_option("--set", overrides, "override one config value, e.g. --set spreading.period_steps=6 (repeatable)");
-  }
-  sim::SimConfig config() const {
-    sim::SimConfig c = config_path.empty() ? sim::SimConfig{} : config::load_sim_config(config_path);
-    for (const auto& o : overrides) config::apply_override(c, o);
-    sim::require_valid(c);
-    return c;
-  }
-  std::shared_ptr<const sim::StationMap> map() const {
-    return std::make_shared<const sim::StationMap>(mapio::load_station_map(map_path));
-  }
-};
 
 std::string policy_help() {
   std::string names;
@@ -112,6 +91,17 @@ void refuse_existing_run(const fs::path& dir, bool force) {
 }
 
 }  // namespace
+
+void run_distributed(const LaunchOptions& l, bool progress) {
+  ProgressBar bar(progress);
+  const int status = launch_distributed(l, app::stop_requested(), [&](const LaunchProgress& p) {
+    bar.update({p.episode, p.episodes, p.step, p.max_steps, p.clean_fraction, p.total_reward});
+  });
+  bar.finish();
+  if (status == 0) spdlog::info("run: done; results in {}", l.out);
+  if (status == 130) spdlog::warn("run: interrupted; finished episodes are in {}", l.out);
+  if (status != 0) throw Exit{status == 130 ? 130 : 1};
+}
 
 void add_run_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("run", "run episodes of the station with a team of robots and write a run folder");
@@ -175,14 +165,7 @@ void add_run_command(CLI::App& app) {
       l.frame_every_steps = opt->frame_every_steps;
       l.cell_px = opt->cell_px;
       l.log_level = app::log_level_name();
-      ProgressBar bar(!*no_progress);
-      const int status = launch_distributed(l, stop, [&](const LaunchProgress& p) {
-        bar.update({p.episode, p.episodes, p.step, p.max_steps, p.clean_fraction, p.total_reward});
-      });
-      bar.finish();
-      if (status == 0) spdlog::info("run: done; results in {}", dir);
-      if (status == 130) spdlog::warn("run: interrupted; finished episodes are in {}", dir);
-      if (status != 0) throw Exit{status == 130 ? 130 : 1};
+      run_distributed(l, !*no_progress);
       return;
     }
     runlog::RunFolder folder(dir, *force);

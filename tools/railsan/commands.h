@@ -10,6 +10,9 @@ struct Exit {
 };
 
 void add_run_command(CLI::App& app);
+void add_train_command(CLI::App& app);
+void add_eval_command(CLI::App& app);
+void add_team_command(CLI::App& app);
 void add_panel_command(CLI::App& app);
 void add_config_command(CLI::App& app);
 void add_map_command(CLI::App& app);
@@ -17,5 +20,9 @@ void add_map_command(CLI::App& app);
 // Where the shipped data (maps/) lives: $RAILSAN_DATA_DIR, else the source tree it was built from.
 std::string data_dir();
 std::string default_map_path();
+
+struct LaunchOptions;
+// Runs a server and agents over DDS with a progress bar; throws Exit unless it succeeded.
+void run_distributed(const LaunchOptions& options, bool progress);
 
 }  // namespace railsan::cli

@@ -173,6 +173,7 @@ int launch_distributed(const LaunchOptions& opt, const std::atomic<bool>& stop,
                                        "--map", opt.map_path,
                                        "--agents", std::to_string(opt.robots),
                                        "--episodes", std::to_string(opt.episodes),
+                                       "--first-episode", std::to_string(opt.first_episode),
                                        "--seed", std::to_string(opt.seed),
                                        "--out", out.string(),
                                        "--frame-every", std::to_string(opt.frame_every_steps),
@@ -193,11 +194,16 @@ int launch_distributed(const LaunchOptions& opt, const std::atomic<bool>& stop,
   std::vector<Child> agents;
   agents.reserve(static_cast<std::size_t>(opt.robots));
   for (int k = 0; k < opt.robots; ++k) {
-    agents.emplace_back(fmt::format("railsan-agent {}", k),
-                        std::vector<std::string>{(bin / "railsan-agent").string(), "--id", std::to_string(k), "--policy",
-                                                 opt.policy, "--dqn-preset", opt.dqn_preset, "--domain",
-                                                 std::to_string(domain), "--log-level", opt.log_level},
-                        env, logs / fmt::format("agent-{}.log", k), -1);
+    std::vector<std::string> args{(bin / "railsan-agent").string(), "--id", std::to_string(k), "--policy", opt.policy,
+                                  "--dqn-preset", opt.dqn_preset, "--domain", std::to_string(domain), "--log-level",
+                                  opt.log_level};
+    if (!opt.load_dir.empty()) args.insert(args.end(), {"--load", opt.load_dir});
+    if (!opt.save_dir.empty()) {
+      args.insert(args.end(), {"--save", opt.save_dir, "--checkpoint-every", std::to_string(opt.checkpoint_every)});
+    }
+    if (opt.save_replay) args.push_back("--save-replay");
+    if (opt.eval) args.push_back("--eval");
+    agents.emplace_back(fmt::format("railsan-agent {}", k), args, env, logs / fmt::format("agent-{}.log", k), -1);
   }
 
   // Read progress lines until the server ends; forward a stop request once.

@@ -28,6 +28,14 @@ struct LaunchOptions {
   int action_timeout_ms = 2000;
   int tick_ms = 100;
   std::string log_level = "info";
+  int first_episode = 1;
+  // dqn agents: the team folder to load from and to save to (either may be empty), how often to
+  // save, whether to save the replay at the end, and evaluation (greedy, no learning).
+  std::string load_dir;
+  std::string save_dir;
+  int checkpoint_every = 10;
+  bool save_replay = false;
+  bool eval = false;
 };
 
 struct LaunchProgress {

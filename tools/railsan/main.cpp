@@ -17,6 +17,9 @@ int main(int argc, char** argv) {
   railsan::app::add_log_level_option(app);
 
   railsan::cli::add_run_command(app);
+  railsan::cli::add_train_command(app);
+  railsan::cli::add_eval_command(app);
+  railsan::cli::add_team_command(app);
   railsan::cli::add_panel_command(app);
   railsan::cli::add_config_command(app);
   railsan::cli::add_map_command(app);

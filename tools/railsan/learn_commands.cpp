@@ -1,0 +1,244 @@
+// `railsan train`, `railsan eval` and `railsan team`: DQN teams over the real server and agent
+// processes. A team folder holds one checkpoint per robot (agent-<k>.ckpt), optionally their
+// replay buffers, and team.json (preset, robots, station, seed, episodes played so far).
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+
+#include <fmt/chrono.h>
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+
+#include "app/process.h"
+#include "checkpoint/checkpoint.h"
+#include "commands.h"
+#include "learning_curve.h"
+#include "launcher.h"
+#include "world_options.h"
+
+namespace railsan::cli {
+namespace {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+struct TeamFile {
+  std::string preset;
+  int robots = 0;
+  std::string station;
+  std::uint64_t seed = 1;
+  int episodes = 0;
+};
+
+fs::path team_file(const fs::path& dir) { return dir / "team.json"; }
+
+// Finished episodes in a run folder (rows of episodes.csv).
+int count_episodes(const std::string& run_dir) {
+  std::ifstream in(fs::path(run_dir) / "episodes.csv");
+  int lines = 0;
+  for (std::string line; std::getline(in, line);) lines += !line.empty();
+  return lines > 0 ? lines - 1 : 0;
+}
+
+std::optional<TeamFile> read_team(const fs::path& dir) {
+  std::error_code ec;
+  if (!fs::exists(team_file(dir), ec)) return std::nullopt;
+  try {
+    std::ifstream in(team_file(dir));
+    const json j = json::parse(in);
+    TeamFile t;
+    t.preset = j.at("preset").get<std::string>();
+    t.robots = j.at("robots").get<int>();
+    t.station = j.at("station").get<std::string>();
+    t.seed = j.at("seed").get<std::uint64_t>();
+    t.episodes = j.at("episodes").get<int>();
+    if (t.robots < 1 || t.episodes < 0) throw std::invalid_argument("robots must be >= 1 and episodes >= 0");
+    return t;
+  } catch (const std::exception& e) {
+    throw std::invalid_argument(fmt::format("{}: not a valid team file: {}", team_file(dir).string(), e.what()));
+  }
+}
+
+void write_team(const fs::path& dir, const TeamFile& t) {
+  const json j{{"preset", t.preset}, {"robots", t.robots}, {"station", t.station}, {"seed", t.seed}, {"episodes", t.episodes}};
+  const fs::path tmp = team_file(dir).string() + ".tmp";
+  std::ofstream(tmp) << j.dump(2) << "\n";
+  fs::rename(tmp, team_file(dir));
+}
+
+std::string stamp() {
+  return fmt::format("{:%Y%m%d-%H%M%S}", fmt::gmtime(std::chrono::system_clock::to_time_t(std::chrono::system_clock::now())));
+}
+
+// Options train and eval share.
+struct LearnOptions {
+  WorldOptions world;
+  LaunchOptions launch;
+  std::string team;
+  std::string out;
+  bool force = false;
+  bool no_progress = false;
+
+  void add_to(CLI::App& cmd, int default_episodes) {
+    world.add_to(cmd);
+    launch.episodes = default_episodes;
+    launch.frame_every_steps = 0;
+    cmd.add_option("--robots", launch.robots, "team size")->check(CLI::Range(1, 254))->capture_default_str();
+    cmd.add_option("--team", team, "team folder (checkpoints); default teams/<station>-<preset>-<robots>r");
+    cmd.add_option("--dqn-preset", launch.dqn_preset, "hyperparameter preset")
+        ->check(CLI::IsMember({"fast", "paper", "small"}))->capture_default_str();
+    cmd.add_option("--episodes", launch.episodes, "episodes to play")->check(CLI::Range(1, 1'000'000))->capture_default_str();
+    cmd.add_option("--seed", launch.seed, "run seed (train: default the team's, so a resumed training continues it)");
+    cmd.add_option("--out", out, "run folder (default runs/<UTC time>-<command>-<robots>r)");
+    cmd.add_flag("--force", force, "replace the run files of an existing run folder");
+    cmd.add_option("--frame-every", launch.frame_every_steps, "PNG frame every K steps (0: first and last only)")
+        ->check(CLI::Range(0, 1'000'000))->capture_default_str();
+    cmd.add_option("--transport", launch.transport, "shm, udp or discovery")
+        ->check(CLI::IsMember({"shm", "udp", "discovery"}))->capture_default_str();
+    cmd.add_option("--action-timeout-ms", launch.action_timeout_ms, "how long a step waits for a silent agent")
+        ->check(CLI::Range(1, 3'600'000))->capture_default_str();
+    cmd.add_flag("--no-progress", no_progress, "no live progress bar");
+  }
+
+  // Fills what the launcher needs from the world options; returns the team folder.
+  fs::path prepare(const char* command) {
+    (void)world.config();  // validates the config before anything starts
+    const auto map = world.map();
+    if (static_cast<std::size_t>(launch.robots) > map->free_cells()) {
+      throw std::invalid_argument(fmt::format("--robots {}: the map has only {} free cells", launch.robots, map->free_cells()));
+    }
+    launch.map_path = fs::absolute(world.map_path).string();
+    launch.config_path = world.config_path.empty() ? "" : fs::absolute(world.config_path).string();
+    launch.overrides = world.overrides;
+    launch.policy = "dqn";
+    launch.force = force;
+    launch.log_level = app::log_level_name();
+    const fs::path dir = team.empty() ? fs::path("teams") / fmt::format("{}-{}-{}r", fs::path(world.map_path).stem().string(),
+                                                                         launch.dqn_preset, launch.robots)
+                                      : fs::path(team);
+    launch.out = out.empty() ? fmt::format("runs/{}-{}-{}r", stamp(), command, launch.robots) : out;
+    return fs::absolute(dir);
+  }
+};
+
+// Checks that every robot of a team has a readable checkpoint of the right preset.
+void require_checkpoints(const fs::path& dir, int robots, const std::string& preset) {
+  for (int k = 0; k < robots; ++k) {
+    const fs::path f = checkpoint::agent_checkpoint(dir, static_cast<std::uint32_t>(k));
+    const checkpoint::Info info = checkpoint::inspect(f);  // throws a CheckpointError naming the file
+    if (info.preset != preset) {
+      throw std::invalid_argument(fmt::format("{} holds a '{}' learner; --dqn-preset is {}", f.string(), info.preset, preset));
+    }
+  }
+}
+
+void write_learning_curve_of(const std::string& run_dir) {
+  const fs::path png = fs::path(run_dir) / "learning_curve.png";
+  try {
+    write_learning_curve(run_dir, png.string());
+    spdlog::info("learning curve: {}", png.string());
+  } catch (const std::exception& e) {
+    spdlog::warn("no learning curve: {}", e.what());
+  }
+}
+
+}  // namespace
+
+void add_train_command(CLI::App& app) {
+  auto* cmd = app.add_subcommand("train", "train a DQN team over the real server and agent processes; resumes a team folder");
+  auto o = std::make_shared<LearnOptions>();
+  o->launch.robots = 4;
+  o->add_to(*cmd, 100);
+  cmd->add_option("--checkpoint-every", o->launch.checkpoint_every, "episodes between checkpoints (and at the end)")
+      ->check(CLI::Range(1, 1'000'000))->capture_default_str();
+  cmd->add_flag("--save-replay", o->launch.save_replay,
+                "at the end, also save each robot's replay buffer, so that the next train resumes exactly");
+  auto* seed_opt = cmd->get_option("--seed");
+  cmd->callback([=] {
+    const fs::path dir = o->prepare("train");
+    const std::string station = fs::path(o->world.map_path).stem().string();
+    TeamFile team{o->launch.dqn_preset, o->launch.robots, station, o->launch.seed, 0};
+    if (auto existing = read_team(dir)) {
+      if (existing->robots != o->launch.robots || existing->preset != o->launch.dqn_preset) {
+        throw std::invalid_argument(fmt::format("{} is a team of {} '{}' robot(s); this command asks for {} '{}'", dir.string(),
+                                                existing->robots, existing->preset, o->launch.robots,
+                                                o->launch.dqn_preset));
+      }
+      require_checkpoints(dir, existing->robots, existing->preset);
+      team = *existing;
+      if (seed_opt->count() > 0) team.seed = o->launch.seed;
+      spdlog::info("train: resuming {} after {} episode(s)", dir.string(), team.episodes);
+    } else {
+      spdlog::info("train: a new team of {} robot(s) in {}", o->launch.robots, dir.string());
+    }
+    fs::create_directories(dir);
+    o->launch.seed = team.seed;
+    o->launch.first_episode = team.episodes + 1;
+    o->launch.load_dir = dir.string();
+    o->launch.save_dir = dir.string();
+    const int before = team.episodes;
+    try {
+      run_distributed(o->launch, !o->no_progress);
+    } catch (const Exit&) {
+      // Interrupted or failed: the agents saved what they learnt; count the episodes that finished.
+      team.episodes = before + count_episodes(o->launch.out);
+      write_team(dir, team);
+      write_learning_curve_of(o->launch.out);
+      throw;
+    }
+    team.episodes = before + o->launch.episodes;
+    write_team(dir, team);
+    write_learning_curve_of(o->launch.out);
+    spdlog::info("train: {} now has {} episode(s) of training", dir.string(), team.episodes);
+  });
+}
+
+void add_eval_command(CLI::App& app) {
+  auto* cmd = app.add_subcommand("eval", "evaluate a trained team (greedy, no learning) over the real processes");
+  auto o = std::make_shared<LearnOptions>();
+  o->launch.robots = 4;
+  o->launch.seed = 1'000'003;  // held-out seeds by default: not the training run's
+  o->add_to(*cmd, 20);
+  cmd->callback([=] {
+    const fs::path dir = o->prepare("eval");
+    require_checkpoints(dir, o->launch.robots, o->launch.dqn_preset);
+    o->launch.load_dir = dir.string();
+    o->launch.eval = true;
+    run_distributed(o->launch, !o->no_progress);
+  });
+}
+
+void add_team_command(CLI::App& app) {
+  auto* cmd = app.add_subcommand("team", "describe a team folder, or export it without the training state (to ship it)");
+  auto dir = std::make_shared<std::string>();
+  auto export_to = std::make_shared<std::string>();
+  cmd->add_option("dir", *dir, "team folder")->required();
+  cmd->add_option("--export", *export_to, "write a weights-only copy of the team here (a quarter of the size)");
+  cmd->callback([=] {
+    const auto team = read_team(*dir);
+    if (!team) throw std::invalid_argument(fmt::format("{}: no team.json; not a team folder", *dir));
+    std::printf("%s: %d '%s' robot(s) trained on %s, %d episode(s), seed %llu\n", dir->c_str(), team->robots,
+                team->preset.c_str(), team->station.c_str(), team->episodes, static_cast<unsigned long long>(team->seed));
+    for (int k = 0; k < team->robots; ++k) {
+      const fs::path f = checkpoint::agent_checkpoint(*dir, static_cast<std::uint32_t>(k));
+      const checkpoint::Info i = checkpoint::inspect(f);
+      std::printf("  %s: %s, %zu parameters, %ld transitions, %ld training steps, %llu episodes, %s, %s\n",
+                  f.filename().c_str(), i.weights_only ? "weights only" : "full", i.parameters, i.env_steps,
+                  i.train_steps, static_cast<unsigned long long>(i.provenance.episodes), i.provenance.created_at.c_str(),
+                  i.architecture.c_str());
+    }
+    if (export_to->empty()) return;
+    fs::create_directories(*export_to);
+    for (int k = 0; k < team->robots; ++k) {
+      checkpoint::export_weights_only(checkpoint::agent_checkpoint(*dir, static_cast<std::uint32_t>(k)),
+                                      checkpoint::agent_checkpoint(*export_to, static_cast<std::uint32_t>(k)));
+    }
+    write_team(*export_to, *team);
+    spdlog::info("team: exported {} weights-only checkpoint(s) to {}", team->robots, *export_to);
+  });
+}
+
+}  // namespace railsan::cli
