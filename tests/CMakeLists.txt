@@ -49,3 +49,11 @@ target_link_libraries(learning_test PRIVATE railsan_runner railsan_dqn)
 
 railsan_test(checkpoint_test checkpoint_test.cpp)
 target_link_libraries(checkpoint_test PRIVATE railsan_checkpoint railsan_protocol)
+
+# railsan train / eval / team over real processes (serial, like the DDS runtime tests).
+add_executable(train_test train_test.cpp)
+target_link_libraries(train_test PRIVATE GTest::gtest_main railsan_dds nlohmann_json::nlohmann_json railsan_warnings)
+target_compile_definitions(train_test PRIVATE RAILSAN_SOURCE_DATA_DIR="${RAILSAN_DATA_DIR}"
+                           RAILSAN_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+add_dependencies(train_test railsan railsan-server railsan-agent)
+gtest_discover_tests(train_test DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE TIMEOUT 300)

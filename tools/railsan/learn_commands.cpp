@@ -96,6 +96,8 @@ struct LearnOptions {
     cmd.add_flag("--force", force, "replace the run files of an existing run folder");
     cmd.add_option("--frame-every", launch.frame_every_steps, "PNG frame every K steps (0: first and last only)")
         ->check(CLI::Range(0, 1'000'000))->capture_default_str();
+    cmd.add_option("--domain", launch.domain, "DDS domain id (default: one at random, so runs do not mix)")
+        ->check(CLI::Range(0, 232));
     cmd.add_option("--transport", launch.transport, "shm, udp or discovery")
         ->check(CLI::IsMember({"shm", "udp", "discovery"}))->capture_default_str();
     cmd.add_option("--action-timeout-ms", launch.action_timeout_ms, "how long a step waits for a silent agent")

@@ -1,0 +1,166 @@
+// `railsan train`, `railsan eval` and `railsan team` over real railsan-server / railsan-agent
+// processes: checkpoints written and resumed exactly (the resumed run equals an uninterrupted one,
+// step for step), telemetry rows for every robot and episode, evaluation that neither explores nor
+// changes a checkpoint, and clear refusals of missing, corrupt or mismatched teams.
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "process_support.h"
+
+namespace railsan::test {
+namespace {
+namespace fs = std::filesystem;
+
+class Train : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    scratch_ = std::make_unique<ScratchDir>("railsan_train");
+    dir_ = scratch_->path();
+  }
+  // Runs `railsan <args>` with the test's domain and short episodes; returns the exit status.
+  int railsan(const std::string& args, const std::string& name) {
+    const std::string cmd = bin("railsan") + " " + args + " --domain " + std::to_string(domain_) +
+                            " --set episode.max_steps=120 --no-progress --log-level warn 2>" + (dir_ / (name + ".err")).string();
+    const int status = std::system(cmd.c_str());
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+  std::string err(const std::string& name) { return read_file(dir_ / (name + ".err")); }
+  // Rows of a run's CSV file for one episode, without the header.
+  std::vector<std::string> rows_of_episode(const fs::path& csv, const std::string& episode) {
+    std::vector<std::string> out;
+    const auto lines = split_lines(read_file(csv));
+    for (std::size_t i = 1; i < lines.size(); ++i)
+      if (split_csv(lines[i])[0] == episode) out.push_back(lines[i]);
+    return out;
+  }
+
+  std::unique_ptr<ScratchDir> scratch_;
+  fs::path dir_;
+  int domain_ = test_domain(40);
+};
+
+const std::string kTeam = " --robots 2 --dqn-preset small --seed 5 ";
+
+TEST_F(Train, ResumingFromCheckpointsEqualsTrainingWithoutAStop) {
+  ShmGuard shm;
+  const std::string team = (dir_ / "team").string(), whole = (dir_ / "whole").string();
+  ASSERT_EQ(railsan("train" + kTeam + "--episodes 2 --save-replay --team " + team + " --out " + (dir_ / "r1").string(), "r1"), 0)
+      << err("r1");
+  for (const char* f : {"agent-0.ckpt", "agent-1.ckpt", "agent-0.replay", "agent-1.replay", "team.json"})
+    EXPECT_TRUE(fs::exists(dir_ / "team" / f)) << f;
+  const auto t = nlohmann::json::parse(read_file(dir_ / "team" / "team.json"));
+  EXPECT_EQ(t["episodes"], 2);
+  EXPECT_EQ(t["robots"], 2);
+  EXPECT_EQ(t["preset"], "small");
+
+  // The second call resumes: episode 3, from the saved learners and replay buffers...
+  ASSERT_EQ(railsan("train" + kTeam + "--episodes 1 --save-replay --team " + team + " --out " + (dir_ / "r2").string(), "r2"), 0)
+      << err("r2");
+  for (const auto& line : split_lines(read_file(dir_ / "r2" / "telemetry.csv"))) {
+    if (line.rfind("3,", 0) == 0) {
+      EXPECT_EQ(split_csv(line)[7], "360") << "the counters went on from 240: " << line;
+    }
+  }
+  const auto resumed = rows_of_episode(dir_ / "r2" / "steps.csv", "3");
+  EXPECT_EQ(resumed.size(), 2u * 120u);
+  EXPECT_TRUE(rows_of_episode(dir_ / "r2" / "steps.csv", "1").empty());
+  EXPECT_EQ(nlohmann::json::parse(read_file(dir_ / "team" / "team.json"))["episodes"], 3);
+
+  // ...and plays it exactly as a team trained three episodes without a stop.
+  ASSERT_EQ(railsan("train" + kTeam + "--episodes 3 --team " + whole + " --out " + (dir_ / "r3").string(), "r3"), 0)
+      << err("r3");
+  const auto straight = rows_of_episode(dir_ / "r3" / "steps.csv", "3");
+  ASSERT_EQ(straight.size(), resumed.size());
+  EXPECT_EQ(resumed, straight);
+  EXPECT_EQ(rows_of_episode(dir_ / "r3" / "steps.csv", "2"), rows_of_episode(dir_ / "r1" / "steps.csv", "2"));
+
+  // Telemetry: one row per robot and episode, with the counters the learners really have.
+  const auto tel = split_lines(read_file(dir_ / "r3" / "telemetry.csv"));
+  ASSERT_EQ(tel.size(), 1u + 3u * 2u);
+  EXPECT_EQ(tel[0], "episode,agent_id,steps,episode_return,epsilon,loss,mean_q,env_steps,train_steps");
+  std::map<std::pair<std::string, std::string>, std::vector<std::string>> by;
+  for (std::size_t i = 1; i < tel.size(); ++i) {
+    const auto f = split_csv(tel[i]);
+    by[{f[0], f[1]}] = f;
+  }
+  ASSERT_EQ(by.size(), 6u);
+  for (const std::string agent : {"0", "1"}) {
+    const auto& last = by.at({"3", agent});
+    EXPECT_EQ(last[2], "120");
+    EXPECT_EQ(last[7], "360");  // 3 episodes x 120 steps
+    // small preset: training steps at transitions 200, 204, ..., 360 (learn_start 200, every 4): 41.
+    EXPECT_EQ(last[8], "41");
+    EXPECT_FALSE(last[5].empty());  // a loss, since it trained
+    EXPECT_TRUE(by.at({"1", agent})[5].empty());  // no training yet in episode 1: no loss
+  }
+  const std::string png = read_file(dir_ / "r3" / "learning_curve.png");
+  ASSERT_GT(png.size(), 1000u);
+  EXPECT_EQ(png.substr(1, 3), "PNG");
+  EXPECT_TRUE(fs::exists(dir_ / "whole" / "agent-1.ckpt"));
+  EXPECT_FALSE(fs::exists(dir_ / "whole" / "agent-1.replay"));  // only with --save-replay
+}
+
+TEST_F(Train, EvaluationIsGreedyAndLeavesTheCheckpointsAlone) {
+  ShmGuard shm;
+  const std::string team = (dir_ / "team").string();
+  ASSERT_EQ(railsan("train" + kTeam + "--episodes 2 --team " + team + " --out " + (dir_ / "r1").string(), "r1"), 0) << err("r1");
+  const std::string before = read_file(dir_ / "team" / "agent-0.ckpt");
+  ASSERT_EQ(railsan("eval" + kTeam + "--episodes 1 --team " + team + " --out " + (dir_ / "ev").string(), "ev"), 0) << err("ev");
+  EXPECT_EQ(read_file(dir_ / "team" / "agent-0.ckpt"), before);
+  const auto tel = split_lines(read_file(dir_ / "ev" / "telemetry.csv"));
+  ASSERT_EQ(tel.size(), 3u);
+  for (std::size_t i = 1; i < tel.size(); ++i) {
+    const auto f = split_csv(tel[i]);
+    EXPECT_EQ(f[4], "0") << tel[i];    // epsilon 0: no exploration
+    EXPECT_EQ(f[7], "240") << tel[i];  // the counters stay where training left them
+  }
+  // Greedy from the same checkpoint on the same seed: the same episode twice.
+  ASSERT_EQ(railsan("eval" + kTeam + "--episodes 1 --team " + team + " --out " + (dir_ / "ev2").string(), "ev2"), 0);
+  EXPECT_EQ(read_file(dir_ / "ev2" / "steps.csv"), read_file(dir_ / "ev" / "steps.csv"));
+}
+
+TEST_F(Train, MissingCorruptOrMismatchedTeamsAreRefusedBeforeAnythingStarts) {
+  ShmGuard shm;
+  const std::string team = (dir_ / "team").string();
+  EXPECT_EQ(railsan("eval" + kTeam + "--team " + team + " --out " + (dir_ / "e0").string(), "e0"), 1);
+  EXPECT_NE(err("e0").find("agent-0.ckpt"), std::string::npos) << err("e0");
+  EXPECT_FALSE(fs::exists(dir_ / "e0" / "logs"));  // refused before any process started
+
+  ASSERT_EQ(railsan("train" + kTeam + "--episodes 1 --team " + team + " --out " + (dir_ / "r1").string(), "r1"), 0) << err("r1");
+  EXPECT_EQ(railsan("train --robots 3 --dqn-preset small --team " + team + " --out " + (dir_ / "r2").string(), "r2"), 1);
+  EXPECT_NE(err("r2").find("team of 2 'small' robot(s)"), std::string::npos) << err("r2");
+
+  std::string ckpt = read_file(dir_ / "team" / "agent-1.ckpt");
+  ckpt[ckpt.size() / 2] = static_cast<char>(ckpt[ckpt.size() / 2] ^ 0x40);
+  std::ofstream(dir_ / "team" / "agent-1.ckpt", std::ios::binary) << ckpt;
+  EXPECT_EQ(railsan("train" + kTeam + "--team " + team + " --out " + (dir_ / "r3").string(), "r3"), 1);
+  EXPECT_NE(err("r3").find("agent-1.ckpt is corrupt"), std::string::npos) << err("r3");
+  EXPECT_EQ(railsan("eval" + kTeam + "--team " + team + " --out " + (dir_ / "e1").string(), "e1"), 1);
+  EXPECT_NE(err("e1").find("agent-1.ckpt is corrupt"), std::string::npos) << err("e1");
+  EXPECT_NE(std::system((bin("railsan") + " team " + team + " 2>" + (dir_ / "show.err").string() + " >/dev/null").c_str()), 0);
+  EXPECT_NE(err("show").find("agent-1.ckpt is corrupt"), std::string::npos) << err("show");
+}
+
+TEST_F(Train, TeamExportKeepsTheWeightsAndDropsTheTrainingState) {
+  ShmGuard shm;
+  const std::string team = (dir_ / "team").string(), shipped = (dir_ / "shipped").string();
+  ASSERT_EQ(railsan("train" + kTeam + "--episodes 1 --team " + team + " --out " + (dir_ / "r1").string(), "r1"), 0) << err("r1");
+  ASSERT_EQ(std::system((bin("railsan") + " team " + team + " --export " + shipped + " > " + (dir_ / "show.out").string() +
+                         " 2>&1").c_str()), 0) << read_file(dir_ / "show.out");
+  EXPECT_TRUE(contains(dir_ / "show.out", "agent-1.ckpt: full"));
+  const auto full = fs::file_size(dir_ / "team" / "agent-0.ckpt"), small = fs::file_size(dir_ / "shipped" / "agent-0.ckpt");
+  EXPECT_LT(small * 3, full);
+  // The exported team evaluates exactly like the full one: the same greedy episode.
+  ASSERT_EQ(railsan("eval" + kTeam + "--episodes 1 --team " + team + " --out " + (dir_ / "ev").string(), "ev"), 0) << err("ev");
+  ASSERT_EQ(railsan("eval" + kTeam + "--episodes 1 --team " + shipped + " --out " + (dir_ / "ev2").string(), "ev2"), 0)
+      << err("ev2");
+  EXPECT_EQ(read_file(dir_ / "ev2" / "steps.csv"), read_file(dir_ / "ev" / "steps.csv"));
+}
+
+}  // namespace
+}  // namespace railsan::test
