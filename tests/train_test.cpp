@@ -162,5 +162,34 @@ TEST_F(Train, TeamExportKeepsTheWeightsAndDropsTheTrainingState) {
   EXPECT_EQ(read_file(dir_ / "ev2" / "steps.csv"), read_file(dir_ / "ev" / "steps.csv"));
 }
 
+TEST_F(Train, RunStartsFromATeamInBothRuntimesAlikeAndNeverWritesToIt) {
+  ShmGuard shm;
+  const std::string team = (dir_ / "team").string();
+  ASSERT_EQ(railsan("train" + kTeam + "--episodes 1 --team " + team + " --out " + (dir_ / "r1").string(), "r1"), 0) << err("r1");
+  const std::string before = read_file(dir_ / "team" / "agent-1.ckpt");
+  const std::string args = "run" + kTeam + "--policy dqn --episodes 1 --frame-every 0 --team " + team;
+  ASSERT_EQ(railsan(args + " --runtime dds --out " + (dir_ / "dds").string(), "dds"), 0) << err("dds");
+  ASSERT_EQ(railsan(args + " --runtime in-process --out " + (dir_ / "local").string(), "local"), 0) << err("local");
+  const std::string dds = read_file(dir_ / "dds" / "steps.csv");
+  EXPECT_EQ(split_lines(dds).size(), 1u + 2u * 120u);
+  EXPECT_EQ(dds, read_file(dir_ / "local" / "steps.csv"));
+  EXPECT_EQ(read_file(dir_ / "team" / "agent-1.ckpt"), before);  // the team it started from is untouched...
+  for (const char* run : {"dds", "local"}) {                        // ...what it learnt is in the run folder
+    EXPECT_TRUE(fs::exists(dir_ / run / "team" / "agent-1.ckpt")) << run;
+  }
+  // It went on learning from the team's state, not from scratch: a run from a fresh learner differs.
+  ASSERT_EQ(railsan("run" + kTeam + "--policy dqn --episodes 1 --frame-every 0 --runtime in-process --out " +
+                    (dir_ / "fresh").string(), "fresh"), 0);
+  EXPECT_NE(read_file(dir_ / "fresh" / "steps.csv"), dds);
+}
+
+TEST_F(Train, AutoPolicyFallsBackToGreedyWithoutATrainedTeam) {
+  ShmGuard shm;
+  ASSERT_EQ(railsan("run --robots 3 --episodes 1 --frame-every 0 --runtime in-process --out " + (dir_ / "a").string(), "a"), 0);
+  EXPECT_EQ(split_csv(split_lines(read_file(dir_ / "a" / "episodes.csv"))[1])[3], "greedy");
+  EXPECT_EQ(railsan("run --robots 3 --policy greedy --team " + (dir_ / "t").string() + " --out " + (dir_ / "b").string(), "b"), 1);
+  EXPECT_NE(err("b").find("--team is for --policy dqn"), std::string::npos) << err("b");
+}
+
 }  // namespace
 }  // namespace railsan::test

@@ -17,7 +17,10 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include "checkpoint/checkpoint.h"
 #include "config/config_io.h"
+#include "dqn/dqn_policy.h"
+#include "protocol/codec.h"
 #include "mapio/map_loader.h"
 #include "policy/policy.h"
 #include "render/heatmap_image.h"
@@ -112,8 +115,15 @@ void add_run_command(CLI::App& app) {
   auto no_progress = std::make_shared<bool>(false);
   world->add_to(*cmd);
   cmd->add_option("--robots", opt->robots, "team size")->check(CLI::Range(0, 254))->capture_default_str();
-  cmd->add_option("--policy", opt->policy, policy_help())->check(CLI::IsMember(runner::robot_policy_names()))
-      ->capture_default_str();
+  opt->policy = "auto";
+  auto policy_choices = runner::robot_policy_names();
+  policy_choices.push_back("auto");
+  cmd->add_option("--policy", opt->policy,
+                  "auto (dqn with the shipped trained team for this station and team size, if there is one; else "
+                  "greedy), or " + policy_help())
+      ->check(CLI::IsMember(policy_choices))->capture_default_str();
+  auto team = std::make_shared<std::string>();
+  cmd->add_option("--team", *team, "dqn: start from this team folder (railsan train); default: the shipped team, if any");
   cmd->add_option("--dqn-preset", opt->dqn_preset, "dqn: hyperparameter preset")
       ->check(CLI::IsMember({"fast", "paper", "small"}))->capture_default_str();
   cmd->add_option("--episodes", opt->episodes, "episodes to run")->check(CLI::Range(1, 1'000'000))->capture_default_str();
@@ -147,6 +157,21 @@ void add_run_command(CLI::App& app) {
       throw std::invalid_argument(fmt::format("--robots {}: the map has only {} free cells", opt->robots,
                                               opt->map->free_cells()));
     }
+    // A trained team to start from: the one asked for, or the shipped one for this station and size.
+    std::string load_dir = *team;
+    const fs::path shipped = fs::path(data_dir()) / "teams" /
+                             fmt::format("{}-{}-{}r", fs::path(world->map_path).stem().string(), opt->dqn_preset, opt->robots);
+    if (opt->policy == "auto") {
+      std::error_code ec;
+      const bool have = load_dir.empty() ? opt->robots > 0 && fs::exists(shipped / "team.json", ec) : true;
+      opt->policy = have ? "dqn" : "greedy";
+      if (have && load_dir.empty()) load_dir = shipped.string();
+      spdlog::info("run: policy {}{}", opt->policy,
+                   have ? fmt::format(" (trained team {}; it keeps learning online)", load_dir)
+                        : fmt::format(" (no trained team at {})", shipped.string()));
+    }
+    if (!load_dir.empty() && opt->policy != "dqn") throw std::invalid_argument("--team is for --policy dqn (or auto)");
+    if (!load_dir.empty()) require_checkpoints(load_dir, opt->robots, opt->dqn_preset);
     const std::string dir = out->empty() ? default_out_dir(opt->policy, opt->robots) : *out;
     const std::atomic<bool>& stop = app::stop_requested();
     if (*runtime == "dds") {
@@ -157,6 +182,11 @@ void add_run_command(CLI::App& app) {
       l.overrides = world->overrides;
       l.robots = opt->robots;
       l.policy = opt->policy;
+      if (opt->policy == "dqn") {
+        // Learning goes on in the run folder's own team; a shipped team is never written to.
+        l.load_dir = load_dir.empty() ? "" : fs::absolute(load_dir).string();
+        l.save_dir = fs::absolute(fs::path(dir) / "team").string();
+      }
       l.dqn_preset = opt->dqn_preset;
       l.episodes = opt->episodes;
       l.seed = opt->seed;
@@ -172,11 +202,34 @@ void add_run_command(CLI::App& app) {
     spdlog::info("run: {} x {} station '{}' ({} free cells), {} robot(s), policy {}, {} episode(s), seed {} -> {}",
                  opt->map->rows(), opt->map->cols(), opt->map->name, opt->map->free_cells(), opt->robots, opt->policy,
                  opt->episodes, opt->seed, dir);
+    // The same robots as the agents would be: robot k's learner from agent-<k>.ckpt when a team is given.
+    std::vector<std::unique_ptr<policy::Policy>> policies;
+    std::vector<std::uint64_t> episodes_before(static_cast<std::size_t>(opt->robots), 0);
+    const int footprint = opt->config.cleaning.footprint_radius_cells;
+    for (int k = 0; k < opt->robots; ++k) {
+      policies.push_back(runner::make_robot_policy(
+          opt->policy, opt->map, footprint,
+          runner::learner_seed(runner::episode_seed(opt->seed, 1), static_cast<std::uint32_t>(k)), opt->dqn_preset));
+      if (auto* d = dynamic_cast<dqn::DqnPolicy*>(policies.back().get()); d && !load_dir.empty()) {
+        episodes_before[static_cast<std::size_t>(k)] =
+            checkpoint::load(checkpoint::agent_checkpoint(load_dir, static_cast<std::uint32_t>(k)), d->learner(), footprint)
+                .episodes;
+      }
+    }
     ProgressBar bar(!*no_progress);
     const runner::RunResult result =
-        runner::run_in_process(*opt, &folder, [&](const runner::Progress& p) { bar.update(p); }, &stop);
+        runner::run_in_process(*opt, &folder, [&](const runner::Progress& p) { bar.update(p); }, &stop, policies);
     bar.finish();
     folder.write_summary(runner::summarize(*opt, result));
+    for (int k = 0; k < opt->robots; ++k) {  // learners: what they learnt goes to the run folder's team
+      if (auto* d = dynamic_cast<dqn::DqnPolicy*>(policies[static_cast<std::size_t>(k)].get())) {
+        const checkpoint::Provenance p{static_cast<std::uint32_t>(k), opt->map->name, static_cast<std::uint32_t>(opt->map->rows()),
+                                       static_cast<std::uint32_t>(opt->map->cols()), protocol::map_hash(*opt->map),
+                                       episodes_before[static_cast<std::size_t>(k)] + result.episodes.size(), ""};
+        checkpoint::save(checkpoint::agent_checkpoint(fs::path(dir) / "team", static_cast<std::uint32_t>(k)), d->learner(),
+                         footprint, p);
+      }
+    }
     int reached = 0;
     for (const auto& r : result.episodes) reached += r.reached_goal;
     spdlog::info("run: {} episode(s) done, {} reached {:.0f}% clean; results in {}", result.episodes.size(), reached,

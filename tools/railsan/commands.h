@@ -1,5 +1,8 @@
 #pragma once
 // The subcommands of `railsan`, each registered on the CLI11 app with its own options.
+#include <filesystem>
+#include <string>
+
 #include <CLI/CLI.hpp>
 
 namespace railsan::cli {
@@ -20,6 +23,10 @@ void add_map_command(CLI::App& app);
 // Where the shipped data (maps/) lives: $RAILSAN_DATA_DIR, else the source tree it was built from.
 std::string data_dir();
 std::string default_map_path();
+
+// Checks that robots 0..robots-1 of a team folder have readable checkpoints of `preset`; throws
+// (naming the file) otherwise.
+void require_checkpoints(const std::filesystem::path& team_dir, int robots, const std::string& preset);
 
 struct LaunchOptions;
 // Runs a server and agents over DDS with a progress bar; throws Exit unless it succeeded.

@@ -126,17 +126,6 @@ struct LearnOptions {
   }
 };
 
-// Checks that every robot of a team has a readable checkpoint of the right preset.
-void require_checkpoints(const fs::path& dir, int robots, const std::string& preset) {
-  for (int k = 0; k < robots; ++k) {
-    const fs::path f = checkpoint::agent_checkpoint(dir, static_cast<std::uint32_t>(k));
-    const checkpoint::Info info = checkpoint::inspect(f);  // throws a CheckpointError naming the file
-    if (info.preset != preset) {
-      throw std::invalid_argument(fmt::format("{} holds a '{}' learner; --dqn-preset is {}", f.string(), info.preset, preset));
-    }
-  }
-}
-
 void write_learning_curve_of(const std::string& run_dir) {
   const fs::path png = fs::path(run_dir) / "learning_curve.png";
   try {
@@ -148,6 +137,17 @@ void write_learning_curve_of(const std::string& run_dir) {
 }
 
 }  // namespace
+
+// Checks that every robot of a team has a readable checkpoint of the right preset.
+void require_checkpoints(const fs::path& dir, int robots, const std::string& preset) {
+  for (int k = 0; k < robots; ++k) {
+    const fs::path f = checkpoint::agent_checkpoint(dir, static_cast<std::uint32_t>(k));
+    const checkpoint::Info info = checkpoint::inspect(f);  // throws a CheckpointError naming the file
+    if (info.preset != preset) {
+      throw std::invalid_argument(fmt::format("{} holds a '{}' learner; --dqn-preset is {}", f.string(), info.preset, preset));
+    }
+  }
+}
 
 void add_train_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("train", "train a DQN team over the real server and agent processes; resumes a team folder");
