@@ -1,20 +1,23 @@
 // The paper-family DQN network on the full 2 x 100 x 172 state (conv 32 8x8/4, conv 64 4x4/2,
-// conv 64 3x3/1, FC 512, 8 outputs), one thread: single-state inference and one training step
-// (batch 32: forward, Huber loss, backward, Adam). Issue 4's goals: inference <= 1 ms, train step
-// <= 0.6x PyTorch's time on the same machine and thread count (comparison script: later).
+// conv 64 3x3/1, FC 512, 8 outputs) and the `fast` preset's network on its 4 x 21 x 21 window,
+// one thread: single-state inference and one training step (batch 32: forward, Huber loss,
+// backward, Adam). Issue 4's goals: inference <= 1 ms, train step <= 0.6x PyTorch's time on the
+// same machine and thread count (bench/torch_compare.sh runs both).
 //   build/bin/railsan-bench-nn --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
+#include "dqn/learner.h"
 #include "nn/network.h"
 
 namespace {
 using namespace railsan::nn;
 
 Network paper_network(railsan::sim::Rng& rng) {
-  Network net({2, 100, 172});
-  net.conv(32, 8, 4, 0, rng).relu().conv(64, 4, 2, 0, rng).relu().conv(64, 3, 1, 0, rng).relu().flatten();
-  net.linear(512, rng).relu().linear(8, rng);
-  return net;
+  return railsan::dqn::build_network(railsan::dqn::paper_preset(), {2, 100, 172}, rng);
+}
+Network fast_network(railsan::sim::Rng& rng) {
+  const railsan::dqn::DqnConfig c = railsan::dqn::fast_preset();
+  return railsan::dqn::build_network(c, {4, 2 * c.window_half + 1, 2 * c.window_half + 1}, rng);
 }
 
 Matrix random_batch(int batch, int size, railsan::sim::Rng& rng) {
@@ -23,18 +26,18 @@ Matrix random_batch(int batch, int size, railsan::sim::Rng& rng) {
   return x;
 }
 
-void PaperNetInference(benchmark::State& state) {
+template <Network (*Make)(railsan::sim::Rng&)>
+void Inference(benchmark::State& state) {
   railsan::sim::Rng rng(1);
-  Network net = paper_network(rng);
+  Network net = Make(rng);
   const Matrix x = random_batch(1, net.input_shape().size(), rng);
   for (auto _ : state) benchmark::DoNotOptimize(net.forward(x));
   state.counters["params"] = static_cast<double>(net.parameter_count());
 }
-BENCHMARK(PaperNetInference)->Unit(benchmark::kMillisecond);
-
-void PaperNetTrainStep(benchmark::State& state) {
+template <Network (*Make)(railsan::sim::Rng&)>
+void TrainStep(benchmark::State& state) {
   railsan::sim::Rng rng(2);
-  Network net = paper_network(rng);
+  Network net = Make(rng);
   Adam adam(net.params(), AdamConfig{});
   const auto batch = static_cast<int>(state.range(0));
   const Matrix x = random_batch(batch, net.input_shape().size(), rng);
@@ -46,7 +49,10 @@ void PaperNetTrainStep(benchmark::State& state) {
     benchmark::DoNotOptimize(loss.value);
   }
 }
-BENCHMARK(PaperNetTrainStep)->Arg(32)->Unit(benchmark::kMillisecond);
+BENCHMARK(Inference<paper_network>)->Name("PaperNetInference")->Unit(benchmark::kMillisecond);
+BENCHMARK(TrainStep<paper_network>)->Name("PaperNetTrainStep")->Arg(32)->Unit(benchmark::kMillisecond);
+BENCHMARK(Inference<fast_network>)->Name("FastNetInference")->Unit(benchmark::kMillisecond);
+BENCHMARK(TrainStep<fast_network>)->Name("FastNetTrainStep")->Arg(32)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
