@@ -6,6 +6,19 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+
+# The instruction set: x86-64-v3 (AVX2 + FMA, every x86-64 server CPU since about 2015) makes the
+# network's matrix products 1.7-1.9x faster than the x86-64 baseline (docs/learning.md);
+# x86-64-v4 (AVX-512) measured no faster. Binaries check at start that the CPU has what they were
+# built for. -DRAILSAN_CPU=x86-64 builds for any x86-64; native, for this machine only.
+set(RAILSAN_CPU "x86-64-v3" CACHE STRING "target instruction set: x86-64, x86-64-v3, x86-64-v4 or native")
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  add_compile_options(-march=${RAILSAN_CPU})
+  if(RAILSAN_CPU STREQUAL "x86-64-v4" OR RAILSAN_CPU STREQUAL "native")
+    # GCC 12 reports false maybe-uninitialized warnings inside its own AVX-512 intrinsics.
+    add_compile_options(-Wno-maybe-uninitialized)
+  endif()
+endif()
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)

@@ -1,6 +1,7 @@
 #include "app/process.h"
 
 #include <csignal>
+#include <cstdlib>
 #include <memory>
 
 #include <opencv2/core.hpp>
@@ -17,6 +18,15 @@ void init_process(const std::string& logger_name) {
   cv::setNumThreads(1);
   spdlog::set_default_logger(spdlog::stderr_color_mt(logger_name));
   spdlog::set_pattern("%^[%l]%$ %v");
+#if defined(__x86_64__) && defined(__AVX2__)
+  // Built for x86-64-v3 (CMake RAILSAN_CPU): say so plainly instead of dying of SIGILL later.
+  __builtin_cpu_init();
+  if (!__builtin_cpu_supports("avx2") || !__builtin_cpu_supports("fma")) {
+    spdlog::error("{}: this build needs a CPU with AVX2 and FMA (x86-64-v3), and this one has not; rebuild with "
+                  "cmake -DRAILSAN_CPU=x86-64", logger_name);
+    std::exit(2);
+  }
+#endif
 }
 
 void add_log_level_option(CLI::App& app) {

@@ -88,7 +88,8 @@ cv::Mat3b panel(const std::string& title, const std::vector<Series>& series, int
               cv::LINE_AA);
   cv::putText(img, fmt::format("{:.0f}", x1), {width - right - 40, height - 6}, cv::FONT_HERSHEY_SIMPLEX, 0.38, {0, 0, 0}, 1,
               cv::LINE_AA);
-  int legend_x = left + 220;
+  int baseline = 0;
+  int legend_x = left + cv::getTextSize(title, cv::FONT_HERSHEY_SIMPLEX, 0.45, 1, &baseline).width + 24;
   for (const auto& s : series) {
     std::vector<cv::Point> line;
     for (auto [x, y] : s.points)
@@ -96,7 +97,7 @@ cv::Mat3b panel(const std::string& title, const std::vector<Series>& series, int
     if (line.size() == 1) cv::circle(img, line[0], 2, s.colour, cv::FILLED);
     if (line.size() > 1) cv::polylines(img, line, false, s.colour, 1, cv::LINE_AA);
     cv::putText(img, s.label, {legend_x, 16}, cv::FONT_HERSHEY_SIMPLEX, 0.4, s.colour, 1, cv::LINE_AA);
-    legend_x += 12 + 8 * static_cast<int>(s.label.size());
+    legend_x += 16 + cv::getTextSize(s.label, cv::FONT_HERSHEY_SIMPLEX, 0.4, 1, &baseline).width;
   }
   return img;
 }
