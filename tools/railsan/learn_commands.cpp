@@ -87,7 +87,7 @@ struct LearnOptions {
     launch.episodes = default_episodes;
     launch.frame_every_steps = 0;
     cmd.add_option("--robots", launch.robots, "team size")->check(CLI::Range(1, 254))->capture_default_str();
-    cmd.add_option("--team", team, "team folder (checkpoints); default teams/<station>-<preset>-<robots>r");
+    cmd.add_option("--team", team, "team folder (checkpoints); default runs/teams/<station>-<preset>-<robots>r");
     cmd.add_option("--dqn-preset", launch.dqn_preset, "hyperparameter preset")
         ->check(CLI::IsMember({"fast", "paper", "small"}))->capture_default_str();
     cmd.add_option("--episodes", launch.episodes, "episodes to play")->check(CLI::Range(1, 1'000'000))->capture_default_str();
@@ -118,7 +118,7 @@ struct LearnOptions {
     launch.policy = "dqn";
     launch.force = force;
     launch.log_level = app::log_level_name();
-    const fs::path dir = team.empty() ? fs::path("teams") / fmt::format("{}-{}-{}r", fs::path(world.map_path).stem().string(),
+    const fs::path dir = team.empty() ? fs::path("runs") / "teams" / fmt::format("{}-{}-{}r", fs::path(world.map_path).stem().string(),
                                                                          launch.dqn_preset, launch.robots)
                                       : fs::path(team);
     launch.out = out.empty() ? fmt::format("runs/{}-{}-{}r", stamp(), command, launch.robots) : out;
