@@ -183,6 +183,28 @@ TEST_F(Train, RunStartsFromATeamInBothRuntimesAlikeAndNeverWritesToIt) {
   EXPECT_NE(read_file(dir_ / "fresh" / "steps.csv"), dds);
 }
 
+TEST_F(Train, AutoPolicyPlaysTheShippedTeam) {
+  // teams/termini-fast-8r ships with the repository (made by `railsan train`, docs/learning.md).
+  const fs::path shipped = fs::path(RAILSAN_SOURCE_DATA_DIR) / "teams" / "termini-fast-8r";
+  ASSERT_TRUE(fs::exists(shipped / "team.json"));
+  const std::string before = read_file(shipped / "agent-3.ckpt");
+  const int status = std::system((bin("railsan") + " run --robots 8 --episodes 1 --seed 1000003 --frame-every 0 --runtime "
+                                  "in-process --no-progress --out " + (dir_ / "auto").string() + " 2>" +
+                                  (dir_ / "auto.err").string()).c_str());
+  ASSERT_EQ(status, 0) << err("auto");
+  EXPECT_NE(err("auto").find("policy dqn (trained team"), std::string::npos) << err("auto");
+  const auto row = split_csv(split_lines(read_file(dir_ / "auto" / "episodes.csv"))[1]);
+  EXPECT_EQ(row[3], "dqn");
+  EXPECT_EQ(row[5], "1") << "the trained team of 8 cleans 98% within 400 steps";
+  EXPECT_TRUE(fs::exists(dir_ / "auto" / "team" / "agent-7.ckpt"));
+  EXPECT_EQ(read_file(shipped / "agent-3.ckpt"), before);
+  // Fresh learners on the same episode do not get there: the team's training is what counts.
+  ASSERT_EQ(std::system((bin("railsan") + " run --robots 8 --policy dqn --episodes 1 --seed 1000003 --frame-every 0 "
+                         "--runtime in-process --no-progress --log-level warn --out " + (dir_ / "fresh").string()).c_str()), 0);
+  const auto fresh = split_csv(split_lines(read_file(dir_ / "fresh" / "episodes.csv"))[1]);
+  EXPECT_GT(std::stoi(fresh[4]), std::stoi(row[4]));
+}
+
 TEST_F(Train, AutoPolicyFallsBackToGreedyWithoutATrainedTeam) {
   ShmGuard shm;
   ASSERT_EQ(railsan("run --robots 3 --episodes 1 --frame-every 0 --runtime in-process --out " + (dir_ / "a").string(), "a"), 0);
