@@ -146,6 +146,36 @@ TEST_F(Train, MissingCorruptOrMismatchedTeamsAreRefusedBeforeAnythingStarts) {
   EXPECT_NE(err("show").find("agent-1.ckpt is corrupt"), std::string::npos) << err("show");
 }
 
+TEST_F(Train, AnAgentStartedByHandOnACorruptCheckpointStopsWithTheReasonAndTheRunGoesOn) {
+  ShmGuard shm;
+  const std::string team = (dir_ / "team").string();
+  ASSERT_EQ(railsan("train" + kTeam + "--episodes 1 --team " + team + " --out " + (dir_ / "r1").string(), "r1"), 0) << err("r1");
+  std::string ckpt = read_file(dir_ / "team" / "agent-1.ckpt");
+  std::ofstream(dir_ / "team" / "agent-1.ckpt", std::ios::binary) << ckpt.substr(0, ckpt.size() - 100);
+  const std::string profile = "FASTRTPS_DEFAULT_PROFILES_FILE=" + std::string(RAILSAN_SOURCE_DATA_DIR) + "/deploy/fastdds/shm.xml";
+  Process server({bin("railsan-server"), "--domain", std::to_string(domain_), "--map", default_map(), "--agents", "2",
+                  "--episodes", "1", "--set", "episode.max_steps=60", "--out", (dir_ / "hand").string(), "--frame-every", "0"},
+                 dir_ / "server.out", dir_ / "server.log", {profile});
+  auto agent = [&](const std::string& id) {
+    std::string log = "a";
+    log += id;
+    return std::make_unique<Process>(
+        std::vector<std::string>{bin("railsan-agent"), "--id", id, "--domain", std::to_string(domain_), "--policy", "dqn",
+                                 "--dqn-preset", "small", "--load", team},
+        dir_ / (log + ".out"), dir_ / (log + ".log"), std::vector<std::string>{profile});
+  };
+  auto a0 = agent("0"), a1 = agent("1");
+  ASSERT_TRUE(a1->wait_for(std::chrono::seconds(30)));
+  EXPECT_EQ(a1->status(), 1);
+  EXPECT_TRUE(contains(dir_ / "a1.log", "agent-1.ckpt is truncated")) << read_file(dir_ / "a1.log");
+  // The server drops it when its participant goes and finishes the episode with agent 0.
+  ASSERT_TRUE(server.wait_for(std::chrono::seconds(60))) << read_file(dir_ / "server.log");
+  EXPECT_EQ(server.status(), 0) << read_file(dir_ / "server.log");
+  EXPECT_TRUE(contains(dir_ / "server.log", "agent 1 lost"));
+  ASSERT_TRUE(a0->wait_for(std::chrono::seconds(10)));
+  EXPECT_EQ(a0->status(), 0);
+}
+
 TEST_F(Train, TeamExportKeepsTheWeightsAndDropsTheTrainingState) {
   ShmGuard shm;
   const std::string team = (dir_ / "team").string(), shipped = (dir_ / "shipped").string();

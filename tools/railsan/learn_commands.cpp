@@ -91,7 +91,7 @@ struct LearnOptions {
     cmd.add_option("--dqn-preset", launch.dqn_preset, "hyperparameter preset")
         ->check(CLI::IsMember({"fast", "paper", "small"}))->capture_default_str();
     cmd.add_option("--episodes", launch.episodes, "episodes to play")->check(CLI::Range(1, 1'000'000))->capture_default_str();
-    cmd.add_option("--seed", launch.seed, "run seed (train: default the team's, so a resumed training continues it)");
+    cmd.add_option("--seed", launch.seed, "run seed (train: the team's by default, so a resumed training continues it; eval: 1000003, held out)");
     cmd.add_option("--out", out, "run folder (default runs/<UTC time>-<command>-<robots>r)");
     cmd.add_flag("--force", force, "replace the run files of an existing run folder");
     cmd.add_option("--frame-every", launch.frame_every_steps, "PNG frame every K steps (0: first and last only)")
