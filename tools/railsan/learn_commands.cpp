@@ -126,6 +126,21 @@ struct LearnOptions {
   }
 };
 
+// One line on what the episodes of a run folder achieved.
+void report(const char* command, const std::string& run_dir) {
+  try {
+    std::ifstream in(fs::path(run_dir) / "summary.json");
+    const json s = json::parse(in);
+    const json& a = s.at("aggregate");
+    spdlog::info("{}: {} episode(s), {} reached the goal; steps {:.1f} ± {:.1f}, final clean fraction {:.3f}", command,
+                 s.at("episodes_completed").get<int>(), a.at("reached_goal").get<int>(),
+                 a.at("steps").at("mean").get<double>(), a.at("steps").at("std").get<double>(),
+                 a.at("clean_fraction").at("mean").get<double>());
+  } catch (const std::exception& e) {
+    spdlog::warn("{}: no summary in {}: {}", command, run_dir, e.what());
+  }
+}
+
 void write_learning_curve_of(const std::string& run_dir) {
   const fs::path png = fs::path(run_dir) / "learning_curve.png";
   try {
@@ -194,6 +209,7 @@ void add_train_command(CLI::App& app) {
     team.episodes = before + o->launch.episodes;
     write_team(dir, team);
     write_learning_curve_of(o->launch.out);
+    report("train", o->launch.out);
     spdlog::info("train: {} now has {} episode(s) of training", dir.string(), team.episodes);
   });
 }
@@ -210,6 +226,8 @@ void add_eval_command(CLI::App& app) {
     o->launch.load_dir = dir.string();
     o->launch.eval = true;
     run_distributed(o->launch, !o->no_progress);
+    write_learning_curve_of(o->launch.out);
+    report("eval", o->launch.out);
   });
 }
 
