@@ -384,8 +384,11 @@ class Server {
       const AgentInfo* info = registry_.find(t.agent_id());
       known = info && info->owner == ev.owner;
     }
-    const bool fresh = played_.count(t.episode()) && telemetry_seen_.insert({t.episode(), t.agent_id()}).second;
-    if (!known || t.run_id() != run_id_ || !fresh) {
+    // Only a row from the agent itself, of this run, for an episode played, and the first one for
+    // that episode counts (a forged row must not use up the real one's place).
+    const bool fresh = known && t.run_id() == run_id_ && played_.count(t.episode()) &&
+                       telemetry_seen_.insert({t.episode(), t.agent_id()}).second;
+    if (!fresh) {
       ++telemetry_rejected_;
       if (telemetry_rejected_ <= 5) {
         spdlog::warn("server: ignored telemetry from agent {} for episode {} (unknown sender, another run, an episode "

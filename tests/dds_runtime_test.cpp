@@ -236,6 +236,7 @@ class Intruder {
         hello_(node_, dds::kAgentHelloTopic),
         action_(node_, dds::kAgentActionTopic),
         frame_(node_, dds::kHeatmapTopic),
+        telemetry_(node_, dds::kAgentTelemetryTopic),
         map_reader_(node_, dds::kStationMapTopic,
                     [this](msg::StationMap&& m, const auto&) {
                       std::lock_guard<std::mutex> lock(mutex_);
@@ -280,6 +281,15 @@ class Intruder {
     action_.write(a);
     std::this_thread::sleep_for(50ms);
   }
+  void telemetry(std::uint32_t id, std::uint32_t run_id, std::uint32_t episode) {
+    msg::AgentTelemetry t;
+    t.agent_id(id);
+    t.run_id(run_id);
+    t.episode(episode);
+    t.episode_return(1e9);
+    telemetry_.write(t);
+    std::this_thread::sleep_for(50ms);
+  }
   void bad_frame(std::uint32_t run_id, std::uint32_t episode) {
     msg::HeatmapFrame f;
     f.run_id(run_id);
@@ -300,6 +310,7 @@ class Intruder {
   dds::Writer<msg::AgentHello> hello_;
   dds::Writer<msg::AgentAction> action_;
   dds::Writer<msg::HeatmapFrame> frame_;
+  dds::Writer<msg::AgentTelemetry> telemetry_;
   dds::Reader<msg::StationMap> map_reader_;
   dds::Reader<msg::EpisodeControl> control_reader_;
 };
@@ -329,6 +340,10 @@ TEST_F(DdsRuntime, HostileMessagesAreRejectedCountedAndTheRunGoesOn) {
     intruder.hello(60, protocol::kProtocolVersion, run, hash);      // a valid newcomer...
     intruder.act(60, run, 1, 0, 2);                                 // ...acting before its episode: not_in_team
     intruder.bad_frame(run, 1);                                     // a 3 x 3 heatmap: the agents drop it
+    intruder.telemetry(0, run, 1);                                  // telemetry under agent 0's id
+    intruder.telemetry(77, run, 1);                                 // from an agent that never said hello
+    intruder.telemetry(60, run + 1, 1);                             // of another run
+    intruder.telemetry(60, run, 9);                                 // for an episode not played
     ASSERT_TRUE(eventually([&] { return intruder.start_of(2).has_value(); }, 30s));
     bool in_team = false;
     for (const auto& t : intruder.start_of(2)->team()) in_team = in_team || t.agent_id() == 60;
@@ -354,6 +369,12 @@ TEST_F(DdsRuntime, HostileMessagesAreRejectedCountedAndTheRunGoesOn) {
   EXPECT_EQ(rows[2][2], "2");  // 60 dropped when it left
   EXPECT_EQ(summary()["agents_lost"], 1);
   EXPECT_TRUE(contains(dir_ / "agent0.log", "ignored a heatmap of 3 x 3"));
+  // Telemetry: the four forged rows rejected; the real agents' rows, one per agent and episode.
+  EXPECT_EQ(summary()["telemetry_rejected"], 4);
+  EXPECT_EQ(summary()["telemetry_rows"], 6);
+  const std::string telemetry = read_file(dir_ / "run" / "telemetry.csv");
+  EXPECT_EQ(split_lines(telemetry).size(), 7u);
+  EXPECT_EQ(telemetry.find("1000000000"), std::string::npos);
   for (auto* a : {a0.get(), a1.get()}) {
     ASSERT_TRUE(a->wait_for(10s));
     EXPECT_EQ(a->status(), 0);
