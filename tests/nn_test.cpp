@@ -149,6 +149,27 @@ TEST(FlattenLayer, KeepsValuesAndReportsAFlatShape) {
 // The chain rule through a stack of convolutions, a flatten and linear layers. ReLUs are left out
 // here on purpose: finite differences across a ReLU kink are wrong by construction (seen with one
 // seed in six), and ReLU has its own check above, away from the kink.
+TEST(LayerGradients, BackwardParamsGivesBackwardsParameterGradientsExactly) {
+  sim::Rng rng(21);
+  Conv2d conv({3, 9, 11}, 5, 3, 2, 1, rng);
+  Linear lin(17, 6, rng);
+  for (Layer* layer : std::initializer_list<Layer*>{&conv, &lin}) {
+    const int in = layer == &conv ? 3 * 9 * 11 : 17;
+    const Matrix x = random_matrix(4, in, rng);
+    const Matrix dy = random_matrix(4, layer->output_shape().size(), rng);
+    for (Param* p : layer->params()) p->grad.setZero();
+    layer->forward(x);
+    layer->backward(dy);
+    std::vector<Matrix> full;
+    for (Param* p : layer->params()) full.push_back(p->grad);
+    for (Param* p : layer->params()) p->grad.setZero();
+    layer->backward_params(dy);
+    const auto params = layer->params();
+    for (std::size_t i = 0; i < params.size(); ++i) EXPECT_EQ(params[i]->grad, full[i]) << layer->describe();
+    EXPECT_GT(full[0].norm(), 0.0f);
+  }
+}
+
 TEST(NetworkGradients, TheChainRuleThroughAConvAndLinearStackMatchesFiniteDifferences) {
   for (std::uint64_t seed : {7, 8, 13}) {
     sim::Rng rng(seed);

@@ -125,6 +125,14 @@ Matrix Conv2d::backward(const Matrix& dy) {
   return dx;
 }
 
+void Conv2d::backward_params(const Matrix& dy) {
+  for (Eigen::Index b = 0; b < dy.rows(); ++b) {
+    Eigen::Map<const Matrix> g(dy.row(b).data(), out_.channels, out_.rows * out_.cols);
+    weight_.grad.noalias() += g * cols_[static_cast<std::size_t>(b)].transpose();
+    bias_.grad += g.rowwise().sum().transpose();
+  }
+}
+
 Linear::Linear(int in, int out, sim::Rng& rng) : in_(in), out_(out) {
   if (in <= 0 || out <= 0) throw std::invalid_argument("Linear: sizes must be positive");
   weight_ = {he_normal(out, in, in, rng), Matrix::Zero(out, in), "linear.weight"};
@@ -145,6 +153,11 @@ Matrix Linear::backward(const Matrix& dy) {
   weight_.grad.noalias() += dy.transpose() * x_;
   bias_.grad += dy.colwise().sum();
   return dy * weight_.value;
+}
+
+void Linear::backward_params(const Matrix& dy) {
+  weight_.grad.noalias() += dy.transpose() * x_;
+  bias_.grad += dy.colwise().sum();
 }
 
 Matrix ReLU::forward(const Matrix& x) {

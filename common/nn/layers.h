@@ -39,6 +39,9 @@ class Layer {
   virtual Matrix forward(const Matrix& x) = 0;
   // dy: batch x output size, for the last forward; accumulates parameter gradients, returns dx.
   virtual Matrix backward(const Matrix& dy) = 0;
+  // The same parameter gradients as backward, without dx: for the first layer, whose input (the
+  // state) needs no gradient. Conv2d and Linear skip a product (and Conv2d its col2im).
+  virtual void backward_params(const Matrix& dy) { backward(dy); }
   virtual std::vector<Param*> params() { return {}; }
   virtual std::string describe() const = 0;
 };
@@ -49,6 +52,7 @@ class Conv2d final : public Layer {
   Shape output_shape() const override { return out_; }
   Matrix forward(const Matrix& x) override;
   Matrix backward(const Matrix& dy) override;
+  void backward_params(const Matrix& dy) override;
   std::vector<Param*> params() override { return {&weight_, &bias_}; }
   std::string describe() const override;
 
@@ -68,6 +72,7 @@ class Linear final : public Layer {
   Shape output_shape() const override { return {out_, 1, 1}; }
   Matrix forward(const Matrix& x) override;
   Matrix backward(const Matrix& dy) override;
+  void backward_params(const Matrix& dy) override;
   std::vector<Param*> params() override { return {&weight_, &bias_}; }
   std::string describe() const override;
 

@@ -1,5 +1,7 @@
 #include "nn/network.h"
 
+#include <iterator>
+
 #include <cmath>
 #include <stdexcept>
 
@@ -30,7 +32,9 @@ Matrix Network::forward(const Matrix& x) {
 
 void Network::backward(const Matrix& dloss) {
   Matrix g = dloss;
-  for (auto it = layers_.rbegin(); it != layers_.rend(); ++it) g = (*it)->backward(g);
+  if (layers_.empty()) return;
+  for (auto it = layers_.rbegin(); std::next(it) != layers_.rend(); ++it) g = (*it)->backward(g);
+  layers_.front()->backward_params(g);  // nobody needs the gradient of the input
 }
 
 void Network::zero_grad() {
