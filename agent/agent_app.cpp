@@ -2,9 +2,9 @@
 
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <filesystem>
 #include <limits>
-#include <condition_variable>
 #include <memory>
 #include <mutex>
 #include <optional>

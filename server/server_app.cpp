@@ -399,6 +399,7 @@ class Server {
     if (!telemetry_) {
       telemetry_ = std::make_unique<std::ofstream>(std::filesystem::path(opt_.out) / "telemetry.csv", std::ios::trunc);
       *telemetry_ << "episode,agent_id,steps,episode_return,epsilon,loss,mean_q,env_steps,train_steps\n";
+      if (!*telemetry_) spdlog::error("server: cannot write {}/telemetry.csv; telemetry is not recorded", opt_.out);
     }
     *telemetry_ << t.episode() << ',' << t.agent_id() << ',' << t.step() << ',' << csv_number(t.episode_return()) << ','
                 << csv_number(t.epsilon()) << ',' << csv_number(t.loss()) << ',' << csv_number(t.mean_q()) << ','

@@ -132,6 +132,10 @@ TEST_F(Train, MissingCorruptOrMismatchedTeamsAreRefusedBeforeAnythingStarts) {
   EXPECT_FALSE(fs::exists(dir_ / "e0" / "logs"));  // refused before any process started
 
   ASSERT_EQ(railsan("train" + kTeam + "--episodes 1 --team " + team + " --out " + (dir_ / "r1").string(), "r1"), 0) << err("r1");
+  // An existing run folder is refused before anything starts, and the team's count stays right.
+  EXPECT_EQ(railsan("train" + kTeam + "--team " + team + " --out " + (dir_ / "r1").string(), "again"), 1);
+  EXPECT_NE(err("again").find("--force"), std::string::npos) << err("again");
+  EXPECT_EQ(nlohmann::json::parse(read_file(dir_ / "team" / "team.json"))["episodes"], 1);
   EXPECT_EQ(railsan("train --robots 3 --dqn-preset small --team " + team + " --out " + (dir_ / "r2").string(), "r2"), 1);
   EXPECT_NE(err("r2").find("team of 2 'small' robot(s)"), std::string::npos) << err("r2");
 

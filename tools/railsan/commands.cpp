@@ -81,6 +81,8 @@ std::string default_out_dir(const std::string& policy, int robots) {
                      robots);
 }
 
+}  // namespace
+
 // Checked before any process starts, so that nothing earlier is overwritten by accident.
 void refuse_existing_run(const fs::path& dir, bool force) {
   if (force) return;
@@ -92,8 +94,6 @@ void refuse_existing_run(const fs::path& dir, bool force) {
     }
   }
 }
-
-}  // namespace
 
 void run_distributed(const LaunchOptions& l, bool progress) {
   ProgressBar bar(progress);

@@ -28,6 +28,9 @@ std::string default_map_path();
 // (naming the file) otherwise.
 void require_checkpoints(const std::filesystem::path& team_dir, int robots, const std::string& preset);
 
+// Throws when `dir` already holds a run and `force` is not set (before any process starts).
+void refuse_existing_run(const std::filesystem::path& dir, bool force);
+
 struct LaunchOptions;
 // Runs a server and agents over DDS with a progress bar; throws Exit unless it succeeded.
 void run_distributed(const LaunchOptions& options, bool progress);

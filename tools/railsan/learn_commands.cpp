@@ -122,6 +122,7 @@ struct LearnOptions {
                                                                          launch.dqn_preset, launch.robots)
                                       : fs::path(team);
     launch.out = out.empty() ? fmt::format("runs/{}-{}-{}r", stamp(), command, launch.robots) : out;
+    refuse_existing_run(launch.out, force);
     return fs::absolute(dir);
   }
 };
@@ -206,7 +207,7 @@ void add_train_command(CLI::App& app) {
       write_learning_curve_of(o->launch.out);
       throw;
     }
-    team.episodes = before + o->launch.episodes;
+    team.episodes = before + count_episodes(o->launch.out);
     write_team(dir, team);
     write_learning_curve_of(o->launch.out);
     report("train", o->launch.out);
