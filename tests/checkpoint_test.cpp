@@ -266,6 +266,12 @@ TEST_F(BrokenCheckpoint, FlippedBytesFailTheChecksum) {
   }
 }
 
+TEST_F(BrokenCheckpoint, AFileOverTwoGibibytesIsRefusedUnread) {
+  const auto f = with("huge.ckpt", good_);
+  std::filesystem::resize_file(f, (std::uintmax_t{1} << 31) + 4096);  // sparse: no disk space used
+  expect_refused(f, "holds at most 2 GiB");
+}
+
 TEST_F(BrokenCheckpoint, AnotherSchemaVersion) {
   std::string bad = good_;
   bad[8] = 2;

@@ -95,6 +95,13 @@ constexpr Kind kReplayKind{kReplayMagic, "replay snapshot"};
 
 std::string read_framed(const fs::path& file, const Kind& kind, const Kind& other) {
   const char* what = kind.what;
+  // Protobuf reads messages of at most 2 GiB: a larger file is refused before it is read.
+  constexpr std::uintmax_t kMaxBytes = (std::uintmax_t{1} << 31) + kHeaderBytes + kTrailerBytes;
+  std::error_code size_error;
+  const std::uintmax_t size = fs::file_size(file, size_error);
+  if (!size_error && size > kMaxBytes) {
+    throw CheckpointError(fmt::format("{} is {} bytes; a {} holds at most 2 GiB", file.string(), size, what));
+  }
   std::ifstream in(file, std::ios::binary);
   if (!in) throw CheckpointError(fmt::format("cannot read the {} {}: {}", what, file.string(), std::strerror(errno)));
   std::string data((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
