@@ -77,7 +77,13 @@ cv::Mat3b panel(const std::string& title, const std::vector<Series>& series, int
     return img;
   }
   if (x1 == x0) x1 = x0 + 1;
-  if (y1 == y0) y1 = y0 + 1;
+  // A flat series (evaluation: the loss and Q of a learner that no longer trains) gets a visible
+  // range around it instead of one made of rounding noise.
+  if (y1 - y0 <= 1e-6 * std::max(1.0, std::abs(y1))) {
+    const double pad = std::max(0.5, 0.1 * std::abs(y1));
+    y0 -= pad;
+    y1 += pad;
+  }
   auto px = [&](double x, double y) {
     return cv::Point(left + static_cast<int>((x - x0) / (x1 - x0) * (width - left - right)),
                      height - bottom - static_cast<int>((y - y0) / (y1 - y0) * (height - top - bottom)));
