@@ -313,6 +313,13 @@ TEST(MapHash, ReferenceFnv1aMatchesPublishedVectors) {
   EXPECT_EQ(fnv1a({'f', 'o', 'o', 'b', 'a', 'r'}), 0x85944171f73967e8ULL);
 }
 
+TEST(MapHash, TheSharedFnv1aMatchesThePublishedVectorsAndContinues) {
+  const std::vector<std::uint8_t> foobar{'f', 'o', 'o', 'b', 'a', 'r'}, foo{'f', 'o', 'o'}, bar{'b', 'a', 'r'};
+  EXPECT_EQ(fnv1a64({}), 0xcbf29ce484222325ULL);
+  EXPECT_EQ(fnv1a64(foobar), 0x85944171f73967e8ULL);
+  EXPECT_EQ(fnv1a64(bar, fnv1a64(foo)), 0x85944171f73967e8ULL);  // in pieces, as a checksum is fed
+}
+
 TEST(MapHash, EqualForIdenticalMaps) {
   const auto a = drawn_map({".#..#", "....#", "#.#.."});
   const auto b = drawn_map({".#..#", "....#", "#.#.."});

@@ -8,5 +8,5 @@ set_target_properties(railsan_checkpoint_pb PROPERTIES POSITION_INDEPENDENT_CODE
 
 add_library(railsan_checkpoint checkpoint.cpp)
 target_include_directories(railsan_checkpoint PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
-target_link_libraries(railsan_checkpoint PUBLIC railsan_dqn PRIVATE railsan_checkpoint_pb fmt::fmt railsan_warnings)
+target_link_libraries(railsan_checkpoint PUBLIC railsan_dqn PRIVATE railsan_checkpoint_pb railsan_protocol fmt::fmt railsan_warnings)
 target_compile_definitions(railsan_checkpoint PRIVATE RAILSAN_VERSION="${PROJECT_VERSION}")

@@ -15,6 +15,7 @@
 #include <google/protobuf/util/message_differencer.h>
 
 #include "checkpoint.pb.h"
+#include "protocol/codec.h"
 
 namespace railsan::checkpoint {
 namespace {
@@ -26,12 +27,7 @@ constexpr char kCheckpointMagic[8] = {'R', 'S', 'C', 'K', 'P', 'T', '\r', '\n'};
 constexpr char kReplayMagic[8] = {'R', 'S', 'R', 'P', 'L', 'Y', '\r', '\n'};
 
 std::uint64_t fnv1a(const std::string& bytes) {
-  std::uint64_t h = 0xcbf29ce484222325ULL;
-  for (unsigned char c : bytes) {
-    h ^= c;
-    h *= 0x100000001b3ULL;
-  }
-  return h;
+  return protocol::fnv1a64({reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()});
 }
 
 void put_le(std::string& out, std::uint64_t v, int bytes) {

@@ -67,16 +67,21 @@ cv::Mat1b unpack_free_mask(std::span<const std::uint8_t> bits, int rows, int col
   return free;
 }
 
-std::uint64_t map_hash(const sim::StationMap& map) {
-  std::uint64_t h = 0xcbf29ce484222325ULL;
-  auto feed = [&](std::uint8_t byte) {
+std::uint64_t fnv1a64(std::span<const std::uint8_t> bytes, std::uint64_t h) {
+  for (std::uint8_t byte : bytes) {
     h ^= byte;
     h *= 0x100000001b3ULL;
-  };
-  for (int v : {map.rows(), map.cols()})
-    for (int b = 0; b < 4; ++b) feed(static_cast<std::uint8_t>(static_cast<std::uint32_t>(v) >> (8 * b)));
-  for (std::uint8_t byte : pack_free_mask(map.free)) feed(byte);
+  }
   return h;
+}
+
+std::uint64_t map_hash(const sim::StationMap& map) {
+  std::vector<std::uint8_t> bytes;
+  for (int v : {map.rows(), map.cols()})
+    for (int b = 0; b < 4; ++b) bytes.push_back(static_cast<std::uint8_t>(static_cast<std::uint32_t>(v) >> (8 * b)));
+  const std::vector<std::uint8_t> mask = pack_free_mask(map.free);
+  bytes.insert(bytes.end(), mask.begin(), mask.end());
+  return fnv1a64(bytes);
 }
 
 }  // namespace railsan::protocol

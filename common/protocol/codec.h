@@ -38,4 +38,9 @@ cv::Mat1b unpack_free_mask(std::span<const std::uint8_t> bits, int rows, int col
 // FNV-1a over the dimensions and the free mask: agents prove they hold the server's map.
 std::uint64_t map_hash(const sim::StationMap& map);
 
+// FNV-1a 64 of a byte string, continuing from `h` (the offset basis by default): the map hash
+// above and the checkpoints' checksums.
+inline constexpr std::uint64_t kFnv1aOffset = 0xcbf29ce484222325ULL;
+std::uint64_t fnv1a64(std::span<const std::uint8_t> bytes, std::uint64_t h = kFnv1aOffset);
+
 }  // namespace railsan::protocol
