@@ -105,7 +105,6 @@ class Agent {
       map->name = m.name();
       if (protocol::map_hash(*map) != m.map_hash()) throw protocol::DecodeError("map hash does not match its mask");
       map_ = std::move(map);
-      map_hash_ = m.map_hash();
     } catch (const protocol::DecodeError& err) {
       return spdlog::warn("agent {}: ignored a broken station map: {}", opt_.id, err.what());
     }
@@ -214,7 +213,7 @@ class Agent {
       checkpoint::load_replay(replay, dqn_->learner().replay(), map_->rows(), map_->cols());
       replay_note = fmt::format(", replay of {} transitions", dqn_->learner().replay().size());
     }
-    if (p.map_hash != map_hash_) {
+    if (p.map_hash != protocol::map_hash(*map_)) {
       spdlog::warn("agent {}: {} was trained on station '{}' ({} x {}), not this one; it still loads (the network sees "
                    "a window, not the whole map)", opt_.id, file.string(), p.station, p.map_rows, p.map_cols);
     }
@@ -226,9 +225,8 @@ class Agent {
   // Writes the checkpoint (at the end, also the replay when asked). Only learning robots do.
   void save_checkpoint(bool final) {
     if (!dqn_ || opt_.save_dir.empty() || !dqn_->learning() || !map_) return;
-    const checkpoint::Provenance p{opt_.id, map_->name, static_cast<std::uint32_t>(map_->rows()),
-                                   static_cast<std::uint32_t>(map_->cols()), map_hash_, episodes_before_ + episodes_played_,
-                                   ""};
+    const checkpoint::Provenance p =
+        checkpoint::provenance_for(opt_.id, *map_, episodes_before_ + episodes_played_);
     const auto file = checkpoint::agent_checkpoint(opt_.save_dir, opt_.id);
     checkpoint::save(file, dqn_->learner(), footprint_radius_, p);
     if (final && opt_.save_replay) {
@@ -279,7 +277,6 @@ class Agent {
   const std::atomic<bool>& stop_;
   std::unique_ptr<policy::Policy> policy_;
   dqn::DqnPolicy* dqn_ = nullptr;  // policy_, when it is a learner
-  std::uint64_t map_hash_ = 0;
   std::uint64_t episodes_before_ = 0;  // played before the checkpoint this learner started from
   std::uint64_t episodes_played_ = 0;
   double episode_return_ = 0.0;

@@ -225,6 +225,11 @@ Provenance provenance_of(const pb::Provenance& p) {
 
 }  // namespace
 
+Provenance provenance_for(std::uint32_t agent_id, const sim::StationMap& map, std::uint64_t episodes) {
+  return {agent_id, map.name, static_cast<std::uint32_t>(map.rows()), static_cast<std::uint32_t>(map.cols()),
+          protocol::map_hash(map), episodes, ""};
+}
+
 fs::path agent_checkpoint(const fs::path& team_dir, std::uint32_t id) {
   return team_dir / fmt::format("agent-{}.ckpt", id);
 }

@@ -33,6 +33,9 @@ struct Provenance {
   std::string created_at;      // set by save (UTC, ISO 8601)
 };
 
+// The provenance of robot `agent_id`'s learner on `map` after `episodes` episodes.
+Provenance provenance_for(std::uint32_t agent_id, const sim::StationMap& map, std::uint64_t episodes);
+
 enum class Content {
   full,          // networks, optimiser, counters, random state: training resumes exactly
   weights_only,  // the main network and counters (a shipped team): a quarter of the size

@@ -20,7 +20,6 @@
 #include "checkpoint/checkpoint.h"
 #include "config/config_io.h"
 #include "dqn/dqn_policy.h"
-#include "protocol/codec.h"
 #include "mapio/map_loader.h"
 #include "policy/policy.h"
 #include "render/heatmap_image.h"
@@ -223,9 +222,8 @@ void add_run_command(CLI::App& app) {
     folder.write_summary(runner::summarize(*opt, result));
     for (int k = 0; k < opt->robots; ++k) {  // learners: what they learnt goes to the run folder's team
       if (auto* d = dynamic_cast<dqn::DqnPolicy*>(policies[static_cast<std::size_t>(k)].get())) {
-        const checkpoint::Provenance p{static_cast<std::uint32_t>(k), opt->map->name, static_cast<std::uint32_t>(opt->map->rows()),
-                                       static_cast<std::uint32_t>(opt->map->cols()), protocol::map_hash(*opt->map),
-                                       episodes_before[static_cast<std::size_t>(k)] + result.episodes.size(), ""};
+        const checkpoint::Provenance p = checkpoint::provenance_for(
+            static_cast<std::uint32_t>(k), *opt->map, episodes_before[static_cast<std::size_t>(k)] + result.episodes.size());
         checkpoint::save(checkpoint::agent_checkpoint(fs::path(dir) / "team", static_cast<std::uint32_t>(k)), d->learner(),
                          footprint, p);
       }
