@@ -72,29 +72,39 @@ TEST(Conv2dLayer, OutputSizeFollowsKernelStrideAndPadding) {
   EXPECT_THROW(Conv2d({1, 3, 3}, 1, 5, 1, 0, rng), std::invalid_argument);
 }
 
+// Every (kernel, stride, padding) the im2col path treats differently: padding on both sides,
+// stride 1 (copied rows) and larger strides, a kernel wider than the padding, no padding.
 TEST(Conv2dLayer, ForwardEqualsADirectConvolution) {
-  sim::Rng rng(2);
-  const Shape in{2, 7, 6};
-  Conv2d conv(in, 3, 3, 2, 1, rng);
-  const Matrix x = random_matrix(2, in.size(), rng);
-  Matrix y = conv.forward(x);
-  const Param& w = *conv.params()[0];
-  const Param& b = *conv.params()[1];
-  const Shape out = conv.output_shape();
-  for (int n = 0; n < 2; ++n)
-    for (int k = 0; k < out.channels; ++k)
-      for (int oy = 0; oy < out.rows; ++oy)
-        for (int ox = 0; ox < out.cols; ++ox) {
-          double sum = b.value(0, k);
-          for (int c = 0; c < in.channels; ++c)
-            for (int i = 0; i < 3; ++i)
-              for (int j = 0; j < 3; ++j) {
-                const int yy = oy * 2 - 1 + i, xx = ox * 2 - 1 + j;
-                if (yy < 0 || yy >= in.rows || xx < 0 || xx >= in.cols) continue;
-                sum += w.value(k, (c * 3 + i) * 3 + j) * x(n, (c * in.rows + yy) * in.cols + xx);
-              }
-          EXPECT_NEAR(y(n, (k * out.rows + oy) * out.cols + ox), sum, 1e-4);
-        }
+  struct Case {
+    int kernel, stride, padding;
+  };
+  for (const Case cs : {Case{3, 2, 1}, Case{3, 1, 1}, Case{3, 1, 2}, Case{4, 3, 2}, Case{2, 1, 0}, Case{5, 4, 0}}) {
+    SCOPED_TRACE(testing::Message() << "kernel " << cs.kernel << " stride " << cs.stride << " padding " << cs.padding);
+    sim::Rng rng(2);
+    const Shape in{2, 7, 6};
+    Conv2d conv(in, 3, cs.kernel, cs.stride, cs.padding, rng);
+    Param& b = *conv.params()[1];
+    b.value << 0.25f, -0.5f, 1.0f;
+    const Matrix x = random_matrix(2, in.size(), rng);
+    Matrix y = conv.forward(x);
+    const Param& w = *conv.params()[0];
+    const Shape out = conv.output_shape();
+    const int k = cs.kernel;
+    for (int n = 0; n < 2; ++n)
+      for (int o = 0; o < out.channels; ++o)
+        for (int oy = 0; oy < out.rows; ++oy)
+          for (int ox = 0; ox < out.cols; ++ox) {
+            double sum = b.value(0, o);
+            for (int c = 0; c < in.channels; ++c)
+              for (int i = 0; i < k; ++i)
+                for (int j = 0; j < k; ++j) {
+                  const int yy = oy * cs.stride - cs.padding + i, xx = ox * cs.stride - cs.padding + j;
+                  if (yy < 0 || yy >= in.rows || xx < 0 || xx >= in.cols) continue;
+                  sum += w.value(o, (c * k + i) * k + j) * x(n, (c * in.rows + yy) * in.cols + xx);
+                }
+            EXPECT_NEAR(y(n, (o * out.rows + oy) * out.cols + ox), sum, 1e-4);
+          }
+  }
 }
 
 TEST(Conv2dLayer, GradientsMatchFiniteDifferences) {
@@ -103,6 +113,8 @@ TEST(Conv2dLayer, GradientsMatchFiniteDifferences) {
   check_gradients(conv, random_matrix(2, 2 * 7 * 6, rng), rng);
   Conv2d strided({1, 9, 9}, 2, 4, 2, 0, rng);
   check_gradients(strided, random_matrix(3, 81, rng), rng);
+  Conv2d same({2, 5, 6}, 2, 3, 1, 2, rng);  // stride 1, padding wider than the kernel's reach
+  check_gradients(same, random_matrix(2, 60, rng), rng);
 }
 
 TEST(LinearLayer, ForwardIsXWtPlusBAndGradientsMatch) {

@@ -1,5 +1,6 @@
 #include "nn/layers.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -45,7 +46,23 @@ std::string Conv2d::describe() const {
                      kernel_, stride_, padding_, out_.channels, out_.rows, out_.cols);
 }
 
+namespace {
+// The output columns ox whose input column ox*s - p + j falls inside [0, W): [lo, hi).
+struct ColumnRange {
+  int lo, hi;
+};
+ColumnRange inside_columns(int j, int s, int p, int W, int Wo) {
+  int lo = 0;
+  while (lo < Wo && lo * s - p + j < 0) ++lo;
+  int hi = Wo;
+  while (hi > lo && (hi - 1) * s - p + j >= W) --hi;
+  return {lo, hi};
+}
+}  // namespace
+
 // cols(c*k*k + i*k + j, oy*Wo + ox) = image(c, oy*s - p + i, ox*s - p + j), 0 outside the image.
+// The columns inside the image are found once per kernel column j, so the inner loops have no
+// bounds test (with stride 1 they are plain copies).
 void Conv2d::im2col(const float* image, Matrix& cols) const {
   const int k = kernel_, s = stride_, p = padding_, H = in_.rows, W = in_.cols;
   const int Ho = out_.rows, Wo = out_.cols;
@@ -54,6 +71,7 @@ void Conv2d::im2col(const float* image, Matrix& cols) const {
     const float* plane = image + static_cast<std::ptrdiff_t>(c) * H * W;
     for (int i = 0; i < k; ++i) {
       for (int j = 0; j < k; ++j) {
+        const auto [lo, hi] = inside_columns(j, s, p, W, Wo);
         float* out = cols.row((c * k + i) * k + j).data();
         for (int oy = 0; oy < Ho; ++oy) {
           const int y = oy * s - p + i;
@@ -63,10 +81,14 @@ void Conv2d::im2col(const float* image, Matrix& cols) const {
             continue;
           }
           const float* src = plane + static_cast<std::ptrdiff_t>(y) * W;
-          for (int ox = 0; ox < Wo; ++ox) {
-            const int x = ox * s - p + j;
-            dst[ox] = (x >= 0 && x < W) ? src[x] : 0.0f;
+          const int shift = j - p;  // input column of ox = ox * s + shift, >= 0 from lo on
+          std::fill(dst, dst + lo, 0.0f);
+          if (s == 1) {
+            std::copy(src + lo + shift, src + hi + shift, dst + lo);
+          } else {
+            for (int ox = lo; ox < hi; ++ox) dst[ox] = src[ox * s + shift];
           }
+          std::fill(dst + hi, dst + Wo, 0.0f);
         }
       }
     }
@@ -81,15 +103,15 @@ void Conv2d::col2im(const Matrix& cols, float* image) const {
     float* plane = image + static_cast<std::ptrdiff_t>(c) * H * W;
     for (int i = 0; i < k; ++i) {
       for (int j = 0; j < k; ++j) {
+        const auto [lo, hi] = inside_columns(j, s, p, W, Wo);
         const float* src = cols.row((c * k + i) * k + j).data();
         for (int oy = 0; oy < Ho; ++oy) {
           const int y = oy * s - p + i;
           if (y < 0 || y >= H) continue;
           float* dst = plane + static_cast<std::ptrdiff_t>(y) * W;
-          for (int ox = 0; ox < Wo; ++ox) {
-            const int x = ox * s - p + j;
-            if (x >= 0 && x < W) dst[x] += src[oy * Wo + ox];
-          }
+          const int shift = j - p;
+          const float* row = src + oy * Wo;
+          for (int ox = lo; ox < hi; ++ox) dst[ox * s + shift] += row[ox];
         }
       }
     }
@@ -160,11 +182,12 @@ void Linear::backward_params(const Matrix& dy) {
   bias_.grad += dy.colwise().sum();
 }
 
+// The output is kept instead of a mask: y > 0 exactly where x > 0, and one pass makes both.
 Matrix ReLU::forward(const Matrix& x) {
-  mask_ = (x.array() > 0.0f).cast<float>();
-  return x.cwiseMax(0.0f);
+  y_ = x.cwiseMax(0.0f);
+  return y_;
 }
 
-Matrix ReLU::backward(const Matrix& dy) { return dy.cwiseProduct(mask_); }
+Matrix ReLU::backward(const Matrix& dy) { return (y_.array() > 0.0f).select(dy, 0.0f); }
 
 }  // namespace railsan::nn

@@ -93,7 +93,7 @@ class ReLU final : public Layer {
 
  private:
   Shape shape_;
-  Matrix mask_;
+  Matrix y_;  // the last forward's output
 };
 
 // Rows are already flat: Flatten only changes the shape that the next layer sees.

@@ -111,12 +111,24 @@ void Adam::step() {
   const auto b1 = static_cast<float>(config_.beta1), b2 = static_cast<float>(config_.beta2);
   const auto step_size = static_cast<float>(config_.learning_rate * std::sqrt(c2) / c1);
   const auto eps = static_cast<float>(config_.epsilon * std::sqrt(c2));
+  // One pass per tensor: each of m, v, the weights and the gradient is read and written once
+  // (the dense layer of the paper network has 5.3 M weights, so this step is memory-bound).
   for (std::size_t i = 0; i < params_.size(); ++i) {
     Param& p = *params_[i];
-    m_[i] = b1 * m_[i] + (1.0f - b1) * p.grad;
-    v_[i] = b2 * v_[i] + (1.0f - b2) * p.grad.cwiseProduct(p.grad);
-    p.value.array() -= step_size * m_[i].array() / (v_[i].array().sqrt() + eps);
-    p.grad.setZero();
+    float* m = m_[i].data();
+    float* v = v_[i].data();
+    float* w = p.value.data();
+    float* g = p.grad.data();
+    const Eigen::Index n = p.value.size();
+    for (Eigen::Index j = 0; j < n; ++j) {
+      const float gj = g[j];
+      const float mj = b1 * m[j] + (1.0f - b1) * gj;
+      const float vj = b2 * v[j] + (1.0f - b2) * gj * gj;
+      m[j] = mj;
+      v[j] = vj;
+      w[j] -= step_size * mj / (std::sqrt(vj) + eps);
+      g[j] = 0.0f;
+    }
   }
 }
 
