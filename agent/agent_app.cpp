@@ -1,5 +1,6 @@
 #include "agent_app.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
@@ -143,6 +144,8 @@ class Agent {
       episode_ = c.episode();
       in_episode_ = true;
       position_ = {m.row(), m.col()};
+      robot_index_ = static_cast<int>(m.robot_index());
+      team_size_ = c.team().size();
       known_step_ = 0;
       acted_step_.reset();
       footprint_radius_ = c.footprint_radius_cells();
@@ -173,6 +176,14 @@ class Agent {
     if (f.done()) {
       in_episode_ = false;
       return;
+    }
+    if (f.robots().size() != team_size_ ||
+        std::any_of(f.robots().begin(), f.robots().end(), [&](const msg::RobotCell& c) {
+          return !map_->in_bounds({c.row(), c.col()});
+        })) {
+      ++broken_frames_;
+      return spdlog::warn("agent {}: ignored a heatmap whose {} robot cells do not match the team of {} on the map",
+                          opt_.id, f.robots().size(), team_size_);
     }
     frame_ = std::move(f);
     maybe_act();
@@ -262,7 +273,12 @@ class Agent {
     if (!frame_ || frame_->step() != known_step_ || (acted_step_ && *acted_step_ == known_step_)) return;
     const cv::Mat1f priority =
         protocol::dequantize_priority(frame_->priority_q(), static_cast<int>(frame_->rows()), static_cast<int>(frame_->cols()));
-    const sim::Action a = policy_->act({priority, *map_, position_, footprint_radius_, static_cast<int>(known_step_)});
+    team_.clear();
+    if (robot_index_ >= 0 && static_cast<std::size_t>(robot_index_) < frame_->robots().size()) {
+      for (const msg::RobotCell& c : frame_->robots()) team_.push_back({c.row(), c.col()});
+    }
+    const sim::Action a = policy_->act(
+        {priority, *map_, position_, footprint_radius_, static_cast<int>(known_step_), robot_index_, team_});
     msg::AgentAction m;
     m.agent_id(opt_.id);
     m.run_id(run_id_);
@@ -288,6 +304,9 @@ class Agent {
   bool run_over_ = false;
   std::uint32_t episode_ = 0;
   sim::Cell position_;
+  int robot_index_ = 0;         // in the episode's team (ascending agent id)
+  std::size_t team_size_ = 0;
+  std::vector<sim::Cell> team_;  // every robot's cell at the frame being answered
   std::uint32_t known_step_ = 0;
   std::optional<std::uint32_t> acted_step_;
   int footprint_radius_ = 1;

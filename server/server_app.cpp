@@ -272,6 +272,12 @@ class Server {
     f.total_reward(recorder_.total_reward());
     f.done(ep.done());
     f.reached_goal(ep.reached_goal());
+    for (const sim::Cell& c : ep.robots()) {
+      msg::RobotCell rc;
+      rc.row(c.row);
+      rc.col(c.col);
+      f.robots().push_back(rc);
+    }
     frame_writer_.write(f);
   }
 

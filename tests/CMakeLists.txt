@@ -20,6 +20,8 @@ railsan_test(runlog_test runlog_test.cpp)
 target_link_libraries(runlog_test PRIVATE railsan_runlog GTest::gmock)
 railsan_test(policy_test policy_test.cpp)
 target_link_libraries(policy_test PRIVATE railsan_policy)
+railsan_test(planner_test planner_test.cpp)
+target_link_libraries(planner_test PRIVATE railsan_policy railsan_mapio)
 railsan_test(render_test render_test.cpp)
 target_link_libraries(render_test PRIVATE railsan_render OpenCV::imgcodecs)
 railsan_test(calibration_test calibration_test.cpp)
@@ -57,3 +59,11 @@ target_compile_definitions(train_test PRIVATE RAILSAN_SOURCE_DATA_DIR="${RAILSAN
                            RAILSAN_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
 add_dependencies(train_test railsan railsan-server railsan-agent)
 gtest_discover_tests(train_test DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE TIMEOUT 300)
+
+# railsan experiment over real processes (serial, like the DDS runtime tests).
+add_executable(experiment_test experiment_test.cpp)
+target_link_libraries(experiment_test PRIVATE GTest::gtest_main railsan_dds nlohmann_json::nlohmann_json OpenCV::imgcodecs railsan_warnings)
+target_compile_definitions(experiment_test PRIVATE RAILSAN_SOURCE_DATA_DIR="${RAILSAN_DATA_DIR}"
+                           RAILSAN_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+add_dependencies(experiment_test railsan railsan-server railsan-agent)
+gtest_discover_tests(experiment_test DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE TIMEOUT 300)

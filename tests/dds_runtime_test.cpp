@@ -301,6 +301,22 @@ class Intruder {
     frame_.write(f);
     std::this_thread::sleep_for(50ms);
   }
+  // The map's size, but the team's cells off the map (and one robot short).
+  void frame_with_bad_team(const msg::StationMap& m, std::uint32_t episode) {
+    msg::HeatmapFrame f;
+    f.run_id(m.run_id());
+    f.episode(episode);
+    f.step(0);
+    f.rows(m.rows());
+    f.cols(m.cols());
+    f.priority_q(std::vector<std::uint16_t>(static_cast<std::size_t>(m.rows()) * m.cols(), 65535));
+    msg::RobotCell c;
+    c.row(-5);
+    c.col(99999);
+    f.robots().push_back(c);
+    frame_.write(f);
+    std::this_thread::sleep_for(50ms);
+  }
 
  private:
   std::mutex mutex_;
@@ -340,6 +356,7 @@ TEST_F(DdsRuntime, HostileMessagesAreRejectedCountedAndTheRunGoesOn) {
     intruder.hello(60, protocol::kProtocolVersion, run, hash);      // a valid newcomer...
     intruder.act(60, run, 1, 0, 2);                                 // ...acting before its episode: not_in_team
     intruder.bad_frame(run, 1);                                     // a 3 x 3 heatmap: the agents drop it
+    intruder.frame_with_bad_team(m, 1);                             // robots off the map: dropped too
     intruder.telemetry(0, run, 1);                                  // telemetry under agent 0's id
     intruder.telemetry(77, run, 1);                                 // from an agent that never said hello
     intruder.telemetry(60, run + 1, 1);                             // of another run
@@ -369,6 +386,7 @@ TEST_F(DdsRuntime, HostileMessagesAreRejectedCountedAndTheRunGoesOn) {
   EXPECT_EQ(rows[2][2], "2");  // 60 dropped when it left
   EXPECT_EQ(summary()["agents_lost"], 1);
   EXPECT_TRUE(contains(dir_ / "agent0.log", "ignored a heatmap of 3 x 3"));
+  EXPECT_TRUE(contains(dir_ / "agent1.log", "ignored a heatmap whose 1 robot cells do not match the team of 2"));
   // Telemetry: the four forged rows rejected; the real agents' rows, one per agent and episode.
   EXPECT_EQ(summary()["telemetry_rejected"], 4);
   EXPECT_EQ(summary()["telemetry_rows"], 6);

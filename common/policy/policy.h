@@ -1,9 +1,12 @@
 #pragma once
 // What drives a robot. A policy sees exactly the paper's state (s, x): the priority map and its own
 // footprint (given as its cell and radius), plus the static station map that every agent receives.
-// It never sees the other robots. Random and greedy live here; the DQN plugs into the same interface.
+// The learners and greedy never look at the other robots (the paper's agents are anonymous to each
+// other); the coordinating planners read the team's cells, which the server publishes with every
+// heatmap frame. Random, greedy and the planners live here; the DQN plugs into the same interface.
 #include <cstdint>
 #include <memory>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -21,6 +24,8 @@ struct Observation {
   sim::Cell self;                 // channel x: the footprint centred here...
   int footprint_radius_cells;     // ...of this radius
   int step;                       // steps taken so far in the episode
+  int self_index = 0;             // this robot's index in the team (ascending agent id)
+  std::span<const sim::Cell> team = {};  // every robot's cell, by index (team[self_index] == self)
 };
 
 class Policy {

@@ -12,7 +12,7 @@
 
 namespace railsan::protocol {
 
-inline constexpr std::uint32_t kProtocolVersion = 1;
+inline constexpr std::uint32_t kProtocolVersion = 2;  // 2: heatmap frames carry the team's cells
 
 class DecodeError : public std::runtime_error {
  public:

@@ -1,5 +1,6 @@
 #include "runner/in_process.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "config/config_io.h"
@@ -25,11 +26,20 @@ std::unique_ptr<policy::Policy> make_robot_policy(const std::string& name, std::
   if (name == "dqn") {
     return std::make_unique<dqn::DqnPolicy>(dqn::preset(dqn_preset), std::move(map), footprint_radius_cells, seed);
   }
-  if (name == "random" || name == "greedy") return policy::make_policy(name);
-  throw std::invalid_argument("unknown policy '" + name + "' (available: random, greedy, dqn)");
+  const std::vector<std::string> names = robot_policy_names();
+  if (std::find(names.begin(), names.end(), name) == names.end()) {
+    std::string known;
+    for (const auto& n : names) known += (known.empty() ? "" : ", ") + n;
+    throw std::invalid_argument("unknown policy '" + name + "' (available: " + known + ")");
+  }
+  return policy::make_policy(name);
 }
 
-std::vector<std::string> robot_policy_names() { return {"random", "greedy", "dqn"}; }
+std::vector<std::string> robot_policy_names() {
+  std::vector<std::string> names = policy::policy_names();
+  names.push_back("dqn");
+  return names;
+}
 
 std::uint64_t learner_seed(std::uint64_t first_episode_seed, std::uint32_t agent_id) {
   return sim::derive_seed(first_episode_seed, 3'000'000 + static_cast<std::uint64_t>(agent_id));
@@ -40,7 +50,8 @@ std::vector<sim::Action> act_all(const sim::Episode& episode, std::vector<std::u
   std::vector<sim::Action> actions(policies.size());
   for (std::size_t k = 0; k < policies.size(); ++k) {
     actions[k] = policies[k]->act({observed, episode.map(), episode.robots()[k],
-                                   episode.config().cleaning.footprint_radius_cells, episode.steps_taken()});
+                                   episode.config().cleaning.footprint_radius_cells, episode.steps_taken(),
+                                   static_cast<int>(k), episode.robots()});
   }
   return actions;
 }

@@ -1,4 +1,4 @@
-add_executable(railsan main.cpp commands.cpp launcher.cpp learn_commands.cpp learning_curve.cpp)
+add_executable(railsan main.cpp commands.cpp launcher.cpp learn_commands.cpp learning_curve.cpp plot.cpp experiment.cpp)
 target_compile_definitions(railsan PRIVATE RAILSAN_SOURCE_DATA_DIR="${RAILSAN_DATA_DIR}")
 target_link_libraries(railsan PRIVATE railsan_checkpoint railsan_app railsan_dds railsan_runner railsan_mapio railsan_config railsan_policy railsan_render
                       CLI11::CLI11 spdlog::spdlog fmt::fmt railsan_warnings)

@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   railsan::cli::add_train_command(app);
   railsan::cli::add_eval_command(app);
   railsan::cli::add_team_command(app);
+  railsan::cli::add_experiment_command(app);
   railsan::cli::add_panel_command(app);
   railsan::cli::add_config_command(app);
   railsan::cli::add_map_command(app);

@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# Regenerates docs/results.md: the paper's case studies and Figure 2 over the real processes
+# (`railsan experiment case1|case2|figure2`), every policy on the held-out seed 1000003.
+#   bench/results.sh [CASE1_EPISODES] [CASE2_EPISODES]        (defaults: 20 and 5)
+# The experiment folders go to results/ (resumable: run the same command again after a stop);
+# docs/results/ gets their tables, plots and per-episode CSV files, docs/results.md the tables.
+set -euo pipefail
+here=$(cd "$(dirname "$0")/.." && pwd)
+railsan="$here/build/bin/railsan"
+case1=${1:-20}
+case2=${2:-5}
+cd "$here"
+SECONDS=0
+"$railsan" experiment case1 --episodes "$case1" --out results/case1 --log-level warn
+"$railsan" experiment case2 --episodes "$case2" --out results/case2 --log-level warn
+"$railsan" experiment figure2 --out results/figure2 --log-level warn
+
+docs="$here/docs/results"
+mkdir -p "$docs"
+{
+  echo "# Results"
+  echo
+  echo "What railsan's robots do on the default station (Roma Termini, 100 × 172 cells), measured over the real"
+  echo "railsan-server and railsan-agent processes, every policy on the same seeded episodes. Regenerate"
+  echo "with \`bench/results.sh $case1 $case2\`; this one was made on $(date -u +%Y-%m-%d) on a 2-vCPU machine, in $(( SECONDS / 60 ))"
+  echo "minutes (runs finished earlier are kept, so a rerun after a change needs \`rm -r results/\` first)."
+  echo "The trained teams are the shipped ones (\`teams/termini-fast-<N>r\`, docs/learning.md); the baselines are"
+  echo "described under each table. docs/results/notes.md (kept by the script) says what the figures mean."
+  echo
+  if [ -f "$docs/notes.md" ]; then cat "$docs/notes.md"; echo; fi
+  for kind in case1 case2 figure2; do
+    mkdir -p "$docs/$kind"
+    cp "results/$kind/summary.md" "results/$kind/episodes.csv" "results/$kind/experiment.json" "$docs/$kind/"
+    cp results/$kind/*.png "$docs/$kind/"
+    # One heading level down, pictures relative to docs/.
+    sed -e 's/^# /## /' -e "s|](\([a-z0-9_-]*\.png\))|](results/$kind/\1)|g" "results/$kind/summary.md"
+    echo
+    echo "Per-episode rows: [results/$kind/episodes.csv](results/$kind/episodes.csv)."
+    echo
+  done
+} > "$here/docs/results.md.tmp"
+mv "$here/docs/results.md.tmp" "$here/docs/results.md"
+echo "results.sh: wrote docs/results.md and docs/results/"
