@@ -120,6 +120,8 @@ class Agent {
     h.map_rows(m.rows());
     h.map_cols(m.cols());
     h.map_hash(m.map_hash());
+    h.footprint_radius_cells(opt_.footprint_radius_cells);
+    h.speed_cells(opt_.speed_cells);
     hello_writer_.write(h);
     spdlog::info("agent {}: got station '{}' ({} x {}) of run {:08x}; said hello", opt_.id, m.name(), m.rows(), m.cols(),
                  run_id_);
@@ -141,6 +143,11 @@ class Agent {
     for (const msg::TeamMember& m : c.team()) {
       if (m.agent_id() != opt_.id) continue;
       if (in_episode_ && c.episode() == episode_) return;  // a repeat (transient-local catch-up)
+      if (m.footprint_radius_cells() < 0 || m.footprint_radius_cells() > sim::kMaxFootprintRadius || m.speed_cells() < 1 ||
+          m.speed_cells() > sim::kMaxSpeedCells) {
+        return spdlog::warn("agent {}: ignored an episode start with a body of footprint {}, speed {}", opt_.id,
+                            m.footprint_radius_cells(), m.speed_cells());
+      }
       episode_ = c.episode();
       in_episode_ = true;
       position_ = {m.row(), m.col()};
@@ -148,7 +155,15 @@ class Agent {
       team_size_ = c.team().size();
       known_step_ = 0;
       acted_step_.reset();
-      footprint_radius_ = c.footprint_radius_cells();
+      if (dqn_ && m.footprint_radius_cells() != footprint_radius_) {
+        // The network's footprint channel and the checkpoint are for one body.
+        fatal_ = fmt::format("the server gave this robot a footprint radius of {} after {}", m.footprint_radius_cells(),
+                             footprint_radius_);
+        run_over_changed_.notify_all();
+        return;
+      }
+      footprint_radius_ = m.footprint_radius_cells();
+      speed_ = m.speed_cells();
       if (!policy_) {
         // Created at the first episode, which brings the footprint; a learner keeps learning across
         // episodes from then on.
@@ -278,7 +293,7 @@ class Agent {
       for (const msg::RobotCell& c : frame_->robots()) team_.push_back({c.row(), c.col()});
     }
     const sim::Action a = policy_->act(
-        {priority, *map_, position_, footprint_radius_, static_cast<int>(known_step_), robot_index_, team_});
+        {priority, *map_, position_, footprint_radius_, static_cast<int>(known_step_), robot_index_, team_, speed_});
     msg::AgentAction m;
     m.agent_id(opt_.id);
     m.run_id(run_id_);
@@ -310,6 +325,7 @@ class Agent {
   std::uint32_t known_step_ = 0;
   std::optional<std::uint32_t> acted_step_;
   int footprint_radius_ = 1;
+  int speed_ = 1;
   std::optional<msg::HeatmapFrame> frame_;
   std::uint64_t broken_frames_ = 0;
   std::string server_;

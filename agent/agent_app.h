@@ -17,6 +17,10 @@ struct AgentOptions {
   int checkpoint_every = 10;  // 0: only at the end
   bool save_replay = false;   // also write the replay buffer at the end (exact resume)
   bool eval = false;          // greedy and no learning; needs a checkpoint in load_dir
+  // This robot's body, announced in its hello: the footprint radius (-1: the server's config) and
+  // the cells it moves per step.
+  int footprint_radius_cells = -1;
+  int speed_cells = 1;
 };
 
 // Plays the episodes the server includes this agent in, until the server ends the run (exit 0) or

@@ -24,6 +24,10 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 1'000'000))->capture_default_str();
   app.add_flag("--save-replay", o.save_replay, "dqn: at the end, also write the replay buffer (for an exact resume)");
   app.add_flag("--eval", o.eval, "dqn: act greedily and do not learn; needs a checkpoint in --load");
+  app.add_option("--footprint", o.footprint_radius_cells,
+                 "this robot's footprint radius in cells (side 2r+1; -1: the server's cleaning.footprint_radius_cells)")
+      ->check(CLI::Range(-1, 10))->capture_default_str();
+  app.add_option("--speed", o.speed_cells, "cells this robot moves per step")->check(CLI::Range(1, 5))->capture_default_str();
   app.add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
   railsan::app::add_log_level_option(app);
   CLI11_PARSE(app, argc, argv);

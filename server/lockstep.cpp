@@ -17,6 +17,7 @@ const char* name_of(Rejection r) {
     case Rejection::kWrongStep: return "wrong_step";
     case Rejection::kBadAction: return "bad_action";
     case Rejection::kDuplicateAction: return "duplicate_action";
+    case Rejection::kBadBody: return "bad_body";
     case Rejection::kCount: break;
   }
   return "?";
@@ -29,16 +30,22 @@ std::uint64_t RejectionCounts::total() const {
 }
 
 AgentRegistry::AgentRegistry(std::uint32_t protocol, std::uint32_t run_id, std::uint32_t rows, std::uint32_t cols,
-                             std::uint64_t map_hash)
-    : protocol_(protocol), run_id_(run_id), rows_(rows), cols_(cols), map_hash_(map_hash) {}
+                             std::uint64_t map_hash, int default_footprint)
+    : protocol_(protocol), run_id_(run_id), rows_(rows), cols_(cols), map_hash_(map_hash),
+      default_footprint_(default_footprint) {}
 
 std::optional<Rejection> AgentRegistry::offer(const Hello& h) {
   if (h.protocol != protocol_) return Rejection::kWrongProtocol;
   if (h.run_id != run_id_) return Rejection::kWrongRun;
   if (h.map_rows != rows_ || h.map_cols != cols_ || h.map_hash != map_hash_) return Rejection::kWrongMap;
   auto it = agents_.find(h.agent_id);
+  const sim::RobotBody body{h.footprint_radius_cells == -1 ? default_footprint_ : h.footprint_radius_cells, h.speed_cells};
+  if (body.footprint_radius_cells < 0 || body.footprint_radius_cells > sim::kMaxFootprintRadius || body.speed_cells < 1 ||
+      body.speed_cells > sim::kMaxSpeedCells) {
+    return Rejection::kBadBody;
+  }
   if (it != agents_.end() && it->second.alive && it->second.owner != h.owner) return Rejection::kDuplicateAgent;
-  agents_[h.agent_id] = AgentInfo{h.agent_id, h.owner, h.incarnation, h.policy, true};
+  agents_[h.agent_id] = AgentInfo{h.agent_id, h.owner, h.incarnation, h.policy, true, body};
   return std::nullopt;
 }
 

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "sim/actions.h"
+#include "sim/episode.h"
 
 namespace railsan::server {
 
@@ -25,6 +26,7 @@ enum class Rejection : int {
   kWrongStep,        // stale (late) or from the future
   kBadAction,        // not one of the 8 actions
   kDuplicateAction,  // a second action for the same step (the first one counts)
+  kBadBody,          // a hello whose footprint or speed is out of range
   kCount
 };
 inline constexpr int kRejectionKinds = static_cast<int>(Rejection::kCount);
@@ -51,6 +53,8 @@ struct Hello {
   std::uint32_t map_cols = 0;
   std::uint64_t map_hash = 0;
   std::string owner;  // the participant that wrote it
+  int footprint_radius_cells = -1;  // -1: the server's config
+  int speed_cells = 1;
 };
 
 struct AgentInfo {
@@ -59,12 +63,14 @@ struct AgentInfo {
   std::uint64_t incarnation = 0;
   std::string policy;
   bool alive = false;
+  sim::RobotBody body;
 };
 
 class AgentRegistry {
  public:
+  // default_footprint: the body of an agent that leaves its footprint to the server (-1).
   AgentRegistry(std::uint32_t protocol, std::uint32_t run_id, std::uint32_t rows, std::uint32_t cols,
-                std::uint64_t map_hash);
+                std::uint64_t map_hash, int default_footprint = 1);
 
   // Accepts a hello (a new agent, a repeat, or a restart of a dead one) or says why not.
   std::optional<Rejection> offer(const Hello& hello);
@@ -77,6 +83,7 @@ class AgentRegistry {
  private:
   std::uint32_t protocol_, run_id_, rows_, cols_;
   std::uint64_t map_hash_;
+  int default_footprint_;
   std::map<std::uint32_t, AgentInfo> agents_;
 };
 

@@ -65,7 +65,7 @@ class Server {
         run_id_(fresh_run_id()),
         map_hash_(protocol::map_hash(*map_)),
         registry_(protocol::kProtocolVersion, run_id_, static_cast<std::uint32_t>(map_->rows()),
-                  static_cast<std::uint32_t>(map_->cols()), map_hash_),
+                  static_cast<std::uint32_t>(map_->cols()), map_hash_, config_.cleaning.footprint_radius_cells),
         folder_(std::make_unique<runlog::RunFolder>(opt.out, opt.force)),
         recorder_(folder_.get(), opt.frame_every_steps, opt.cell_px),
         node_(opt.domain, "railsan-server", [this](const std::string& owner) { events_.push(LostEvent{owner}); }),
@@ -75,7 +75,8 @@ class Server {
         hello_reader_(node_, dds::kAgentHelloTopic,
                       [this](msg::AgentHello&& h, const dds::fdds::SampleInfo& info) {
                         events_.push(HelloEvent{Hello{h.agent_id(), h.protocol(), h.incarnation(), h.policy(), h.run_id(),
-                                                      h.map_rows(), h.map_cols(), h.map_hash(), dds::participant_key(info)}});
+                                                      h.map_rows(), h.map_cols(), h.map_hash(), dds::participant_key(info),
+                                                      h.footprint_radius_cells(), h.speed_cells()}});
                       }),
         // Actions are offered right on the listener thread (under the state lock, which the main
         // thread gives up only while it waits), and the main thread is woken once per step, when the
@@ -181,8 +182,9 @@ class Server {
       }
       if (joined) {
         result_writer(h->hello.agent_id);  // match its results partition before its first episode
-        spdlog::info("server: agent {} joined (policy {}); it plays from the next episode", h->hello.agent_id,
-                     h->hello.policy);
+        const sim::RobotBody body = registry_.find(h->hello.agent_id)->body;
+        spdlog::info("server: agent {} joined (policy {}, footprint radius {}, speed {}); it plays from the next episode",
+                     h->hello.agent_id, h->hello.policy, body.footprint_radius_cells, body.speed_cells);
       }
     } else if (const auto* t = std::get_if<TelemetryEvent>(&event)) {
       on_telemetry(*t);
@@ -247,6 +249,8 @@ class Server {
         m.robot_index(static_cast<std::uint32_t>(i));
         m.row(ep->robots()[i].row);
         m.col(ep->robots()[i].col);
+        m.footprint_radius_cells(ep->bodies()[i].footprint_radius_cells);
+        m.speed_cells(ep->bodies()[i].speed_cells);
         c.team().push_back(m);
       }
       c.steps(static_cast<std::uint32_t>(ep->steps_taken()));
@@ -288,11 +292,11 @@ class Server {
     return *w;
   }
 
-  void publish_results(int episode, const sim::Episode& ep, const sim::StepOutcome& out,
+  void publish_results(int episode, const sim::StepOutcome& out,
                        const std::vector<std::uint32_t>& team) {
     for (std::size_t i = 0; i < team.size(); ++i) {
       const sim::RobotStep& r = out.robots[i];
-      const cv::Rect fp = r.acted ? ep.footprint_of(static_cast<int>(i)) : cv::Rect();
+      const cv::Rect fp = r.cleaned;
       msg::AgentResult m;
       m.agent_id(team[i]);
       m.run_id(run_id_);
@@ -315,7 +319,12 @@ class Server {
 
   std::optional<runlog::EpisodeRow> play_episode(int e) {
     const std::vector<std::uint32_t> team = live_agents();
-    sim::Episode episode(map_, config_, static_cast<int>(team.size()), runner::episode_seed(opt_.seed, e));
+    std::vector<sim::RobotBody> bodies;
+    {
+      std::lock_guard<std::mutex> lock(state_mutex_);
+      for (auto id : team) bodies.push_back(registry_.find(id)->body);
+    }
+    sim::Episode episode(map_, config_, std::move(bodies), runner::episode_seed(opt_.seed, e));
     recorder_.begin(e, episode);
     spdlog::info("server: episode {}/{} starts with agents [{}], seed {}", e, opt_.episodes, fmt::join(team, ","),
                  episode.seed());
@@ -363,7 +372,7 @@ class Server {
       }
       const sim::StepOutcome out = episode.step(actions);
       const double team_reward = recorder_.record_step(episode, out, actions);
-      publish_results(e, episode, out, team);
+      publish_results(e, out, team);
       if (!episode.done()) open_step();
       publish_frame(e, episode, team_reward);
       if (opt_.progress) {

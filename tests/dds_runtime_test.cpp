@@ -191,7 +191,7 @@ TEST_F(DdsRuntime, ALateJoinerReceivesTheMapAndPlaysTheNextEpisode) {
   EXPECT_EQ(rows[1][2], "3");
   EXPECT_EQ(rows[2][2], "3");
   EXPECT_EQ(rows[1][3], "greedy+random");
-  EXPECT_TRUE(contains(dir_ / "server.log", "agent 2 joined (policy random); it plays from the next episode"));
+  EXPECT_TRUE(contains(dir_ / "server.log", "agent 2 joined (policy random, footprint radius 1, speed 1); it plays from the next episode"));
   for (auto* a : {a0.get(), a1.get(), late.get()}) {
     ASSERT_TRUE(a->wait_for(10s));
     EXPECT_EQ(a->status(), 0);
@@ -257,7 +257,8 @@ class Intruder {
       if (c.episode() == episode) return c;
     return std::nullopt;
   }
-  void hello(std::uint32_t id, std::uint32_t protocol, std::uint32_t run_id, std::uint64_t hash) {
+  void hello(std::uint32_t id, std::uint32_t protocol, std::uint32_t run_id, std::uint64_t hash, int footprint = -1,
+             int speed = 1) {
     const auto m = *map();
     msg::AgentHello h;
     h.agent_id(id);
@@ -268,6 +269,8 @@ class Intruder {
     h.map_rows(m.rows());
     h.map_cols(m.cols());
     h.map_hash(hash);
+    h.footprint_radius_cells(footprint);
+    h.speed_cells(speed);
     hello_.write(h);
     std::this_thread::sleep_for(50ms);
   }
@@ -351,6 +354,8 @@ TEST_F(DdsRuntime, HostileMessagesAreRejectedCountedAndTheRunGoesOn) {
     intruder.hello(50, protocol::kProtocolVersion, run, hash ^ 1);  // not the server's map: wrong_map
     intruder.hello(51, 99, run, hash);                              // wrong_protocol
     intruder.hello(52, protocol::kProtocolVersion, run + 1, hash);  // wrong_run
+    intruder.hello(53, protocol::kProtocolVersion, run, hash, 1, 0);   // speed 0: bad_body
+    intruder.hello(54, protocol::kProtocolVersion, run, hash, 99, 1);  // footprint 99: bad_body
     intruder.act(77, run, 1, 0, 2);                                 // never said hello: unknown_agent
     intruder.act(0, run, 1, 0, 2);                                  // agent 0's id, not its process: not_owner
     intruder.hello(60, protocol::kProtocolVersion, run, hash);      // a valid newcomer...
@@ -376,6 +381,7 @@ TEST_F(DdsRuntime, HostileMessagesAreRejectedCountedAndTheRunGoesOn) {
                            "wrong_episode"}) {
     EXPECT_EQ(r[kind], 1) << kind;
   }
+  EXPECT_EQ(r["bad_body"], 2);
   EXPECT_GE(r["wrong_run"], 1);
   EXPECT_GE(r["not_in_team"], 1);
   EXPECT_GE(r["wrong_step"], 1);

@@ -64,6 +64,26 @@ TEST(AgentRegistry, AcceptsAValidHello) {
   EXPECT_EQ(reg.find(4), nullptr);
 }
 
+TEST(AgentRegistry, ABodyIsTheAgentsOwnOrTheServersDefaultAndMustBeInRange) {
+  AgentRegistry reg(kProtocol, kRun, kRows, kCols, kHash, 2);  // the server's footprint radius: 2
+  Hello h = hello(1, "p1", 1, "greedy");  // footprint -1: the server's
+  EXPECT_EQ(reg.offer(h), std::nullopt);
+  EXPECT_EQ(reg.find(1)->body, (sim::RobotBody{2, 1}));
+  h = hello(2, "p2", 1, "greedy");
+  h.footprint_radius_cells = 0;
+  h.speed_cells = 3;
+  EXPECT_EQ(reg.offer(h), std::nullopt);
+  EXPECT_EQ(reg.find(2)->body, (sim::RobotBody{0, 3}));
+  for (auto [footprint, speed] : {std::pair{11, 1}, {-2, 1}, {1, 0}, {1, 6}}) {
+    h = hello(3, "p3", 1, "greedy");
+    h.footprint_radius_cells = footprint;
+    h.speed_cells = speed;
+    EXPECT_EQ(reg.offer(h), Rejection::kBadBody) << footprint << " " << speed;
+  }
+  EXPECT_EQ(reg.find(3), nullptr);  // refused: not registered
+  EXPECT_STREQ(name_of(Rejection::kBadBody), "bad_body");
+}
+
 TEST(AgentRegistry, RejectsAnotherProtocol) {
   AgentRegistry reg = make_registry();
   Hello h = hello(3, "p3");
@@ -422,7 +442,7 @@ TEST(RejectionNames, EveryKindHasADistinctNonEmptyName) {
     names.insert(name);
   }
   EXPECT_EQ(names.size(), static_cast<std::size_t>(kRejectionKinds));
-  EXPECT_EQ(kRejectionKinds, 11);  // the enum as documented in lockstep.h
+  EXPECT_EQ(kRejectionKinds, 12);  // the enum as documented in lockstep.h
 }
 
 TEST_F(Lockstep, AClosedStepRefusesLateActionsAfterCheckingWhoSentThem) {

@@ -266,6 +266,83 @@ TEST(MovingCrowd, ReDepositsAtEveryWifiUpdateWithUpTo30PercentAbsent) {
   EXPECT_GT(moved, 150u);  // after 60 steps at speed 0.5 almost every cluster has moved
 }
 
+// Heterogeneous teams: a robot's footprint and speed are its own.
+TEST(Bodies, AFastRobotMovesSeveralCellsAndCleansAtEveryOne) {
+  // Row 1 of an open 3 x 9 map holds 0.1, 0.2, ..., 0.9 (column c: (c + 1) / 10), the rest 0.
+  const auto map = open_map(3, 9);
+  Episode ep(map, still_world(), std::vector<Cell>{{1, 0}}, std::vector<RobotBody>{{0, 3}}, 1);
+  cv::Mat1f s(3, 9, 0.0f);
+  for (int c = 0; c < 9; ++c) s(1, c) = static_cast<float>(c + 1) / 10.0f;
+  ep.restore_priority(s);
+  const std::vector<Action> east{Action::E};
+  StepOutcome out = ep.step(east);
+  // Speed 3, footprint of one cell: it enters columns 1, 2 and 3 and cleans 0.2 + 0.3 + 0.4.
+  EXPECT_EQ(out.robots[0].position, (Cell{1, 3}));
+  EXPECT_TRUE(out.robots[0].moved);
+  EXPECT_NEAR(out.robots[0].cp, 0.9, 1e-6);
+  EXPECT_EQ(out.robots[0].cleaned, cv::Rect(1, 1, 3, 1));
+  EXPECT_FLOAT_EQ(ep.priority()(1, 0), 0.1f);  // where it started: not cleaned (it left)
+  EXPECT_FLOAT_EQ(ep.priority()(1, 4), 0.5f);
+}
+
+TEST(Bodies, AFastRobotStopsAtTheFirstBlockedCell) {
+  const auto map = drawn_map({"......",
+                              "...#..",
+                              "......"});
+  Episode ep(map, still_world(), std::vector<Cell>{{1, 0}}, std::vector<RobotBody>{{0, 4}}, 1);
+  ep.restore_priority([&] {
+    cv::Mat1f s(3, 6, 0.5f);
+    s(1, 3) = 0.0f;  // the obstacle
+    return s;
+  }());
+  const std::vector<Action> east{Action::E};
+  StepOutcome out = ep.step(east);
+  EXPECT_EQ(out.robots[0].position, (Cell{1, 2}));  // columns 1 and 2, then the wall
+  EXPECT_NEAR(out.robots[0].cp, 1.0, 1e-6);
+  out = ep.step(east);  // blocked at once: it cleans where it stands (already clean): the penalty
+  EXPECT_FALSE(out.robots[0].moved);
+  EXPECT_DOUBLE_EQ(out.robots[0].reward, -2.0);
+}
+
+TEST(Bodies, EachRobotCleansWithItsOwnFootprint) {
+  const auto map = open_map(7, 12);
+  // Robot 0 (radius 2: 5 x 5) steps W from (3, 3) to (3, 2); robot 1 (radius 0: one cell) steps E
+  // from (3, 8) to (3, 9). Their footprints do not meet.
+  Episode ep(map, still_world(), std::vector<Cell>{{3, 3}, {3, 8}}, std::vector<RobotBody>{{2, 1}, {0, 1}}, 1);
+  ep.restore_priority(cv::Mat1f(7, 12, 0.1f));
+  const std::vector<Action> apart{Action::W, Action::E};
+  const StepOutcome out = ep.step(apart);
+  EXPECT_NEAR(out.robots[0].cp, 25 * 0.1, 1e-5);
+  EXPECT_NEAR(out.robots[1].cp, 0.1, 1e-6);
+  EXPECT_EQ(ep.footprint_of(0), cv::Rect(0, 1, 5, 5));
+  EXPECT_EQ(ep.footprint_of(1), cv::Rect(9, 3, 1, 1));
+  EXPECT_NEAR(out.metrics.priority_left, (84 - 26) * 0.1, 1e-4);
+}
+
+TEST(Bodies, TheDefaultBodyIsTheConfigsFootprintAndSpeedOne) {
+  SimConfig c = still_world();
+  c.cleaning.footprint_radius_cells = 2;
+  const Episode ep(open_map(5, 5), c, 3, 1);
+  for (const RobotBody& b : ep.bodies()) EXPECT_EQ(b, (RobotBody{2, 1}));
+  // A team of bodies starts on the same cells as a team of the same size.
+  const Episode same(open_map(5, 5), c, std::vector<RobotBody>(3, RobotBody{0, 2}), 1);
+  EXPECT_EQ(same.robots(), ep.robots());
+}
+
+TEST(BadInput, ABodyOutOfRangeOrOneTooFewIsRefused) {
+  const auto map = open_map(5, 5);
+  EXPECT_THROW(Episode(map, still_world(), std::vector<RobotBody>{{1, 0}}, 1), std::invalid_argument);
+  EXPECT_THROW(Episode(map, still_world(), std::vector<RobotBody>{{11, 1}}, 1), std::invalid_argument);
+  EXPECT_THROW(Episode(map, still_world(), std::vector<Cell>{{0, 0}, {1, 1}}, std::vector<RobotBody>{{1, 1}}, 1),
+               std::invalid_argument);
+  try {
+    validate_body({1, 6}, 4);
+    FAIL() << "speed 6 accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("robot 4: speed 6"), std::string::npos) << e.what();
+  }
+}
+
 TEST(BadInput, WrongNumberOfActionsIsRefused) {
   Episode ep(termini(), SimConfig{}, 3, 1);
   const std::vector<Action> two{Action::N, Action::S};

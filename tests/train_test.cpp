@@ -2,6 +2,7 @@
 // processes: checkpoints written and resumed exactly (the resumed run equals an uninterrupted one,
 // step for step), telemetry rows for every robot and episode, evaluation that neither explores nor
 // changes a checkpoint, and clear refusals of missing, corrupt or mismatched teams.
+#include <algorithm>
 #include <cstdlib>
 #include <fstream>
 #include <map>
@@ -245,6 +246,63 @@ TEST_F(Train, AutoPolicyFallsBackToGreedyWithoutATrainedTeam) {
   EXPECT_EQ(split_csv(split_lines(read_file(dir_ / "a" / "episodes.csv"))[1])[3], "greedy");
   EXPECT_EQ(railsan("run --robots 3 --policy greedy --team " + (dir_ / "t").string() + " --out " + (dir_ / "b").string(), "b"), 1);
   EXPECT_NE(err("b").find("--team is for --policy dqn"), std::string::npos) << err("b");
+}
+
+// The largest move a robot made between two of its rows in steps.csv (Chebyshev distance).
+int longest_move(const std::string& steps_csv, const std::string& agent) {
+  int longest = 0;
+  std::map<std::string, std::pair<int, int>> last;  // episode -> previous (row, col)
+  for (const auto& line : split_lines(steps_csv)) {
+    const auto f = split_csv(line);
+    if (f.size() < 6 || f[2] != agent) continue;
+    const std::pair<int, int> at{std::stoi(f[4]), std::stoi(f[5])};
+    if (last.count(f[0])) {
+      longest = std::max({longest, std::abs(at.first - last[f[0]].first), std::abs(at.second - last[f[0]].second)});
+    }
+    last[f[0]] = at;
+  }
+  return longest;
+}
+
+TEST_F(Train, AHeterogeneousTeamRunsAlikeInBothRuntimesAndTrainsAndEvaluatesWithItsBodies) {
+  ShmGuard shm;
+  const std::string bodies = " --robots 3 --footprints 1,2,0 --speeds 1,1,3 --episodes 2 --frame-every 0 --seed 8 ";
+  ASSERT_EQ(railsan("run --policy planner" + bodies + "--out " + (dir_ / "dds").string(), "dds"), 0) << err("dds");
+  ASSERT_EQ(railsan("run --runtime in-process --policy planner" + bodies + "--out " + (dir_ / "inproc").string(), "inproc"), 0)
+      << err("inproc");
+  const std::string steps = read_file(dir_ / "dds" / "steps.csv");
+  EXPECT_EQ(steps, read_file(dir_ / "inproc" / "steps.csv"));
+  EXPECT_EQ(longest_move(steps, "0"), 1);
+  EXPECT_EQ(longest_move(steps, "2"), 3);  // the fast one
+
+  // Learners with their own bodies: team.json keeps them, eval plays them, other bodies are refused.
+  const std::string team = (dir_ / "hteam").string();
+  ASSERT_EQ(railsan("train --robots 2 --dqn-preset small --seed 5 --episodes 2 --footprints 2,1 --speeds 1,2 --team " + team +
+                        " --out " + (dir_ / "t1").string(),
+                    "t1"),
+            0)
+      << err("t1");
+  const auto t = nlohmann::json::parse(read_file(dir_ / "hteam" / "team.json"));
+  EXPECT_EQ(t["footprints"], nlohmann::json::array({2, 1}));
+  EXPECT_EQ(t["speeds"], nlohmann::json::array({1, 2}));
+  ASSERT_EQ(railsan("eval --robots 2 --dqn-preset small --episodes 1 --team " + team + " --out " + (dir_ / "e1").string(), "e1"), 0)
+      << err("e1");
+  EXPECT_EQ(longest_move(read_file(dir_ / "e1" / "steps.csv"), "1"), 2);
+  EXPECT_EQ(railsan("eval --robots 2 --dqn-preset small --episodes 1 --speeds 1 --team " + team + " --out " +
+                        (dir_ / "e2").string(),
+                    "e2"),
+            1);
+  EXPECT_NE(err("e2").find("was trained with robots of r2/s1, r1/s2"), std::string::npos) << err("e2");
+  EXPECT_FALSE(fs::exists(dir_ / "e2" / "episodes.csv"));
+  // Resuming the training with other bodies is refused too; with none given it keeps the team's.
+  EXPECT_EQ(railsan("train --robots 2 --dqn-preset small --episodes 1 --footprints 1 --team " + team + " --out " +
+                        (dir_ / "t2").string(),
+                    "t2"),
+            1);
+  ASSERT_EQ(railsan("train --robots 2 --dqn-preset small --episodes 1 --team " + team + " --out " + (dir_ / "t3").string(), "t3"),
+            0)
+      << err("t3");
+  EXPECT_EQ(longest_move(read_file(dir_ / "t3" / "steps.csv"), "1"), 2);
 }
 
 }  // namespace

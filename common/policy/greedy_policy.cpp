@@ -21,7 +21,8 @@ sim::Action GreedyPolicy::act(const Observation& obs) {
   };
   std::array<Score, sim::kActionCount> scores;
   for (int a = 0; a < sim::kActionCount; ++a) {
-    const sim::Cell to = sim::apply_move(obs.map, obs.self, static_cast<sim::Action>(a));
+    sim::Cell to = obs.self;  // where the whole move ends (a fast robot goes several cells)
+    for (int step = 0; step < obs.speed_cells; ++step) to = sim::apply_move(obs.map, to, static_cast<sim::Action>(a));
     Score& s = scores[a];
     s.clean = sim::cumulative_priority(obs.priority, sim::footprint_rect(to, obs.footprint_radius_cells, rows, cols));
     s.view = to == obs.self ? -1.0  // a blocked move never wins on the view

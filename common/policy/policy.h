@@ -26,6 +26,7 @@ struct Observation {
   int step;                       // steps taken so far in the episode
   int self_index = 0;             // this robot's index in the team (ascending agent id)
   std::span<const sim::Cell> team = {};  // every robot's cell, by index (team[self_index] == self)
+  int speed_cells = 1;            // how far one action takes this robot (heterogeneous teams)
 };
 
 class Policy {

@@ -12,7 +12,7 @@
 
 namespace railsan::protocol {
 
-inline constexpr std::uint32_t kProtocolVersion = 2;  // 2: heatmap frames carry the team's cells
+inline constexpr std::uint32_t kProtocolVersion = 3;  // 2: frames carry the team's cells; 3: robot bodies
 
 class DecodeError : public std::runtime_error {
  public:

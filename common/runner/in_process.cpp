@@ -45,13 +45,18 @@ std::uint64_t learner_seed(std::uint64_t first_episode_seed, std::uint32_t agent
   return sim::derive_seed(first_episode_seed, 3'000'000 + static_cast<std::uint64_t>(agent_id));
 }
 
+int footprint_of(const RunOptions& options, int robot) {
+  return options.bodies.empty() ? options.config.cleaning.footprint_radius_cells
+                                : options.bodies.at(static_cast<std::size_t>(robot)).footprint_radius_cells;
+}
+
 std::vector<sim::Action> act_all(const sim::Episode& episode, std::vector<std::unique_ptr<policy::Policy>>& policies) {
   const cv::Mat1f observed = protocol::observed_priority(episode.priority());
   std::vector<sim::Action> actions(policies.size());
   for (std::size_t k = 0; k < policies.size(); ++k) {
-    actions[k] = policies[k]->act({observed, episode.map(), episode.robots()[k],
-                                   episode.config().cleaning.footprint_radius_cells, episode.steps_taken(),
-                                   static_cast<int>(k), episode.robots()});
+    const sim::RobotBody& body = episode.bodies()[k];
+    actions[k] = policies[k]->act({observed, episode.map(), episode.robots()[k], body.footprint_radius_cells,
+                                   episode.steps_taken(), static_cast<int>(k), episode.robots(), body.speed_cells});
   }
   return actions;
 }
@@ -60,7 +65,7 @@ RunResult run_in_process(const RunOptions& opt, runlog::RunFolder* folder,
                          const std::function<void(const Progress&)>& on_step, const std::atomic<bool>* stop) {
   std::vector<std::unique_ptr<policy::Policy>> policies;
   for (int k = 0; k < opt.robots; ++k) {
-    policies.push_back(make_robot_policy(opt.policy, opt.map, opt.config.cleaning.footprint_radius_cells,
+    policies.push_back(make_robot_policy(opt.policy, opt.map, footprint_of(opt, k),
                                          learner_seed(episode_seed(opt.seed, 1), static_cast<std::uint32_t>(k)),
                                          opt.dqn_preset));
   }
@@ -78,7 +83,11 @@ RunResult run_in_process(const RunOptions& opt, runlog::RunFolder* folder,
 
   for (int e = 1; e <= opt.episodes; ++e) {
     const std::uint64_t seed = episode_seed(opt.seed, e);
-    sim::Episode episode(opt.map, opt.config, opt.robots, seed);
+    if (!opt.bodies.empty() && opt.bodies.size() != static_cast<std::size_t>(opt.robots)) {
+      throw std::invalid_argument("run_in_process: one body per robot is needed");
+    }
+    sim::Episode episode = opt.bodies.empty() ? sim::Episode(opt.map, opt.config, opt.robots, seed)
+                                              : sim::Episode(opt.map, opt.config, opt.bodies, seed);
     for (int k = 0; k < opt.robots; ++k) policies[k]->reset(agent_seed(seed, k));
     recorder.begin(e, episode);
     while (!episode.done()) {

@@ -29,6 +29,7 @@ struct RunOptions {
   int frame_every_steps = 10;  // 0: only the first and last frame of each episode
   std::string dqn_preset = "fast";  // for --policy dqn
   int cell_px = 4;
+  std::vector<sim::RobotBody> bodies;  // one per robot (heterogeneous teams); empty: the paper's robots
 };
 
 struct Progress {
@@ -49,6 +50,9 @@ std::vector<std::string> robot_policy_names();
 // The seed of agent `agent_id`'s policy, from the seed of the first episode it plays: the same in
 // one process and in a railsan-agent, so that learning runs agree between the runtimes too.
 std::uint64_t learner_seed(std::uint64_t first_episode_seed, std::uint32_t agent_id);
+
+// Robot k's footprint radius: its body's, or the config's.
+int footprint_of(const RunOptions& options, int robot);
 
 // Every robot's next action: each policy sees the priority map as it crosses the wire (16-bit,
 // protocol::observed_priority) and its own cell, exactly as a railsan-agent process does.

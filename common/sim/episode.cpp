@@ -32,18 +32,40 @@ std::vector<Cell> random_start_cells(const StationMap& map, int robots, Rng& rng
   return cells;
 }
 
+void validate_body(const RobotBody& body, int robot) {
+  if (body.footprint_radius_cells < 0 || body.footprint_radius_cells > kMaxFootprintRadius) {
+    throw std::invalid_argument(fmt::format("robot {}: footprint radius {} is outside 0..{}", robot,
+                                            body.footprint_radius_cells, kMaxFootprintRadius));
+  }
+  if (body.speed_cells < 1 || body.speed_cells > kMaxSpeedCells) {
+    throw std::invalid_argument(
+        fmt::format("robot {}: speed {} is outside 1..{} cells per step", robot, body.speed_cells, kMaxSpeedCells));
+  }
+}
+
+namespace {
+std::vector<Cell> random_starts(const std::shared_ptr<const StationMap>& map, int robots, std::uint64_t seed) {
+  if (!map) throw std::invalid_argument("no station map");
+  Rng rng(derive_seed(seed, kStartStream));
+  return random_start_cells(*map, robots, rng);
+}
+}  // namespace
+
 Episode::Episode(std::shared_ptr<const StationMap> map, const SimConfig& config, int robots,
                  std::uint64_t seed)
-    : Episode(map, config,
-              [&] {
-                if (!map) throw std::invalid_argument("no station map");
-                Rng rng(derive_seed(seed, kStartStream));
-                return random_start_cells(*map, robots, rng);
-              }(),
-              seed) {}
+    : Episode(map, config, random_starts(map, robots, seed), {}, seed) {}
 
 Episode::Episode(std::shared_ptr<const StationMap> map, const SimConfig& config, std::vector<Cell> starts,
                  std::uint64_t seed)
+    : Episode(std::move(map), config, std::move(starts), {}, seed) {}
+
+Episode::Episode(std::shared_ptr<const StationMap> map, const SimConfig& config, std::vector<RobotBody> bodies,
+                 std::uint64_t seed)
+    // `bodies` is copied, not moved: the starts read its size, and arguments are evaluated in any order.
+    : Episode(map, config, random_starts(map, static_cast<int>(bodies.size()), seed), bodies, seed) {}
+
+Episode::Episode(std::shared_ptr<const StationMap> map, const SimConfig& config, std::vector<Cell> starts,
+                 std::vector<RobotBody> bodies, std::uint64_t seed)
     : map_(checked(std::move(map), config)),
       config_(config),
       seed_(seed),
@@ -52,9 +74,16 @@ Episode::Episode(std::shared_ptr<const StationMap> map, const SimConfig& config,
       priority_(map_->rows(), map_->cols(), 0.0f),
       wake_(map_->rows(), map_->cols(), static_cast<unsigned char>(0)),
       robots_(std::move(starts)),
+      bodies_(std::move(bodies)),
+      paths_(robots_.size()),
       free_cells_(map_->free_cells()) {
   if (robots_.size() > 254) throw std::invalid_argument("at most 254 robots per episode");
+  if (bodies_.empty()) bodies_.assign(robots_.size(), RobotBody{config.cleaning.footprint_radius_cells, 1});
+  if (bodies_.size() != robots_.size()) {
+    throw std::invalid_argument(fmt::format("{} bodies for {} robots", bodies_.size(), robots_.size()));
+  }
   for (std::size_t i = 0; i < robots_.size(); ++i) {
+    validate_body(bodies_[i], static_cast<int>(i));
     if (!map_->is_free(robots_[i])) {
       throw std::invalid_argument(fmt::format("robot {} starts on ({}, {}), which is not a free cell", i,
                                               robots_[i].row, robots_[i].col));
@@ -85,8 +114,8 @@ void Episode::restore_priority(const cv::Mat1f& priority) {
 }
 
 cv::Rect Episode::footprint_of(int robot) const {
-  return footprint_rect(robots_.at(static_cast<std::size_t>(robot)), config_.cleaning.footprint_radius_cells,
-                        map_->rows(), map_->cols());
+  const auto k = static_cast<std::size_t>(robot);
+  return footprint_rect(robots_.at(k), bodies_.at(k).footprint_radius_cells, map_->rows(), map_->cols());
 }
 
 StepOutcome Episode::step(std::span<const Action> actions) {
@@ -104,20 +133,31 @@ StepOutcome Episode::step(std::span<const std::optional<Action>> actions) {
   out.robots.resize(robots_.size());
   for (std::size_t i = 0; i < robots_.size(); ++i) {
     out.robots[i].acted = actions[i].has_value();
+    paths_[i].clear();
     if (!actions[i]) continue;
-    const Cell next = apply_move(*map_, robots_[i], *actions[i]);
-    out.robots[i].moved = !(next == robots_[i]);
-    robots_[i] = next;
+    Cell at = robots_[i];
+    for (int s = 0; s < bodies_[i].speed_cells; ++s) {
+      const Cell next = apply_move(*map_, at, *actions[i]);
+      if (next == at) break;  // blocked: the rest of the move is lost
+      at = next;
+      paths_[i].push_back(at);
+    }
+    out.robots[i].moved = !paths_[i].empty();
+    if (paths_[i].empty()) paths_[i].push_back(at);  // it cleans where it stands
+    robots_[i] = at;
   }
   // Ascending id: a lower id cleans first, so overlapping cells are counted once, for it.
   for (std::size_t i = 0; i < robots_.size(); ++i) {
     RobotStep& r = out.robots[i];
     r.position = robots_[i];
     if (!r.acted) continue;  // idle: no cleaning, no reward
-    const cv::Rect fp = footprint_of(static_cast<int>(i));
-    r.cp = clean_footprint(priority_, fp);
+    for (const Cell& c : paths_[i]) {
+      const cv::Rect fp = footprint_rect(c, bodies_[i].footprint_radius_cells, map_->rows(), map_->cols());
+      r.cp += clean_footprint(priority_, fp);
+      mark_wake(fp, static_cast<unsigned char>(i + 1));
+      r.cleaned = r.cleaned.empty() ? fp : (r.cleaned | fp);
+    }
     r.reward = reward_for(r.cp, config_.cleaning.penalty);
-    mark_wake(fp, static_cast<unsigned char>(i + 1));
   }
   ++step_;
   const int psi = config_.spreading.period_steps;

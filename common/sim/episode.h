@@ -18,12 +18,26 @@
 
 namespace railsan::sim {
 
+// A robot's body (heterogeneous teams, the authors' follow-up work): how much it cleans and how far
+// it goes in a step. The paper's robots all have the config's footprint and speed 1.
+struct RobotBody {
+  int footprint_radius_cells = 1;  // square footprint of side 2r+1
+  int speed_cells = 1;             // cells moved per step in the action's direction
+  friend bool operator==(const RobotBody&, const RobotBody&) = default;
+};
+inline constexpr int kMaxFootprintRadius = 10;
+inline constexpr int kMaxSpeedCells = 5;
+// Throws std::invalid_argument naming the robot and the value when a body is outside
+// footprint 0..kMaxFootprintRadius, speed 1..kMaxSpeedCells.
+void validate_body(const RobotBody& body, int robot);
+
 struct RobotStep {
   Cell position;       // after the move
   bool moved = false;  // false when the move was blocked (obstacle or map edge) or the robot idled
   bool acted = true;   // false when the robot had no action this step: it stayed and did not clean
   double cp = 0.0;     // Eq. (1), after the overlap rule
   double reward = 0.0; // Eq. (2)
+  cv::Rect cleaned;    // bounding box of the footprints swept this step (empty when idle)
 };
 
 struct StepOutcome {
@@ -42,10 +56,18 @@ class Episode {
   // Explicit start cells (each must be free).
   Episode(std::shared_ptr<const StationMap> map, const SimConfig& config, std::vector<Cell> starts,
           std::uint64_t seed);
+  // Heterogeneous teams: one body per robot (random starts as above, or explicit ones). An empty
+  // `bodies` means the paper's robots: the config's footprint, speed 1.
+  Episode(std::shared_ptr<const StationMap> map, const SimConfig& config, std::vector<RobotBody> bodies,
+          std::uint64_t seed);
+  Episode(std::shared_ptr<const StationMap> map, const SimConfig& config, std::vector<Cell> starts,
+          std::vector<RobotBody> bodies, std::uint64_t seed);
 
   // Applies one action per robot: all moves at once, then cleaning in ascending robot id (a cell
   // covered by several footprints is counted once, for the lowest id), then the crowd update and,
-  // every psi steps, spreading. Throws std::invalid_argument on a wrong number of actions and
+  // every psi steps, spreading. A robot of speed s moves up to s cells in its action's direction,
+  // stopping at the first blocked one, and cleans its footprint at every cell it enters (where it
+  // stands when the first move is blocked); cp is all it cleaned. Throws std::invalid_argument on a wrong number of actions and
   // std::logic_error once the episode is over.
   StepOutcome step(std::span<const Action> actions);
   // The same, where a robot without an action (nullopt: its agent was silent or is gone) stays put
@@ -63,6 +85,7 @@ class Episode {
   const cv::Mat1b& wake() const { return wake_; }
   const std::vector<Cell>& robots() const { return robots_; }
   int robot_count() const { return static_cast<int>(robots_.size()); }
+  const std::vector<RobotBody>& bodies() const { return bodies_; }
   cv::Rect footprint_of(int robot) const;
   const Crowd& crowd() const { return crowd_; }
   int steps_taken() const { return step_; }
@@ -83,6 +106,8 @@ class Episode {
   cv::Mat1f priority_;
   cv::Mat1b wake_;
   std::vector<Cell> robots_;
+  std::vector<RobotBody> bodies_;
+  std::vector<std::vector<Cell>> paths_;  // per robot, the cells entered this step (scratch)
   std::size_t free_cells_ = 0;
   int step_ = 0;
   Metrics metrics_;

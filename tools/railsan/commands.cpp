@@ -108,11 +108,13 @@ void run_distributed(const LaunchOptions& l, bool progress) {
 void add_run_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("run", "run episodes of the station with a team of robots and write a run folder");
   auto world = std::make_shared<WorldOptions>();
+  auto body_options = std::make_shared<BodyOptions>();
   auto opt = std::make_shared<runner::RunOptions>();
   auto out = std::make_shared<std::string>();
   auto force = std::make_shared<bool>(false);
   auto no_progress = std::make_shared<bool>(false);
   world->add_to(*cmd);
+  body_options->add_to(*cmd);
   cmd->add_option("--robots", opt->robots, "team size")->check(CLI::Range(0, 254))->capture_default_str();
   opt->policy = "auto";
   auto policy_choices = runner::robot_policy_names();
@@ -152,6 +154,7 @@ void add_run_command(CLI::App& app) {
     opt->config = world->config();
     opt->map = world->map();
     opt->map_path = world->map_path;
+    opt->bodies = body_options->bodies(opt->robots, opt->config);
     if (opt->robots > 0 && static_cast<std::size_t>(opt->robots) > opt->map->free_cells()) {
       throw std::invalid_argument(fmt::format("--robots {}: the map has only {} free cells", opt->robots,
                                               opt->map->free_cells()));
@@ -170,7 +173,10 @@ void add_run_command(CLI::App& app) {
                         : fmt::format(" (no trained team at {})", shipped.string()));
     }
     if (!load_dir.empty() && opt->policy != "dqn") throw std::invalid_argument("--team is for --policy dqn (or auto)");
-    if (!load_dir.empty()) require_checkpoints(load_dir, opt->robots, opt->dqn_preset);
+    if (!load_dir.empty()) {
+      require_checkpoints(load_dir, opt->robots, opt->dqn_preset);
+      opt->bodies = bodies_for_team(load_dir, opt->bodies, opt->config);
+    }
     const std::string dir = out->empty() ? default_out_dir(opt->policy, opt->robots) : *out;
     const std::atomic<bool>& stop = app::stop_requested();
     if (*runtime == "dds") {
@@ -187,6 +193,7 @@ void add_run_command(CLI::App& app) {
         l.save_dir = fs::absolute(fs::path(dir) / "team").string();
       }
       l.dqn_preset = opt->dqn_preset;
+      l.bodies = opt->bodies;
       l.episodes = opt->episodes;
       l.seed = opt->seed;
       l.out = dir;
@@ -204,8 +211,8 @@ void add_run_command(CLI::App& app) {
     // The same robots as the agents would be: robot k's learner from agent-<k>.ckpt when a team is given.
     std::vector<std::unique_ptr<policy::Policy>> policies;
     std::vector<std::uint64_t> episodes_before(static_cast<std::size_t>(opt->robots), 0);
-    const int footprint = opt->config.cleaning.footprint_radius_cells;
     for (int k = 0; k < opt->robots; ++k) {
+      const int footprint = runner::footprint_of(*opt, k);
       policies.push_back(runner::make_robot_policy(
           opt->policy, opt->map, footprint,
           runner::learner_seed(runner::episode_seed(opt->seed, 1), static_cast<std::uint32_t>(k)), opt->dqn_preset));
@@ -225,7 +232,7 @@ void add_run_command(CLI::App& app) {
         const checkpoint::Provenance p = checkpoint::provenance_for(
             static_cast<std::uint32_t>(k), *opt->map, episodes_before[static_cast<std::size_t>(k)] + result.episodes.size());
         checkpoint::save(checkpoint::agent_checkpoint(fs::path(dir) / "team", static_cast<std::uint32_t>(k)), d->learner(),
-                         footprint, p);
+                         runner::footprint_of(*opt, k), p);
       }
     }
     int reached = 0;

@@ -2,6 +2,9 @@
 // The subcommands of `railsan`, each registered on the CLI11 app with its own options.
 #include <filesystem>
 #include <string>
+#include <vector>
+
+#include "sim/episode.h"
 
 #include <CLI/CLI.hpp>
 
@@ -28,6 +31,11 @@ std::string default_map_path();
 // Checks that robots 0..robots-1 of a team folder have readable checkpoints of `preset`; throws
 // (naming the file) otherwise.
 void require_checkpoints(const std::filesystem::path& team_dir, int robots, const std::string& preset);
+
+// The bodies to play a team folder with: its team.json's, or `asked` when they are the same (or
+// the folder has no team.json); throws naming both when they differ.
+std::vector<sim::RobotBody> bodies_for_team(const std::filesystem::path& team_dir, const std::vector<sim::RobotBody>& asked,
+                                            const sim::SimConfig& config);
 
 // Throws when `dir` already holds a run and `force` is not set (before any process starts).
 void refuse_existing_run(const std::filesystem::path& dir, bool force);

@@ -203,6 +203,10 @@ int launch_distributed(const LaunchOptions& opt, const std::atomic<bool>& stop,
     }
     if (opt.save_replay) args.push_back("--save-replay");
     if (opt.eval) args.push_back("--eval");
+    if (!opt.bodies.empty()) {
+      const sim::RobotBody& b = opt.bodies.at(static_cast<std::size_t>(k));
+      args.insert(args.end(), {"--footprint", std::to_string(b.footprint_radius_cells), "--speed", std::to_string(b.speed_cells)});
+    }
     agents.emplace_back(fmt::format("railsan-agent {}", k), args, env, logs / fmt::format("agent-{}.log", k), -1);
   }
 

@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "sim/episode.h"
+
 namespace railsan::cli {
 
 struct LaunchOptions {
@@ -36,6 +38,8 @@ struct LaunchOptions {
   int checkpoint_every = 10;
   bool save_replay = false;
   bool eval = false;
+  // One body per robot (heterogeneous teams); empty: every robot has the config's footprint, speed 1.
+  std::vector<sim::RobotBody> bodies;
 };
 
 struct LaunchProgress {

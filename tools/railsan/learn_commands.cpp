@@ -31,7 +31,31 @@ struct TeamFile {
   std::string station;
   std::uint64_t seed = 1;
   int episodes = 0;
+  std::vector<sim::RobotBody> bodies;  // heterogeneous teams; empty: the paper's robots
 };
+
+std::string describe(const std::vector<sim::RobotBody>& bodies) {
+  if (bodies.empty()) return "the config's footprint, speed 1";
+  std::string s;
+  for (const auto& b : bodies) s += fmt::format("{}r{}/s{}", s.empty() ? "" : ", ", b.footprint_radius_cells, b.speed_cells);
+  return s;
+}
+
+// The bodies a command plays with: the ones asked for (--footprints/--speeds), or the team's. A
+// learner's network and checkpoint are for one body, so asking for others is refused.
+std::vector<sim::RobotBody> team_bodies(const std::vector<sim::RobotBody>& asked, const std::optional<TeamFile>& team,
+                                        const fs::path& dir, const sim::SimConfig& config) {
+  if (!team) return asked;
+  auto explicit_of = [&](std::vector<sim::RobotBody> b) {
+    if (b.empty()) b.assign(static_cast<std::size_t>(team->robots), {config.cleaning.footprint_radius_cells, 1});
+    return b;
+  };
+  if (!asked.empty() && explicit_of(asked) != explicit_of(team->bodies)) {
+    throw std::invalid_argument(fmt::format("{} was trained with robots of {}; this command asks for {}", dir.string(),
+                                            describe(team->bodies), describe(asked)));
+  }
+  return team->bodies;
+}
 
 fs::path team_file(const fs::path& dir) { return dir / "team.json"; }
 
@@ -56,6 +80,17 @@ std::optional<TeamFile> read_team(const fs::path& dir) {
     t.seed = j.at("seed").get<std::uint64_t>();
     t.episodes = j.at("episodes").get<int>();
     if (t.robots < 1 || t.episodes < 0) throw std::invalid_argument("robots must be >= 1 and episodes >= 0");
+    if (j.contains("footprints") || j.contains("speeds")) {
+      const auto f = j.at("footprints").get<std::vector<int>>();
+      const auto v = j.at("speeds").get<std::vector<int>>();
+      if (f.size() != static_cast<std::size_t>(t.robots) || v.size() != f.size()) {
+        throw std::invalid_argument(fmt::format("footprints and speeds must list {} robots", t.robots));
+      }
+      for (std::size_t k = 0; k < f.size(); ++k) {
+        t.bodies.push_back({f[k], v[k]});
+        sim::validate_body(t.bodies.back(), static_cast<int>(k));
+      }
+    }
     return t;
   } catch (const std::exception& e) {
     throw std::invalid_argument(fmt::format("{}: not a valid team file: {}", team_file(dir).string(), e.what()));
@@ -63,7 +98,13 @@ std::optional<TeamFile> read_team(const fs::path& dir) {
 }
 
 void write_team(const fs::path& dir, const TeamFile& t) {
-  const json j{{"preset", t.preset}, {"robots", t.robots}, {"station", t.station}, {"seed", t.seed}, {"episodes", t.episodes}};
+  json j{{"preset", t.preset}, {"robots", t.robots}, {"station", t.station}, {"seed", t.seed}, {"episodes", t.episodes}};
+  if (!t.bodies.empty()) {
+    std::vector<int> f, v;
+    for (const auto& b : t.bodies) f.push_back(b.footprint_radius_cells), v.push_back(b.speed_cells);
+    j["footprints"] = f;
+    j["speeds"] = v;
+  }
   const fs::path tmp = team_file(dir).string() + ".tmp";
   std::ofstream(tmp) << j.dump(2) << "\n";
   fs::rename(tmp, team_file(dir));
@@ -76,6 +117,7 @@ std::string stamp() {
 // Options train and eval share.
 struct LearnOptions {
   WorldOptions world;
+  BodyOptions body;
   LaunchOptions launch;
   std::string team;
   std::string out;
@@ -84,6 +126,7 @@ struct LearnOptions {
 
   void add_to(CLI::App& cmd, int default_episodes) {
     world.add_to(cmd);
+    body.add_to(cmd);
     launch.episodes = default_episodes;
     launch.frame_every_steps = 0;
     cmd.add_option("--robots", launch.robots, "team size")->check(CLI::Range(1, 254))->capture_default_str();
@@ -154,6 +197,11 @@ void write_learning_curve_of(const std::string& run_dir) {
 
 }  // namespace
 
+std::vector<sim::RobotBody> bodies_for_team(const fs::path& team_dir, const std::vector<sim::RobotBody>& asked,
+                                            const sim::SimConfig& config) {
+  return team_bodies(asked, read_team(team_dir), team_dir, config);
+}
+
 // Checks that every robot of a team has a readable checkpoint of the right preset.
 void require_checkpoints(const fs::path& dir, int robots, const std::string& preset) {
   for (int k = 0; k < robots; ++k) {
@@ -178,7 +226,9 @@ void add_train_command(CLI::App& app) {
   cmd->callback([=] {
     const fs::path dir = o->prepare("train");
     const std::string station = fs::path(o->world.map_path).stem().string();
-    TeamFile team{o->launch.dqn_preset, o->launch.robots, station, o->launch.seed, 0};
+    const sim::SimConfig config = o->world.config();
+    const std::vector<sim::RobotBody> asked = o->body.bodies(o->launch.robots, config);
+    TeamFile team{o->launch.dqn_preset, o->launch.robots, station, o->launch.seed, 0, asked};
     if (auto existing = read_team(dir)) {
       if (existing->robots != o->launch.robots || existing->preset != o->launch.dqn_preset) {
         throw std::invalid_argument(fmt::format("{} is a team of {} '{}' robot(s); this command asks for {} '{}'", dir.string(),
@@ -186,6 +236,7 @@ void add_train_command(CLI::App& app) {
                                                 o->launch.dqn_preset));
       }
       require_checkpoints(dir, existing->robots, existing->preset);
+      (void)team_bodies(asked, existing, dir, config);
       team = *existing;
       if (seed_opt->count() > 0) team.seed = o->launch.seed;
       spdlog::info("train: resuming {} after {} episode(s)", dir.string(), team.episodes);
@@ -193,6 +244,7 @@ void add_train_command(CLI::App& app) {
       spdlog::info("train: a new team of {} robot(s) in {}", o->launch.robots, dir.string());
     }
     fs::create_directories(dir);
+    o->launch.bodies = team.bodies;
     o->launch.seed = team.seed;
     o->launch.first_episode = team.episodes + 1;
     o->launch.load_dir = dir.string();
@@ -224,6 +276,7 @@ void add_eval_command(CLI::App& app) {
   cmd->callback([=] {
     const fs::path dir = o->prepare("eval");
     require_checkpoints(dir, o->launch.robots, o->launch.dqn_preset);
+    o->launch.bodies = team_bodies(o->body.bodies(o->launch.robots, o->world.config()), read_team(dir), dir, o->world.config());
     o->launch.load_dir = dir.string();
     o->launch.eval = true;
     run_distributed(o->launch, !o->no_progress);
@@ -243,6 +296,7 @@ void add_team_command(CLI::App& app) {
     if (!team) throw std::invalid_argument(fmt::format("{}: no team.json; not a team folder", *dir));
     std::printf("%s: %d '%s' robot(s) trained on %s, %d episode(s), seed %llu\n", dir->c_str(), team->robots,
                 team->preset.c_str(), team->station.c_str(), team->episodes, static_cast<unsigned long long>(team->seed));
+    std::printf("  bodies (footprint radius r, speed s): %s\n", describe(team->bodies).c_str());
     for (int k = 0; k < team->robots; ++k) {
       const fs::path f = checkpoint::agent_checkpoint(*dir, static_cast<std::uint32_t>(k));
       const checkpoint::Info i = checkpoint::inspect(f);
