@@ -4,6 +4,7 @@
 // was finished, and another plan in the same folder or a missing team is refused before any run.
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -164,6 +165,34 @@ TEST_F(Experiment, AMissingTeamOrAWrongOptionIsRefusedBeforeAnyRun) {
   EXPECT_EQ(railsan("experiment case1 --clusters 10 --out " + out.string(), "clusters"), 1);
   EXPECT_NE(err("clusters").find("--clusters"), std::string::npos) << err("clusters");
   EXPECT_NE(railsan("experiment case9", "kind"), 0);
+}
+
+TEST_F(Experiment, EveryRobotOfEveryRunGetsTheBodyAsked) {
+  const fs::path out = dir_ / "bodies";
+  ASSERT_EQ(railsan("experiment case1 --episodes 1 --robots 2 --policies greedy --footprints 0 --speeds 3 --out " +
+                        out.string() + kShort + domain(),
+                    "b"),
+            0)
+      << err("b");
+  // Consecutive cells of each robot in steps.csv: a speed-3 robot moves up to 3 cells a step.
+  int longest = 0;
+  std::map<std::string, std::pair<int, int>> last;
+  for (const auto& r : rows(out / "runs" / "greedy-2r" / "steps.csv")) {
+    const std::pair<int, int> at{std::stoi(r.at("row")), std::stoi(r.at("col"))};
+    if (last.count(r.at("agent"))) {
+      const auto& b = last[r.at("agent")];
+      longest = std::max({longest, std::abs(at.first - b.first), std::abs(at.second - b.second)});
+    }
+    last[r.at("agent")] = at;
+  }
+  EXPECT_EQ(longest, 3);
+  EXPECT_NE(read_file(out / "summary.md").find("footprint radii 0, speeds 3"), std::string::npos);
+  // One value per robot cannot fit two team sizes: refused before anything runs.
+  EXPECT_EQ(railsan("experiment case1 --robots 2,4 --policies greedy --speeds 1,2 --out " + (dir_ / "mixed").string() + domain(),
+                    "mixed"),
+            1);
+  EXPECT_NE(err("mixed").find("--speeds has 2 values for 4 robots"), std::string::npos) << err("mixed");
+  EXPECT_FALSE(fs::exists(dir_ / "mixed" / "runs"));
 }
 
 TEST_F(Experiment, Case2AndFigure2RunMovingCrowds) {
