@@ -174,17 +174,9 @@ TEST_F(Experiment, EveryRobotOfEveryRunGetsTheBodyAsked) {
                     "b"),
             0)
       << err("b");
-  // Consecutive cells of each robot in steps.csv: a speed-3 robot moves up to 3 cells a step.
-  int longest = 0;
-  std::map<std::string, std::pair<int, int>> last;
-  for (const auto& r : rows(out / "runs" / "greedy-2r" / "steps.csv")) {
-    const std::pair<int, int> at{std::stoi(r.at("row")), std::stoi(r.at("col"))};
-    if (last.count(r.at("agent"))) {
-      const auto& b = last[r.at("agent")];
-      longest = std::max({longest, std::abs(at.first - b.first), std::abs(at.second - b.second)});
-    }
-    last[r.at("agent")] = at;
-  }
+  // A speed-3 robot moves up to 3 cells a step (consecutive cells of a robot in steps.csv).
+  const int longest = std::max(longest_move(read_file(out / "runs" / "greedy-2r" / "steps.csv"), "0"),
+                               longest_move(read_file(out / "runs" / "greedy-2r" / "steps.csv"), "1"));
   EXPECT_EQ(longest, 3);
   EXPECT_NE(read_file(out / "summary.md").find("footprint radii 0, speeds 3"), std::string::npos);
   // One value per robot cannot fit two team sizes: refused before anything runs.

@@ -2,9 +2,12 @@
 // Per-test scratch folders and small file readers shared by the test programs.
 #include <unistd.h>
 
+#include <algorithm>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <map>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -56,6 +59,22 @@ inline std::vector<std::string> split_csv(const std::string& line) {
   for (std::string field; std::getline(in, field, ',');) fields.push_back(field);
   if (!line.empty() && line.back() == ',') fields.emplace_back();
   return fields;
+}
+
+// The largest move a robot made between two of its rows in steps.csv (Chebyshev distance).
+inline int longest_move(const std::string& steps_csv, const std::string& agent) {
+  int longest = 0;
+  std::map<std::string, std::pair<int, int>> last;  // episode -> previous (row, col)
+  for (const auto& line : split_lines(steps_csv)) {
+    const auto f = split_csv(line);
+    if (f.size() < 6 || f[2] != agent) continue;
+    const std::pair<int, int> at{std::stoi(f[4]), std::stoi(f[5])};
+    if (last.count(f[0])) {
+      longest = std::max({longest, std::abs(at.first - last[f[0]].first), std::abs(at.second - last[f[0]].second)});
+    }
+    last[f[0]] = at;
+  }
+  return longest;
 }
 
 }  // namespace railsan::test

@@ -248,22 +248,6 @@ TEST_F(Train, AutoPolicyFallsBackToGreedyWithoutATrainedTeam) {
   EXPECT_NE(err("b").find("--team is for --policy dqn"), std::string::npos) << err("b");
 }
 
-// The largest move a robot made between two of its rows in steps.csv (Chebyshev distance).
-int longest_move(const std::string& steps_csv, const std::string& agent) {
-  int longest = 0;
-  std::map<std::string, std::pair<int, int>> last;  // episode -> previous (row, col)
-  for (const auto& line : split_lines(steps_csv)) {
-    const auto f = split_csv(line);
-    if (f.size() < 6 || f[2] != agent) continue;
-    const std::pair<int, int> at{std::stoi(f[4]), std::stoi(f[5])};
-    if (last.count(f[0])) {
-      longest = std::max({longest, std::abs(at.first - last[f[0]].first), std::abs(at.second - last[f[0]].second)});
-    }
-    last[f[0]] = at;
-  }
-  return longest;
-}
-
 TEST_F(Train, AHeterogeneousTeamRunsAlikeInBothRuntimesAndTrainsAndEvaluatesWithItsBodies) {
   ShmGuard shm;
   const std::string bodies = " --robots 3 --footprints 1,2,0 --speeds 1,1,3 --episodes 2 --frame-every 0 --seed 8 ";
