@@ -9,8 +9,8 @@ set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 
 # The instruction set: x86-64-v3 (AVX2 + FMA, every x86-64 server CPU since about 2015) makes the
 # network's matrix products 1.7-1.9x faster than the x86-64 baseline (docs/learning.md);
-# x86-64-v4 (AVX-512) measured no faster. Binaries check at start that the CPU has what they were
-# built for. -DRAILSAN_CPU=x86-64 builds for any x86-64; native, for this machine only.
+# x86-64-v4 (AVX-512) measured 0-10% faster, depending on the host. Binaries check at start that
+# the CPU has what they were built for. -DRAILSAN_CPU=x86-64 builds for any x86-64; native, for this machine only.
 set(RAILSAN_CPU "x86-64-v3" CACHE STRING "target instruction set: x86-64, x86-64-v3, x86-64-v4 or native")
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   add_compile_options(-march=${RAILSAN_CPU})

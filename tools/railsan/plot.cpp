@@ -87,8 +87,10 @@ cv::Mat3b panel(const std::string& title, const std::vector<Series>& series, int
     std::vector<cv::Point> line;
     for (auto [x, y] : s.points)
       if (std::isfinite(y)) line.push_back(px(x, y));
-    if (line.size() == 1) cv::circle(img, line[0], 2, s.colour, cv::FILLED);
     if (line.size() > 1) cv::polylines(img, line, false, s.colour, 1, cv::LINE_AA);
+    // Few points (a value per team size): each one marked, so that overlapping lines still show.
+    if (line.size() <= 30)
+      for (const cv::Point& p : line) cv::circle(img, p, 3, s.colour, cv::FILLED, cv::LINE_AA);
     cv::putText(img, s.label, {legend_x, 16}, cv::FONT_HERSHEY_SIMPLEX, 0.4, s.colour, 1, cv::LINE_AA);
     legend_x += 16 + cv::getTextSize(s.label, cv::FONT_HERSHEY_SIMPLEX, 0.4, 1, &baseline).width;
   }
