@@ -14,6 +14,10 @@ SECONDS=0
 "$railsan" experiment case1 --episodes "$case1" --out results/case1 --log-level warn
 "$railsan" experiment case2 --episodes "$case2" --out results/case2 --log-level warn
 "$railsan" experiment figure2 --out results/figure2 --log-level warn
+# A heterogeneous team (two big slow robots, two small fast ones) on case 1's episodes, against the
+# baselines with the same bodies; its trained team is teams/hetero/termini-fast-4r.
+"$railsan" experiment case1 --episodes "$case1" --robots 4 --footprints 2,2,1,1 --speeds 1,1,2,2 --teams teams/hetero \
+  --out results/hetero --log-level warn
 
 docs="$here/docs/results"
 mkdir -p "$docs"
@@ -28,12 +32,14 @@ mkdir -p "$docs"
   echo "described under each table. docs/results/notes.md (kept by the script) says what the figures mean."
   echo
   if [ -f "$docs/notes.md" ]; then cat "$docs/notes.md"; echo; fi
-  for kind in case1 case2 figure2; do
+  for kind in case1 case2 figure2 hetero; do
     mkdir -p "$docs/$kind"
     cp "results/$kind/summary.md" "results/$kind/episodes.csv" "results/$kind/experiment.json" "$docs/$kind/"
     cp results/$kind/*.png "$docs/$kind/"
-    # One heading level down, pictures relative to docs/.
-    sed -e 's/^# /## /' -e "s|](\([a-z0-9_-]*\.png\))|](results/$kind/\1)|g" "results/$kind/summary.md"
+    # One heading level down, pictures relative to docs/; the mixed team gets its own title.
+    title='s/^## Case study 1: scaling with robots/&/'
+    [ "$kind" = hetero ] && title='s/^## Case study 1: scaling with robots/## A heterogeneous team (case study 1, mixed bodies)/'
+    sed -e 's/^# /## /' -e "$title" -e "s|](\([a-z0-9_-]*\.png\))|](results/$kind/\1)|g" "results/$kind/summary.md"
     echo
     echo "Per-episode rows: [results/$kind/episodes.csv](results/$kind/episodes.csv)."
     echo
