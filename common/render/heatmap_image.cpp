@@ -105,10 +105,10 @@ cv::Mat3b side_by_side(const std::vector<cv::Mat3b>& images, const std::vector<s
   return out;
 }
 
-void write_png(const std::filesystem::path& path, const cv::Mat& image) {
+void write_png(const std::filesystem::path& path, const cv::Mat& image, int compression) {
   bool ok = false;
   try {
-    ok = cv::imwrite(path.string(), image);
+    ok = cv::imwrite(path.string(), image, {cv::IMWRITE_PNG_COMPRESSION, compression});
   } catch (const cv::Exception& e) {
     throw std::runtime_error(path.string() + ": cannot write PNG (" + e.err + ")");
   }

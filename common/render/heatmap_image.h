@@ -35,7 +35,8 @@ cv::Mat3b with_caption(const cv::Mat3b& image, const std::string& caption);
 // Images side by side (same height), each with its caption, separated by a thin gap.
 cv::Mat3b side_by_side(const std::vector<cv::Mat3b>& images, const std::vector<std::string>& captions);
 
-// Writes a PNG; throws std::runtime_error naming the file when it cannot.
-void write_png(const std::filesystem::path& path, const cv::Mat& image);
+// Writes a PNG; throws std::runtime_error naming the file when it cannot. Compression 0..9: the
+// default (OpenCV's) is fast, for frames written during a run; 9 for pictures kept in docs.
+void write_png(const std::filesystem::path& path, const cv::Mat& image, int compression = 1);
 
 }  // namespace railsan::render

@@ -34,7 +34,8 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 
 constexpr std::uint64_t kHeldOutSeed = 1000003;  // training never uses it (as in `railsan eval`)
-constexpr int kEarlyStep = 90;                   // the "priority left after 90 steps", Figure 2's moment
+constexpr int kEarlyStep = 90;  // the "priority left after 90 steps", Figure 2's moment
+constexpr int kDocsPng = 9;     // PNG compression for pictures that end up in docs/
 
 // The paper's case study 1 (steps to clean 98% with its DQN teams).
 const std::map<int, double> kPaperSteps{{2, 174.0}, {4, 127.0}, {6, 112.0}, {8, 94.0}};
@@ -121,6 +122,8 @@ void check_or_write_plan(const fs::path& out, const Plan& plan, const std::strin
       throw std::runtime_error(fmt::format("{}: not an experiment file ({}); choose another --out", file.string(), e.what()));
     }
     for (const auto& [key, value] : j.items()) {
+      // A setting added to the format since that folder was made is the same plan at its default.
+      if (!old.contains(key) && value.is_array() && value.empty()) continue;
       if (!old.contains(key) || old[key] != value) {
         throw std::runtime_error(fmt::format(
             "{} holds another experiment ({} was {}, is now {}); choose another --out to keep both", out.string(), key,
@@ -317,8 +320,9 @@ void write_case1(const fs::path& out, const Plan& plan, const std::vector<CellRe
       "configuration is in experiment.json.\n\n",
       plan.episodes, plan.seed, max_steps, max_steps);
   md += bodies_note(plan);
-  md += fmt::format("| robots | policy | N | reached 98% | steps to 98% | total reward | priority left after {} steps | paper (DQN) |\n",
-                    kEarlyStep);
+  md += fmt::format(
+      "| robots | policy | N | reached 98% | steps to 98% | total reward | priority left after {} steps | paper (DQN) |\n",
+      kEarlyStep);
   md += "|---|---|---|---|---|---|---|---|\n";
   for (int n : plan.robots) {
     for (const auto& c : cells) {
@@ -328,7 +332,11 @@ void write_case1(const fs::path& out, const Plan& plan, const std::vector<CellRe
       const Stat early = stat_of(c.episodes, [](const EpisodeResult& e) { return e.priority_at_early; });
       int reached = 0;
       for (const auto& e : c.episodes) reached += e.reached;
-      const std::string paper = c.cell.policy == "dqn" && kPaperSteps.count(n) ? fmt::format("{:.0f}", kPaperSteps.at(n)) : "";
+      // The paper's robots are all alike: its figure stands beside ours only for such a team.
+      const bool paper_robots = plan.footprints.empty() && plan.speeds.empty();
+      const std::string paper = c.cell.policy == "dqn" && paper_robots && kPaperSteps.count(n)
+                                    ? fmt::format("{:.0f}", kPaperSteps.at(n))
+                                    : "";
       md += fmt::format("| {} | {} | {} | {}/{} | {} | {} | {} | {} |\n", n, c.cell.policy, steps.n, reached, steps.n,
                         pm(steps, 1), pm(reward, 0), pm(early, 1), paper);
     }
@@ -358,7 +366,8 @@ void write_case1(const fs::path& out, const Plan& plan, const std::vector<CellRe
         s.points.emplace_back(c.cell.robots, stat_of(c.episodes, [](const EpisodeResult& e) { return e.steps; }).mean);
     by_policy.push_back(std::move(s));
   }
-  render::write_png((out / "steps.png").string(), plot::panel("mean steps to 98% clean", by_policy, 1000, 260, "robots"));
+  render::write_png((out / "steps.png").string(),
+                    plot::panel("mean steps to 98% clean", by_policy, 1000, 260, "robots"), kDocsPng);
   std::vector<std::pair<std::string, std::vector<const CellResult*>>> groups;
   for (int n : plan.robots) {
     std::vector<const CellResult*> members;
@@ -366,8 +375,8 @@ void write_case1(const fs::path& out, const Plan& plan, const std::vector<CellRe
       if (c.cell.robots == n) members.push_back(&c);
     groups.emplace_back(fmt::format("{} robots", n), members);
   }
-  render::write_png((out / "clean_over_time.png").string(), curves("clean fraction (mean)", groups, false, true));
-  render::write_png((out / "priority_over_time.png").string(), curves("priority left (mean)", groups, true, true));
+  render::write_png((out / "clean_over_time.png").string(), curves("clean fraction (mean)", groups, false, true), kDocsPng);
+  render::write_png((out / "priority_over_time.png").string(), curves("priority left (mean)", groups, true, true), kDocsPng);
   md += "\n![steps to 98% by team size](steps.png)\n\n![clean fraction over time](clean_over_time.png)\n\n"
         "![priority left over time](priority_over_time.png)\n\n";
   for (const auto& p : plan.policies) md += "- " + policy_note(p) + "\n";
@@ -383,8 +392,10 @@ void write_case2(const fs::path& out, const Plan& plan, const std::vector<CellRe
       "experiment.json.\n\n",
       plan.episodes, plan.seed, max_steps);
   md += bodies_note(plan);
-  md += fmt::format("| clusters | robots | policy | N | mean clean | clean after {} steps | clean at the end | priority left at the end |\n",
-                    kEarlyStep);
+  md += fmt::format(
+      "| clusters | robots | policy | N | mean clean | clean after {} steps | clean at the end | priority left at the end "
+      "|\n",
+      kEarlyStep);
   md += "|---|---|---|---|---|---|---|---|\n";
   for (int k : plan.clusters)
     for (int n : plan.robots)
@@ -406,9 +417,14 @@ void write_case2(const fs::path& out, const Plan& plan, const std::vector<CellRe
         if (c.cell.clusters == k && (c.cell.policy == p || c.cell.robots == 0)) members.push_back(&c);
       groups.emplace_back(fmt::format("{}, {} clusters", p, k), members);
     }
-    render::write_png((out / fmt::format("clean_over_time-{}.png", p)).string(), curves("clean fraction (mean)", groups, false, false));
-    render::write_png((out / fmt::format("priority_over_time-{}.png", p)).string(), curves("priority left (mean)", groups, true, false));
-    md += fmt::format("![{0}: clean fraction over time](clean_over_time-{0}.png)\n\n![{0}: priority left over time](priority_over_time-{0}.png)\n\n", p);
+    render::write_png((out / fmt::format("clean_over_time-{}.png", p)).string(),
+                      curves("clean fraction (mean)", groups, false, false), kDocsPng);
+    render::write_png((out / fmt::format("priority_over_time-{}.png", p)).string(),
+                      curves("priority left (mean)", groups, true, false), kDocsPng);
+    md += fmt::format(
+        "![{0}: clean fraction over time](clean_over_time-{0}.png)\n\n"
+        "![{0}: priority left over time](priority_over_time-{0}.png)\n\n",
+        p);
   }
   for (const auto& p : plan.policies) md += "- " + policy_note(p) + "\n";
   std::ofstream(out / "summary.md") << md;
@@ -425,11 +441,12 @@ void write_figure2(const fs::path& out, const Plan& plan, const std::vector<Cell
     const double clean = c.episodes.empty() ? 0.0 : c.episodes.front().clean_fraction;
     captions.push_back(fmt::format("{} robots ({}): {:.1f}% clean", c.cell.robots, c.cell.policy, 100.0 * clean));
   }
-  render::write_png((out / "figure2.png").string(), render::side_by_side(images, captions));
+  render::write_png((out / "figure2.png").string(), render::side_by_side(images, captions), kDocsPng);
   std::string md = fmt::format(
       "# Figure 2: team sizes side by side\n\n"
       "{} moving clusters, the same episode (seed {} of run seed {}) for every team, after {} steps. Generated by "
-      "`railsan experiment figure2`.\n\n![Figure 2](figure2.png)\n\n| robots | policy | clean after {} steps | priority left |\n|---|---|---|---|\n",
+      "`railsan experiment figure2`.\n\n![Figure 2](figure2.png)\n\n"
+      "| robots | policy | clean after {} steps | priority left |\n|---|---|---|---|\n",
       plan.clusters.front(), cells.empty() || cells.front().episodes.empty() ? 0 : cells.front().episodes.front().seed,
       plan.seed, plan.steps, plan.steps);
   for (const auto& c : cells) {
@@ -456,7 +473,9 @@ void add_experiment_command(CLI::App& app) {
   auto domain = std::make_shared<int>(-1);
   world->add_to(*cmd);
   body->add_to(*cmd);
-  cmd->add_option("kind", plan->kind, "case1, case2 or figure2")->required()->check(CLI::IsMember({"case1", "case2", "figure2"}));
+  cmd->add_option("kind", plan->kind, "case1, case2 or figure2")
+      ->required()
+      ->check(CLI::IsMember({"case1", "case2", "figure2"}));
   cmd->add_option("--episodes", plan->episodes, "episodes per policy and team (default: case1 20, case2 5, figure2 1)")
       ->check(CLI::Range(1, 100'000));
   cmd->add_option("--robots", plan->robots, "team sizes (default: case1/case2 2,4,6,8; figure2 0,2,4,6,8)")
@@ -464,7 +483,8 @@ void add_experiment_command(CLI::App& app) {
   cmd->add_option("--policies", plan->policies,
                   "policies (default: dqn,planner,sweep,greedy,random; figure2: dqn)")->delimiter(',')
       ->check(CLI::IsMember({"dqn", "planner", "sweep", "greedy", "random"}));
-  cmd->add_option("--clusters", plan->clusters, "case2/figure2: moving cluster counts (default: case2 100,400,700; figure2 700)")
+  cmd->add_option("--clusters", plan->clusters,
+                  "case2/figure2: moving cluster counts (default: case2 100,400,700; figure2 700)")
       ->delimiter(',')->check(CLI::Range(1, 1'000'000));
   cmd->add_option("--steps", plan->steps, "figure2: steps before the picture")->check(CLI::Range(1, 100'000))->capture_default_str();
   cmd->add_option("--seed", plan->seed, "run seed (default 1000003: held out, training never uses it)")->capture_default_str();
