@@ -8,6 +8,8 @@ packages=(
   build-essential cmake ninja-build ccache pkg-config git
   # DDS: Fast DDS 2.9, its IDL code generator, and the CLI (discovery server, `fastdds shm clean`)
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
+  # the WiFi side: HMAC-SHA256 for the salted hash of device ids (OpenSSL, which Fast DDS uses too)
+  libssl-dev
   # numerics and images: Eigen for the networks; OpenCV core/imgproc for the Gaussian spreading, imgcodecs for PGM/PNG
   libeigen3-dev libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev
   # checkpoints

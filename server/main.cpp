@@ -31,6 +31,10 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"lockstep", "realtime"}))->capture_default_str();
   app.add_option("--action-timeout-ms", o.action_timeout_ms, "lockstep: wait this long for a silent agent")
       ->check(CLI::Range(1, 3'600'000))->capture_default_str();
+  app.add_option("--crowd", o.crowd,
+                 "sim: the config's simulated clusters; wifi: the clusters railsan-wifi publishes (railsan/clusters), "
+                 "folded in at step 0 and every crowd.update_period_steps")
+      ->check(CLI::IsMember({"sim", "wifi"}))->capture_default_str();
   app.add_option("--tick-ms", o.tick_ms, "realtime: step period")->check(CLI::Range(1, 3'600'000))->capture_default_str();
   app.add_option("--join-timeout", o.join_timeout_s, "seconds to wait for the agents")->check(CLI::Range(1, 86'400))
       ->capture_default_str();

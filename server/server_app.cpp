@@ -27,6 +27,7 @@
 #include "runner/in_process.h"
 #include "runner/recorder.h"
 #include "sim/episode.h"
+#include "wifi/wifi.h"
 
 namespace railsan::server {
 namespace {
@@ -90,6 +91,17 @@ class Server {
           on_action(ActionSample{a.agent_id(), a.run_id(), a.episode(), a.step(), static_cast<int>(a.action()),
                                  dds::participant_key(info)});
         }) {
+    if (opt_.crowd != "sim" && opt_.crowd != "wifi") {
+      throw std::invalid_argument(fmt::format("--crowd {}: expected sim or wifi", opt_.crowd));
+    }
+    if (opt_.crowd == "wifi") {
+      // The crowd is observed, not simulated: no clusters of the config's own.
+      config_.clusters.probability = 0.0;
+      config_.clusters.count = 0;
+      config_.crowd.moving = false;
+      clusters_reader_ = std::make_unique<dds::Reader<msg::ClusterObservation>>(
+          node_, dds::kClustersTopic, [this](msg::ClusterObservation&& o, const auto&) { on_clusters(o); });
+    }
     if (opt_.mode != "lockstep" && opt_.mode != "realtime") {
       throw std::invalid_argument(fmt::format("--mode {}: expected lockstep or realtime", opt_.mode));
     }
@@ -113,6 +125,7 @@ class Server {
         status = 1;
         break;
       }
+      if (e == opt_.first_episode && opt_.crowd == "wifi") wait_for_wifi();
       if (auto row = play_episode(e)) {
         result.episodes.push_back(*row);
       } else {
@@ -224,6 +237,21 @@ class Server {
     return pump_until(deadline, [&] { return live_agents().size() >= needed; });
   }
 
+  // A wifi crowd: the first episode waits (up to the join timeout) for railsan-wifi's first update,
+  // rather than cleaning a station it has not seen yet.
+  void wait_for_wifi() {
+    const auto seen = [&] {
+      std::lock_guard<std::mutex> lock(wifi_mutex_);
+      return wifi_.observations > 0;
+    };
+    if (seen()) return;
+    spdlog::info("server: waiting for railsan-wifi's first cluster update (railsan/clusters)");
+    if (!pump_until(Clock::now() + std::chrono::seconds(opt_.join_timeout_s), seen) && !stop_) {
+      spdlog::warn("server: no cluster update within {} s; the episodes start from an empty heatmap",
+                   opt_.join_timeout_s);
+    }
+  }
+
   std::string policy_label(const std::vector<std::uint32_t>& team) {
     std::lock_guard<std::mutex> lock(state_mutex_);
     std::vector<std::string> names;
@@ -317,6 +345,51 @@ class Server {
     }
   }
 
+  // Listener thread: keeps the newest observation's clusters as cells. A stale or repeated sample
+  // (seq not above the last) is ignored; clusters that are not numbers, hold nobody, or fall off
+  // the floor are dropped and counted.
+  void on_clusters(const msg::ClusterObservation& o) {
+    std::lock_guard<std::mutex> lock(wifi_mutex_);
+    ++wifi_.samples;
+    if (o.seq() <= wifi_.last_seq) {
+      ++wifi_.rejected["stale"];
+      return;
+    }
+    if (o.clusters().size() > kMaxObservedClusters) {
+      ++wifi_.rejected["too_many_clusters"];
+      return;
+    }
+    std::vector<sim::Cell> cells;
+    for (const msg::ObservedCluster& c : o.clusters()) {
+      if (!std::isfinite(c.x_m()) || !std::isfinite(c.y_m()) || !std::isfinite(c.radius_m()) || c.people() == 0) {
+        ++wifi_.rejected["bad_cluster"];
+        continue;
+      }
+      const auto cell = wifi::to_cell(wifi::StationFrame{}, *map_, c.x_m(), c.y_m());
+      if (!cell || !map_->is_free(*cell)) {
+        ++wifi_.rejected["off_the_floor"];
+        continue;
+      }
+      cells.push_back(*cell);
+    }
+    wifi_.last_seq = o.seq();
+    wifi_.latest = std::move(cells);
+    ++wifi_.observations;
+  }
+
+  // Folds the newest observed clusters into the heatmap (wifi crowd only).
+  void fold_observed(sim::Episode& ep) {
+    if (opt_.crowd != "wifi") return;
+    std::vector<sim::Cell> cells;
+    {
+      std::lock_guard<std::mutex> lock(wifi_mutex_);
+      if (wifi_.observations == 0) return;  // nothing seen yet
+      cells = wifi_.latest;
+    }
+    wifi_.clusters_folded += ep.deposit_observed(cells);
+    ++wifi_.updates_folded;
+  }
+
   std::optional<runlog::EpisodeRow> play_episode(int e) {
     const std::vector<std::uint32_t> team = live_agents();
     std::vector<sim::RobotBody> bodies;
@@ -325,6 +398,7 @@ class Server {
       for (auto id : team) bodies.push_back(registry_.find(id)->body);
     }
     sim::Episode episode(map_, config_, std::move(bodies), runner::episode_seed(opt_.seed, e));
+    fold_observed(episode);  // step 0: the crowd as last seen
     recorder_.begin(e, episode);
     spdlog::info("server: episode {}/{} starts with agents [{}], seed {}", e, opt_.episodes, fmt::join(team, ","),
                  episode.seed());
@@ -370,7 +444,14 @@ class Server {
                        episode.steps_taken(), fmt::join(missing, ","), opt_.action_timeout_ms);
         }
       }
-      const sim::StepOutcome out = episode.step(actions);
+      sim::StepOutcome out = episode.step(actions);
+      if (opt_.crowd == "wifi" && out.step % config_.crowd.update_period_steps == 0) {
+        // The WiFi update period, as for the simulated moving crowd (case study 2).
+        fold_observed(episode);
+        out.metrics = episode.metrics();
+        out.done = episode.done();
+        out.reached_goal = episode.reached_goal();
+      }
       const double team_reward = recorder_.record_step(episode, out, actions);
       publish_results(e, out, team);
       if (!episode.done()) open_step();
@@ -462,6 +543,16 @@ class Server {
     summary["first_episode"] = opt_.first_episode;
     summary["telemetry_rows"] = telemetry_seen_.size();
     summary["telemetry_rejected"] = telemetry_rejected_;
+    summary["crowd"] = opt_.crowd;
+    if (opt_.crowd == "wifi") {
+      std::lock_guard<std::mutex> lock(wifi_mutex_);
+      summary["wifi"] = {{"samples", wifi_.samples},
+                         {"observations", wifi_.observations},
+                         {"last_seq", wifi_.last_seq},
+                         {"updates_folded", wifi_.updates_folded},
+                         {"clusters_folded", wifi_.clusters_folded},
+                         {"rejected", wifi_.rejected}};
+    }
     summary["steps_with_missing_actions"] = steps_with_missing_actions_;
     summary["lockstep_round_trip_us"] = {{"p50", percentile(round_trip_us_, 0.5)},
                                          {"p90", percentile(round_trip_us_, 0.9)},
@@ -494,6 +585,15 @@ class Server {
   std::vector<std::uint32_t> last_team_;
   std::uint32_t last_episode_ = 0;
   std::uint64_t telemetry_rejected_ = 0;
+  // --crowd wifi: what railsan-wifi sent and what became of it.
+  struct WifiState {
+    std::uint64_t samples = 0, observations = 0, last_seq = 0, updates_folded = 0, clusters_folded = 0;
+    std::map<std::string, std::uint64_t> rejected;
+    std::vector<sim::Cell> latest;
+  };
+  static constexpr std::size_t kMaxObservedClusters = 100'000;
+  std::mutex wifi_mutex_;
+  WifiState wifi_;
   std::unique_ptr<std::ofstream> telemetry_;
   dds::EventQueue<Event> events_;
   std::mutex state_mutex_;  // registry, coordinator, rejections, agents_lost_: main thread and action listener
@@ -504,6 +604,7 @@ class Server {
   std::map<std::uint32_t, std::unique_ptr<dds::Writer<msg::AgentResult>>> result_writers_;  // one per agent partition
   dds::Writer<msg::EpisodeControl> control_writer_;
   dds::Reader<msg::AgentHello> hello_reader_;
+  std::unique_ptr<dds::Reader<msg::ClusterObservation>> clusters_reader_;  // --crowd wifi
   dds::Reader<msg::AgentTelemetry> telemetry_reader_;
   dds::Reader<msg::AgentAction> action_reader_;
 };

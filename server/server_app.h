@@ -24,6 +24,9 @@ struct ServerOptions {
   int tick_ms = 100;              // realtime: the fixed step period
   int join_timeout_s = 60;        // how long to wait for min_agents
   bool progress = false;          // machine-readable progress lines on stdout (for `railsan run`)
+  // sim: the crowd is the config's (clusters.*, crowd.*); wifi: it is what railsan-wifi observes
+  // (railsan/clusters), folded into the heatmap at step 0 and every crowd.update_period_steps.
+  std::string crowd = "sim";
 };
 
 // Runs the server until the episodes are done or `stop` is set. Returns the process exit status.

@@ -67,3 +67,14 @@ target_compile_definitions(experiment_test PRIVATE RAILSAN_SOURCE_DATA_DIR="${RA
                            RAILSAN_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
 add_dependencies(experiment_test railsan railsan-server railsan-agent)
 gtest_discover_tests(experiment_test DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE TIMEOUT 300)
+railsan_test(wifi_test wifi_test.cpp)
+target_link_libraries(wifi_test PRIVATE railsan_wifi)
+
+# railsan-wifi into a real railsan-server over DDS (serial, like the DDS runtime tests).
+add_executable(wifi_e2e_test wifi_e2e_test.cpp)
+target_link_libraries(wifi_e2e_test PRIVATE GTest::gtest_main railsan_dds railsan_wifi railsan_mapio nlohmann_json::nlohmann_json
+                      railsan_warnings)
+target_compile_definitions(wifi_e2e_test PRIVATE RAILSAN_SOURCE_DATA_DIR="${RAILSAN_DATA_DIR}"
+                           RAILSAN_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+add_dependencies(wifi_e2e_test railsan-wifi railsan-server railsan-agent)
+gtest_discover_tests(wifi_e2e_test DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE TIMEOUT 300)

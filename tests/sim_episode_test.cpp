@@ -1,4 +1,5 @@
 // Episode composition: the overlap rule, termination, determinism, the crowd, bad input.
+#include <cmath>
 #include <cstring>
 
 #include <gtest/gtest.h>
@@ -341,6 +342,24 @@ TEST(BadInput, ABodyOutOfRangeOrOneTooFewIsRefused) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("robot 4: speed 6"), std::string::npos) << e.what();
   }
+}
+
+TEST(ObservedClusters, EachFreeCentreGetsOneClusterProfileAndTheMetricsFollow) {
+  const auto map = drawn_map({".......",
+                              "...#...",
+                              "......."});
+  SimConfig c = still_world();
+  c.clusters.sigma_cells = 1.0;
+  c.clusters.radius_cells = 1.0;  // the centre and its 4 neighbours: 1 and exp(-1/2)
+  Episode ep(map, c, 0, 1);
+  EXPECT_DOUBLE_EQ(ep.metrics().priority_left, 0.0);
+  const std::vector<Cell> centres{{1, 1}, {1, 3}, {5, 5}};  // a free cell, an obstacle, off the map
+  EXPECT_EQ(ep.deposit_observed(centres), 1u);
+  EXPECT_FLOAT_EQ(ep.priority()(1, 1), 1.0f);
+  EXPECT_FLOAT_EQ(ep.priority()(0, 1), static_cast<float>(std::exp(-0.5)));
+  EXPECT_FLOAT_EQ(ep.priority()(0, 0), 0.0f);  // d^2 = 2 > radius^2
+  EXPECT_NEAR(ep.metrics().priority_left, 1.0 + 4 * std::exp(-0.5), 1e-5);
+  EXPECT_EQ(ep.metrics().clean_cells, ep.metrics().free_cells - 5);
 }
 
 TEST(BadInput, WrongNumberOfActionsIsRefused) {

@@ -1,1 +1,2 @@
 add_subdirectory(railsan)
+add_subdirectory(wifi)

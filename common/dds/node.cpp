@@ -21,6 +21,7 @@ TopicQos qos_for(const std::string& topic) {
   if (topic == kAgentResultTopic) return {true, true, 1, 16};
   if (topic == kAgentActionTopic) return {true, true, 1, 16};
   if (topic == kAgentTelemetryTopic) return {true, false, 16, 64};
+  if (topic == kPeopleTopic) return {true, false, 4, 8};  // a stream: a late reader needs no old positions
   throw std::invalid_argument("no QoS for topic " + topic);
 }
 
@@ -85,6 +86,7 @@ fdds::TypeSupport type_for(const std::string& topic) {
   if (topic == kAgentHelloTopic) return fdds::TypeSupport(new AgentHelloPubSubType());
   if (topic == kAgentTelemetryTopic) return fdds::TypeSupport(new AgentTelemetryPubSubType());
   if (topic == kClustersTopic) return fdds::TypeSupport(new ClusterObservationPubSubType());
+  if (topic == kPeopleTopic) return fdds::TypeSupport(new PeopleObservationPubSubType());
   throw std::invalid_argument("unknown topic " + topic);
 }
 }  // namespace

@@ -41,6 +41,7 @@ inline constexpr const char* kEpisodeControlTopic = "railsan/episode_control";
 inline constexpr const char* kAgentHelloTopic = "railsan/agent_hello";
 inline constexpr const char* kAgentTelemetryTopic = "railsan/agent_telemetry";
 inline constexpr const char* kClustersTopic = "railsan/clusters";
+inline constexpr const char* kPeopleTopic = "railsan/people";
 
 // The QoS of each topic (docs/dds.md explains the choices).
 struct TopicQos {

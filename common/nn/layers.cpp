@@ -8,11 +8,7 @@
 
 namespace railsan::nn {
 
-float standard_normal(sim::Rng& rng) {
-  const double u1 = 1.0 - rng.uniform01();  // (0, 1]
-  const double u2 = rng.uniform01();
-  return static_cast<float>(std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2));
-}
+float standard_normal(sim::Rng& rng) { return static_cast<float>(rng.standard_normal()); }
 
 namespace {
 // He initialisation: N(0, 2 / fan_in), suited to ReLU networks.

@@ -43,6 +43,10 @@ void Crowd::deposit_onto(cv::Mat1f& priority, const StationMap& map) const {
   }
 }
 
+void Crowd::deposit_at(cv::Mat1f& priority, const StationMap& map, std::span<const Cell> centres) const {
+  for (const Cell& c : centres) deposit(priority, map, stamp_, c);
+}
+
 bool Crowd::advance(const StationMap& map, int step) {
   if (!config_.moving) return false;
   for (Cluster& k : clusters_) {

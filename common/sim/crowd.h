@@ -4,6 +4,7 @@
 // simulated WiFi update every update_period_steps, when a random share of up to max_reduction of
 // them is absent (passengers leaving and arriving).
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -26,6 +27,8 @@ class Crowd {
 
   // Deposits the present clusters onto the priority map.
   void deposit_onto(cv::Mat1f& priority, const StationMap& map) const;
+  // Deposits one cluster's profile at each of `centres` (observed clusters: railsan-wifi).
+  void deposit_at(cv::Mat1f& priority, const StationMap& map, std::span<const Cell> centres) const;
 
   // Advances one step. Returns true when this step is a WiFi update (moving crowds only): the
   // present set has been redrawn and the caller should deposit again.

@@ -113,6 +113,15 @@ void Episode::restore_priority(const cv::Mat1f& priority) {
   finish_step_bookkeeping();
 }
 
+std::size_t Episode::deposit_observed(std::span<const Cell> centres) {
+  std::vector<Cell> on_floor;
+  for (const Cell& c : centres)
+    if (map_->is_free(c)) on_floor.push_back(c);
+  crowd_.deposit_at(priority_, *map_, on_floor);
+  finish_step_bookkeeping();
+  return on_floor.size();
+}
+
 cv::Rect Episode::footprint_of(int robot) const {
   const auto k = static_cast<std::size_t>(robot);
   return footprint_rect(robots_.at(k), bodies_.at(k).footprint_radius_cells, map_->rows(), map_->cols());

@@ -74,6 +74,11 @@ class Episode {
   // and does not clean: cp 0, reward 0, acted false.
   StepOutcome step(std::span<const std::optional<Action>> actions);
 
+  // Observed clusters (railsan-wifi): deposits a cluster's profile at each free cell of `centres`
+  // (cells off the map or on obstacles are skipped) and updates the metrics. Returns how many
+  // were deposited.
+  std::size_t deposit_observed(std::span<const Cell> centres);
+
   // Replaces the heatmap (a persisted state, a hand-made test grid). It must have the map's size,
   // hold values in [0, 1] and 0 on obstacles; throws std::invalid_argument otherwise.
   void restore_priority(const cv::Mat1f& priority);

@@ -73,6 +73,13 @@ class Rng {
 
   bool bernoulli(double p) { return uniform01() < p; }
 
+  // N(0, 1) by Box-Muller (one of the pair; two draws each call).
+  double standard_normal() {
+    const double u1 = 1.0 - uniform01();  // (0, 1]
+    const double u2 = uniform01();
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
+  }
+
  private:
   static constexpr std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
   std::uint64_t s_[4]{};

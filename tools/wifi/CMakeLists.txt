@@ -1,0 +1,9 @@
+# railsan-wifi: the WiFi side (recordings, the simulated crowd) publishing over DDS.
+add_library(railsan_crowd_sim STATIC crowd_sim.cpp)
+target_include_directories(railsan_crowd_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(railsan_crowd_sim PUBLIC railsan_wifi railsan_policy railsan_sim PRIVATE yaml-cpp fmt::fmt railsan_warnings)
+
+add_executable(railsan-wifi main.cpp)
+target_compile_definitions(railsan-wifi PRIVATE RAILSAN_SOURCE_DATA_DIR="${RAILSAN_DATA_DIR}")
+target_link_libraries(railsan-wifi PRIVATE railsan_crowd_sim railsan_wifi railsan_dds railsan_app railsan_mapio
+                      CLI11::CLI11 spdlog::spdlog fmt::fmt nlohmann_json::nlohmann_json railsan_warnings)

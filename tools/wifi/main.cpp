@@ -1,0 +1,282 @@
+// railsan-wifi: passenger positions into the heatmap server. It reads WiFi sightings (a recording
+// in CSV or Meraki-style JSON, or the simulated crowd), hashes every device id with a salt as it
+// reads it, maps positions onto the station, groups them into clusters with the positioning
+// error in mind, and publishes one update every --update-s seconds of station time over DDS
+// (railsan/clusters and railsan/people). `generate` writes a synthetic recording instead.
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <random>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+
+#include "app/process.h"
+#include "crowd_sim.h"
+#include "dds/node.h"
+#include "mapio/map_loader.h"
+#include "wifi/wifi.h"
+
+namespace railsan {
+namespace {
+namespace fs = std::filesystem;
+
+std::string default_map() {
+  const char* env = std::getenv("RAILSAN_DATA_DIR");
+  return (fs::path(env && *env ? env : RAILSAN_SOURCE_DATA_DIR) / "maps" / "termini" / "termini.yaml").string();
+}
+std::string default_station() { return (fs::path(default_map()).parent_path() / "wifi.yaml").string(); }
+
+// The salt of the keyed hash: a file's first line, else $RAILSAN_WIFI_SALT, else a fresh random
+// one (ids are then not linkable across runs, which is the private default).
+std::string load_salt(const std::string& salt_file) {
+  if (!salt_file.empty()) {
+    std::ifstream in(salt_file);
+    std::string salt;
+    if (!in || !std::getline(in, salt) || salt.empty()) {
+      throw std::runtime_error(fmt::format("{}: cannot read a salt from its first line", salt_file));
+    }
+    return salt;
+  }
+  if (const char* env = std::getenv("RAILSAN_WIFI_SALT"); env && *env) return env;
+  std::random_device rd;
+  return fmt::format("{:08x}{:08x}{:08x}{:08x}", rd(), rd(), rd(), rd());
+}
+
+struct UpdateOptions {
+  double update_s = 15.0;  // station seconds between updates (the server folds one per update period)
+  double window_s = 60.0;  // a person's latest sighting counts this long
+  double link_m = 3.0;     // people closer than this (the positioning error) are one cluster
+  double speed = 1.0;      // station seconds per wall second; 0: as fast as possible
+  double linger_s = 5.0;   // stay this long after the last update, so that late readers still get it
+  int domain = 0;
+};
+
+// Turns a time-ordered stream of positions into updates: every update_s of station time, each
+// person's latest position in the window, their clusters, published and paced.
+class Updater {
+ public:
+  Updater(const UpdateOptions& o, std::string source)
+      : o_(o),
+        source_(std::move(source)),
+        node_(o.domain, "railsan-wifi", [](const std::string&) {}),
+        clusters_(node_, dds::kClustersTopic),
+        people_(node_, dds::kPeopleTopic) {}
+
+  void add(const wifi::Position& p) {
+    if (std::isnan(next_update_s_)) {
+      next_update_s_ = p.time_s;
+      first_s_ = p.time_s;
+      wall_start_ = std::chrono::steady_clock::now();
+    }
+    while (p.time_s > next_update_s_ && !app::stop_requested()) emit();
+    recent_.push_back(p);
+  }
+  void finish() {
+    if (!std::isnan(next_update_s_) && !app::stop_requested()) emit();
+  }
+  // The last update is kept for readers that match late (TRANSIENT_LOCAL) only while we live.
+  void linger() const {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                             std::chrono::duration<double>(o_.linger_s));
+    while (std::chrono::steady_clock::now() < until && !app::stop_requested()) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+  }
+  std::uint64_t updates() const { return seq_; }
+
+ private:
+  void emit() {
+    const double now = next_update_s_;
+    next_update_s_ += o_.update_s;
+    std::erase_if(recent_, [&](const wifi::Position& p) { return p.time_s <= now - o_.window_s; });
+    const std::vector<wifi::Position> people = wifi::latest_per_person(recent_, o_.window_s, now);
+    const std::vector<wifi::Cluster> clusters = wifi::cluster_positions(people, o_.link_m);
+    if (o_.speed > 0.0) {
+      std::this_thread::sleep_until(wall_start_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                      std::chrono::duration<double>((now - first_s_) / o_.speed)));
+    }
+    msg::ClusterObservation c;
+    c.seq(++seq_);
+    c.time_s(now);
+    c.source(source_);
+    for (const wifi::Cluster& k : clusters) {
+      msg::ObservedCluster m;
+      m.x_m(k.x_m);
+      m.y_m(k.y_m);
+      m.radius_m(k.radius_m);
+      m.people(k.people);
+      c.clusters().push_back(m);
+    }
+    msg::PeopleObservation po;
+    po.seq(seq_);
+    po.time_s(now);
+    for (const wifi::Position& p : people) {
+      msg::PersonPosition m;
+      m.anon_id(p.anon_id);
+      m.x_m(p.x_m);
+      m.y_m(p.y_m);
+      m.accuracy_m(p.accuracy_m);
+      po.people().push_back(m);
+    }
+    people_.write(po);
+    clusters_.write(c);
+    spdlog::info("wifi: update {} at {:.0f} s: {} people in {} clusters", seq_, now, people.size(), clusters.size());
+  }
+
+  UpdateOptions o_;
+  std::string source_;
+  double next_update_s_ = std::nan("");
+  double first_s_ = 0.0;
+  std::chrono::steady_clock::time_point wall_start_;
+  std::vector<wifi::Position> recent_;
+  std::uint64_t seq_ = 0;
+  dds::Node node_;
+  dds::Writer<msg::ClusterObservation> clusters_;
+  dds::Writer<msg::PeopleObservation> people_;
+};
+
+void write_report(const std::string& path, const wifi::Accounting& a, std::uint64_t updates) {
+  if (path.empty()) return;
+  const nlohmann::json j{{"read", a.read}, {"used", a.used}, {"rejected_total", a.rejected_total()},
+                         {"rejected", a.rejected}, {"updates", updates}};
+  const std::string tmp = path + ".tmp";  // whole or not at all: a watcher may be waiting for it
+  std::ofstream(tmp) << j.dump(2) << "\n";
+  fs::rename(tmp, path);
+}
+
+wifi::CrowdProfile profile_from(double scale) {
+  wifi::CrowdProfile p;
+  p.scale = scale;
+  return p;
+}
+
+}  // namespace
+
+int wifi_main(int argc, char** argv) {
+  app::init_process("railsan-wifi");
+  CLI::App cli{"railsan-wifi: anonymous passenger positions (a WiFi recording or a simulated crowd) into the heatmap "
+               "server over DDS"};
+  cli.require_subcommand(1);
+  cli.fallthrough();  // --log-level may follow the subcommand
+  app::add_log_level_option(cli);
+  std::string map_path = default_map(), station = default_station(), salt_file, report;
+  UpdateOptions o;
+  auto add_common = [&](CLI::App* c) {
+    c->add_option("--map", map_path, "station map (ROS map_server YAML)")->capture_default_str();
+    c->add_option("--station", station, "station file: the WiFi frame and the places of the crowd")->capture_default_str();
+  };
+  auto add_updates = [&](CLI::App* c) {
+    c->add_option("--salt-file", salt_file, "salt of the id hash, first line (default $RAILSAN_WIFI_SALT, else random)");
+    c->add_option("--update-s", o.update_s, "station seconds between updates")->check(CLI::Range(0.1, 86400.0))
+        ->capture_default_str();
+    c->add_option("--window-s", o.window_s, "a sighting counts this long")->check(CLI::Range(1.0, 86400.0))->capture_default_str();
+    c->add_option("--link-m", o.link_m, "people closer than this form one cluster")->check(CLI::Range(0.1, 100.0))
+        ->capture_default_str();
+    c->add_option("--speed", o.speed, "station seconds per wall second (0: as fast as possible)")
+        ->check(CLI::Range(0.0, 1e6))->capture_default_str();
+    c->add_option("--linger-s", o.linger_s, "stay this long after the last update (late readers still get it)")
+        ->check(CLI::Range(0.0, 86400.0))->capture_default_str();
+    c->add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
+    c->add_option("--report", report, "write the record accounting as JSON here");
+  };
+
+  std::string recording;
+  auto* replay = cli.add_subcommand("replay", "replay a recording (CSV or Meraki-style JSON), at its own pace or faster");
+  replay->add_option("recording", recording, "the recording file")->required();
+  add_common(replay);
+  add_updates(replay);
+
+  double from_h = 7.0, to_h = 8.0, scale = 1.0;
+  std::uint64_t seed = 1;
+  auto add_crowd = [&](CLI::App* c) {
+    c->add_option("--from-h", from_h, "start, hours after midnight")->check(CLI::Range(0.0, 24.0))->capture_default_str();
+    c->add_option("--to-h", to_h, "end, hours after midnight")->check(CLI::Range(0.0, 24.0))->capture_default_str();
+    c->add_option("--scale", scale, "visitors per hour, as a share of the default profile")->check(CLI::Range(0.0, 100.0))
+        ->capture_default_str();
+    c->add_option("--seed", seed, "crowd seed")->capture_default_str();
+  };
+  auto* simulate = cli.add_subcommand("simulate", "publish a simulated crowd (visitors per hour, trains, places)");
+  add_common(simulate);
+  add_updates(simulate);
+  add_crowd(simulate);
+
+  std::string out;
+  auto* generate = cli.add_subcommand("generate", "write a synthetic recording (CSV) of the simulated crowd");
+  generate->add_option("--out", out, "CSV file to write")->required();
+  add_common(generate);
+  add_crowd(generate);
+
+  try {
+    cli.parse(argc, argv);
+    if (to_h <= from_h && !replay->parsed()) throw std::invalid_argument("--to-h must be after --from-h");
+    const auto map = std::make_shared<const sim::StationMap>(mapio::load_station_map(map_path));
+    const wifi::StationFrame frame = wifi::load_station_frame(station);
+    if (replay->parsed()) {
+      std::ifstream in(recording, std::ios::binary);
+      if (!in) throw std::runtime_error(fmt::format("{}: cannot open the recording", recording));
+      Updater updater(o, "replay " + fs::path(recording).filename().string());
+      const wifi::Accounting a = wifi::read_recording(in, frame, *map, load_salt(salt_file),
+                                                      [&](const wifi::Position& p) { updater.add(p); });
+      updater.finish();
+      write_report(report, a, updater.updates());
+      spdlog::info("wifi: {}: {}; {} update(s) published", recording, wifi::describe(a), updater.updates());
+      std::printf("%s\n", wifi::describe(a).c_str());
+      std::fflush(stdout);
+      updater.linger();
+      return app::stop_requested() ? 130 : 0;
+    }
+    wifi::CrowdSimulator crowd(map, wifi::load_places(station, *map), profile_from(scale), seed);
+    // Half an hour of warm-up, unseen, so that the station is not empty at the first sighting.
+    crowd.start_at(std::max(0.0, from_h * 3600.0 - 1800.0));
+    crowd.run_until(from_h * 3600.0, [](const wifi::Sighting&) {});
+    if (generate->parsed()) {
+      const fs::path tmp = out + ".tmp";
+      std::ofstream file(tmp);
+      if (!file) throw std::runtime_error(fmt::format("{}: cannot write", out));
+      wifi::write_csv_header(file);
+      std::uint64_t lines = 0;
+      crowd.run_until(to_h * 3600.0, [&](const wifi::Sighting& s) {
+        wifi::write_csv_record(file, s.time_s, s.device, s.x_m, s.y_m, s.accuracy_m);
+        ++lines;
+      });
+      file.close();
+      fs::rename(tmp, out);
+      spdlog::info("wifi: wrote {} sightings ({:.1f} to {:.1f} h, scale {}) to {}", lines, from_h, to_h, scale, out);
+      return 0;
+    }
+    // simulate: the crowd's sightings go through the same anonymisation, mapping and checks.
+    const std::string salt = load_salt(salt_file);
+    Updater updater(o, "simulated");
+    wifi::Accounting a;
+    crowd.run_until(to_h * 3600.0, [&](const wifi::Sighting& s) {
+      ++a.read;
+      const auto cell = wifi::to_cell(wifi::StationFrame{}, *map, s.x_m, s.y_m);  // the crowd lives in the map frame
+      if (!cell) return a.reject(wifi::Reject::outside_station);
+      if (!map->is_free(*cell)) return a.reject(wifi::Reject::in_obstacle);
+      ++a.used;
+      updater.add({s.time_s, wifi::anonymize(s.device, salt), s.x_m, s.y_m, s.accuracy_m, *cell});
+    });
+    updater.finish();
+    write_report(report, a, updater.updates());
+    std::printf("%s\n", wifi::describe(a).c_str());
+    std::fflush(stdout);
+    updater.linger();
+    return app::stop_requested() ? 130 : 0;
+  } catch (const CLI::ParseError& e) {
+    return cli.exit(e);
+  } catch (const std::exception& e) {
+    spdlog::error("wifi: {}", e.what());
+    return 1;
+  }
+}
+
+}  // namespace railsan
+
+int main(int argc, char** argv) { return railsan::wifi_main(argc, argv); }
