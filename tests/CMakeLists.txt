@@ -10,6 +10,17 @@ function(railsan_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 
+# Tests that start real railsan processes over DDS: one at a time (RUN_SERIAL), so that their
+# /dev/shm checks and timings are not disturbed by other tests; built after the binaries they start.
+function(railsan_process_test name timeout)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE GTest::gtest_main railsan_dds nlohmann_json::nlohmann_json railsan_warnings)
+  target_compile_definitions(${name} PRIVATE RAILSAN_SOURCE_DATA_DIR="${RAILSAN_DATA_DIR}"
+                             RAILSAN_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+  add_dependencies(${name} railsan railsan-server railsan-agent railsan-wifi)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE TIMEOUT ${timeout})
+endfunction()
+
 railsan_test(sim_test sim_rules_test.cpp sim_episode_test.cpp)
 target_link_libraries(sim_test PRIVATE railsan_sim railsan_mapio)
 railsan_test(mapio_test mapio_test.cpp)
@@ -29,15 +40,9 @@ target_link_libraries(calibration_test PRIVATE railsan_runner railsan_mapio)
 railsan_test(cli_test cli_test.cpp)
 target_link_libraries(cli_test PRIVATE nlohmann_json::nlohmann_json OpenCV::imgcodecs)
 add_dependencies(cli_test railsan)
-# Real railsan-server / railsan-agent processes over DDS: one at a time, so that their /dev/shm
-# checks and timings are not disturbed by other tests.
-add_executable(dds_runtime_test dds_runtime_test.cpp)
-target_link_libraries(dds_runtime_test PRIVATE GTest::gtest_main railsan_dds railsan_protocol railsan_mapio
-                      nlohmann_json::nlohmann_json railsan_warnings)
-target_compile_definitions(dds_runtime_test PRIVATE RAILSAN_SOURCE_DATA_DIR="${RAILSAN_DATA_DIR}"
-                           RAILSAN_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
-add_dependencies(dds_runtime_test railsan railsan-server railsan-agent)
-gtest_discover_tests(dds_runtime_test DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE TIMEOUT 180)
+# Real railsan-server / railsan-agent processes over DDS.
+railsan_process_test(dds_runtime_test 180)
+target_link_libraries(dds_runtime_test PRIVATE railsan_protocol railsan_mapio)
 railsan_test(protocol_test protocol_test.cpp)
 target_link_libraries(protocol_test PRIVATE railsan_protocol)
 railsan_test(lockstep_test lockstep_test.cpp)
@@ -52,29 +57,15 @@ target_link_libraries(learning_test PRIVATE railsan_runner railsan_dqn)
 railsan_test(checkpoint_test checkpoint_test.cpp)
 target_link_libraries(checkpoint_test PRIVATE railsan_checkpoint railsan_protocol)
 
-# railsan train / eval / team over real processes (serial, like the DDS runtime tests).
-add_executable(train_test train_test.cpp)
-target_link_libraries(train_test PRIVATE GTest::gtest_main railsan_dds nlohmann_json::nlohmann_json railsan_warnings)
-target_compile_definitions(train_test PRIVATE RAILSAN_SOURCE_DATA_DIR="${RAILSAN_DATA_DIR}"
-                           RAILSAN_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
-add_dependencies(train_test railsan railsan-server railsan-agent)
-gtest_discover_tests(train_test DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE TIMEOUT 300)
+# railsan train / eval / team over real processes.
+railsan_process_test(train_test 300)
 
-# railsan experiment over real processes (serial, like the DDS runtime tests).
-add_executable(experiment_test experiment_test.cpp)
-target_link_libraries(experiment_test PRIVATE GTest::gtest_main railsan_dds nlohmann_json::nlohmann_json OpenCV::imgcodecs railsan_warnings)
-target_compile_definitions(experiment_test PRIVATE RAILSAN_SOURCE_DATA_DIR="${RAILSAN_DATA_DIR}"
-                           RAILSAN_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
-add_dependencies(experiment_test railsan railsan-server railsan-agent)
-gtest_discover_tests(experiment_test DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE TIMEOUT 300)
+# railsan experiment over real processes.
+railsan_process_test(experiment_test 300)
+target_link_libraries(experiment_test PRIVATE OpenCV::imgcodecs)
 railsan_test(wifi_test wifi_test.cpp)
 target_link_libraries(wifi_test PRIVATE railsan_wifi)
 
-# railsan-wifi into a real railsan-server over DDS (serial, like the DDS runtime tests).
-add_executable(wifi_e2e_test wifi_e2e_test.cpp)
-target_link_libraries(wifi_e2e_test PRIVATE GTest::gtest_main railsan_dds railsan_wifi railsan_mapio nlohmann_json::nlohmann_json
-                      railsan_warnings)
-target_compile_definitions(wifi_e2e_test PRIVATE RAILSAN_SOURCE_DATA_DIR="${RAILSAN_DATA_DIR}"
-                           RAILSAN_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
-add_dependencies(wifi_e2e_test railsan-wifi railsan-server railsan-agent)
-gtest_discover_tests(wifi_e2e_test DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE TIMEOUT 300)
+# railsan-wifi into a real railsan-server over DDS.
+railsan_process_test(wifi_e2e_test 300)
+target_link_libraries(wifi_e2e_test PRIVATE railsan_wifi railsan_mapio)
