@@ -143,8 +143,7 @@ class Agent {
     for (const msg::TeamMember& m : c.team()) {
       if (m.agent_id() != opt_.id) continue;
       if (in_episode_ && c.episode() == episode_) return;  // a repeat (transient-local catch-up)
-      if (m.footprint_radius_cells() < 0 || m.footprint_radius_cells() > sim::kMaxFootprintRadius || m.speed_cells() < 1 ||
-          m.speed_cells() > sim::kMaxSpeedCells) {
+      if (!sim::valid_body({m.footprint_radius_cells(), m.speed_cells()})) {
         return spdlog::warn("agent {}: ignored an episode start with a body of footprint {}, speed {}", opt_.id,
                             m.footprint_radius_cells(), m.speed_cells());
       }

@@ -40,10 +40,7 @@ std::optional<Rejection> AgentRegistry::offer(const Hello& h) {
   if (h.map_rows != rows_ || h.map_cols != cols_ || h.map_hash != map_hash_) return Rejection::kWrongMap;
   auto it = agents_.find(h.agent_id);
   const sim::RobotBody body{h.footprint_radius_cells == -1 ? default_footprint_ : h.footprint_radius_cells, h.speed_cells};
-  if (body.footprint_radius_cells < 0 || body.footprint_radius_cells > sim::kMaxFootprintRadius || body.speed_cells < 1 ||
-      body.speed_cells > sim::kMaxSpeedCells) {
-    return Rejection::kBadBody;
-  }
+  if (!sim::valid_body(body)) return Rejection::kBadBody;
   if (it != agents_.end() && it->second.alive && it->second.owner != h.owner) return Rejection::kDuplicateAgent;
   agents_[h.agent_id] = AgentInfo{h.agent_id, h.owner, h.incarnation, h.policy, true, body};
   return std::nullopt;

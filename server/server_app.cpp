@@ -365,7 +365,7 @@ class Server {
         ++wifi_.rejected["bad_cluster"];
         continue;
       }
-      const auto cell = wifi::to_cell(wifi::StationFrame{}, *map_, c.x_m(), c.y_m());
+      const auto cell = wifi::map_point_to_cell(*map_, {c.x_m(), c.y_m()});
       if (!cell || !map_->is_free(*cell)) {
         ++wifi_.rejected["off_the_floor"];
         continue;

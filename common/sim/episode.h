@@ -27,8 +27,13 @@ struct RobotBody {
 };
 inline constexpr int kMaxFootprintRadius = 10;
 inline constexpr int kMaxSpeedCells = 5;
-// Throws std::invalid_argument naming the robot and the value when a body is outside
-// footprint 0..kMaxFootprintRadius, speed 1..kMaxSpeedCells.
+// Whether a body is within footprint 0..kMaxFootprintRadius, speed 1..kMaxSpeedCells: the one rule
+// the simulation, the server (hellos) and the agents (episode starts) all apply.
+constexpr bool valid_body(const RobotBody& b) {
+  return b.footprint_radius_cells >= 0 && b.footprint_radius_cells <= kMaxFootprintRadius && b.speed_cells >= 1 &&
+         b.speed_cells <= kMaxSpeedCells;
+}
+// Throws std::invalid_argument naming the robot and the value when a body is not valid_body.
 void validate_body(const RobotBody& body, int robot);
 
 struct RobotStep {
