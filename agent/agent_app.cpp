@@ -15,6 +15,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include "app/process.h"
 #include "checkpoint/checkpoint.h"
 #include "dds/node.h"
 #include "dqn/dqn_policy.h"
@@ -55,7 +56,13 @@ class Agent {
   int run() {
     spdlog::info("agent {}: policy {}, domain {}, waiting for the server's map", opt_.id, opt_.policy, opt_.domain);
     std::unique_lock<std::mutex> lock(mutex_);
-    while (!stop_ && !run_over_ && fatal_.empty()) run_over_changed_.wait_for(lock, std::chrono::milliseconds(100));
+    app::Heartbeat heartbeat(opt_.heartbeat);
+    while (!stop_ && !run_over_ && fatal_.empty()) {
+      heartbeat.beat(!map_ ? std::string("waiting for the server")
+                           : in_episode_ ? fmt::format("run {:08x} episode {}", run_id_, episode_)
+                                         : fmt::format("run {:08x} between episodes", run_id_));
+      run_over_changed_.wait_for(lock, std::chrono::milliseconds(100));
+    }
     if (!fatal_.empty()) {
       spdlog::error("agent {}: {}", opt_.id, fatal_);
       return 1;

@@ -17,6 +17,7 @@ struct AgentOptions {
   int checkpoint_every = 10;  // 0: only at the end
   bool save_replay = false;   // also write the replay buffer at the end (exact resume)
   bool eval = false;          // greedy and no learning; needs a checkpoint in load_dir
+  std::string heartbeat;      // a file rewritten every second while the agent runs (health checks)
   // This robot's body, announced in its hello: the footprint radius (-1: the server's config) and
   // the cells it moves per step.
   int footprint_radius_cells = -1;

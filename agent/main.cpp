@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
                  "this robot's footprint radius in cells (side 2r+1; -1: the server's cleaning.footprint_radius_cells)")
       ->check(CLI::Range(-1, 10))->capture_default_str();
   app.add_option("--speed", o.speed_cells, "cells this robot moves per step")->check(CLI::Range(1, 5))->capture_default_str();
+  app.add_option("--heartbeat", o.heartbeat, "rewrite this file every second while running (for `railsan health`)");
   app.add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
   railsan::app::add_log_level_option(app);
   CLI11_PARSE(app, argc, argv);

@@ -18,6 +18,7 @@
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
+#include "app/process.h"
 #include "config/config_io.h"
 #include "dds/node.h"
 #include "lockstep.h"
@@ -95,9 +96,9 @@ class Server {
       throw std::invalid_argument(fmt::format("--crowd {}: expected sim or wifi", opt_.crowd));
     }
     if (opt_.crowd == "wifi") {
-      // The crowd is observed, not simulated: no clusters of the config's own.
-      config_.clusters.probability = 0.0;
-      config_.clusters.count = 0;
+      // The crowd is observed, not simulated: no moving clusters of the config's own. The episode's
+      // starting dirt (clusters.*) stays: what the day has left so far, which the observed crowd adds
+      // to. Without it a station is 98% clean at step 0 (--set clusters.probability=0 for that).
       config_.crowd.moving = false;
       clusters_reader_ = std::make_unique<dds::Reader<msg::ClusterObservation>>(
           node_, dds::kClustersTopic, [this](msg::ClusterObservation&& o, const auto&) { on_clusters(o); });
@@ -225,6 +226,7 @@ class Server {
   bool pump_until(Clock::time_point deadline, Done done) {
     while (!done()) {
       if (stop_) return false;
+      heartbeat_.beat(status_);
       const auto wake = std::min(deadline, Clock::now() + std::chrono::milliseconds(100));
       if (auto e = events_.pop_until(wake)) handle(*e);
       if (Clock::now() >= deadline) return done();
@@ -233,6 +235,7 @@ class Server {
   }
 
   bool wait_for_agents(std::size_t needed) {
+    status_ = fmt::format("waiting for {} agent(s)", needed);
     const auto deadline = Clock::now() + std::chrono::seconds(opt_.join_timeout_s);
     return pump_until(deadline, [&] { return live_agents().size() >= needed; });
   }
@@ -423,6 +426,8 @@ class Server {
     open_step();
     publish_frame(e, episode, 0.0);
     while (!episode.done()) {
+      status_ = fmt::format("run {:08x} episode {} step {}", run_id_, e, episode.steps_taken());
+      heartbeat_.beat(status_);
       const auto opened = Clock::now();
       const auto deadline = opened + std::chrono::milliseconds(lockstep ? opt_.action_timeout_ms : opt_.tick_ms);
       const bool all_in = lockstep ? pump_until(deadline, complete) : (pump_until(deadline, [] { return false; }), complete());
@@ -585,6 +590,8 @@ class Server {
   std::vector<std::uint32_t> last_team_;
   std::uint32_t last_episode_ = 0;
   std::uint64_t telemetry_rejected_ = 0;
+  app::Heartbeat heartbeat_{opt_.heartbeat};
+  std::string status_ = "starting";  // what the heartbeat says
   // --crowd wifi: what railsan-wifi sent and what became of it.
   struct WifiState {
     std::uint64_t samples = 0, observations = 0, last_seq = 0, updates_folded = 0, clusters_folded = 0;

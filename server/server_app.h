@@ -27,6 +27,7 @@ struct ServerOptions {
   // sim: the crowd is the config's (clusters.*, crowd.*); wifi: it is what railsan-wifi observes
   // (railsan/clusters), folded into the heatmap at step 0 and every crowd.update_period_steps.
   std::string crowd = "sim";
+  std::string heartbeat;  // a file rewritten every second while the server runs (health checks)
 };
 
 // Runs the server until the episodes are done or `stop` is set. Returns the process exit status.

@@ -65,6 +65,8 @@ railsan_process_test(experiment_test 300)
 target_link_libraries(experiment_test PRIVATE OpenCV::imgcodecs)
 railsan_test(wifi_test wifi_test.cpp)
 target_link_libraries(wifi_test PRIVATE railsan_wifi)
+railsan_test(crowd_sim_test crowd_sim_test.cpp)
+target_link_libraries(crowd_sim_test PRIVATE railsan_crowd_sim railsan_mapio)
 
 # railsan-wifi into a real railsan-server over DDS.
 railsan_process_test(wifi_e2e_test 300)

@@ -2,6 +2,7 @@
 // (--crowd wifi) with a real agent. The replay accounts for every record, the server folds the
 // observed clusters in at step 0 and every update period, no raw device id reaches the wire, the
 // logs or the run folder, and hostile cluster samples are dropped and counted.
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <mutex>
@@ -190,6 +191,46 @@ TEST_F(WifiE2e, HostileClusterSamplesAreDroppedAndCounted) {
   EXPECT_EQ(w["rejected"]["off_the_floor"], 2);
   EXPECT_EQ(w["updates_folded"], 3);  // steps 0, 15, 30
   EXPECT_EQ(w["clusters_folded"], 3);
+}
+
+// `railsan run --crowd wifi`: the launcher starts railsan-wifi beside the server and the agents,
+// the run folder gets the replay's accounting, and nothing is left running afterwards.
+TEST_F(WifiE2e, TheLauncherRunsAReplayBesideTheTeam) {
+  ShmGuard shm;
+  const fs::path sample = fs::path(RAILSAN_SOURCE_DATA_DIR) / "maps" / "termini" / "wifi-sample.csv";
+  const std::size_t data_lines = split_lines(read_file(sample)).size() - 1;
+  const fs::path run_dir = dir_ / "run";
+  auto run = start("run", {bin("railsan"), "run", "--crowd", "wifi", "--wifi", sample.string(), "--wifi-speed", "0",
+                           "--robots", "2", "--policy", "greedy", "--episodes", "1", "--set", "episode.max_steps=40",
+                           "--frame-every", "0", "--no-progress", "--domain", std::to_string(domain_ + 2), "--out",
+                           run_dir.string()});
+  ASSERT_TRUE(run->wait_for(90s));
+  ASSERT_EQ(run->status(), 0) << read_file(dir_ / "run.log") << read_file(run_dir / "logs" / "wifi.log");
+
+  const auto report = nlohmann::json::parse(read_file(run_dir / "wifi.json"));
+  EXPECT_EQ(report["read"], data_lines);
+  EXPECT_EQ(report["read"].get<std::uint64_t>(),
+            report["used"].get<std::uint64_t>() + report["rejected_total"].get<std::uint64_t>());
+  // 5 minutes of sightings at 15 s an update: 20 or 21 updates, whichever the first timestamp gives.
+  EXPECT_GE(report["updates"].get<int>(), 20);
+  EXPECT_LE(report["updates"].get<int>(), 21);
+
+  const auto summary = nlohmann::json::parse(read_file(run_dir / "summary.json"));
+  EXPECT_EQ(summary["crowd"], "wifi");
+  EXPECT_GE(summary["wifi"]["observations"].get<int>(), 1);
+  EXPECT_EQ(summary["wifi"]["updates_folded"], 3);  // steps 0, 15 and 30 of 40
+  EXPECT_GT(summary["wifi"]["clusters_folded"].get<int>(), 0);
+  EXPECT_TRUE(contains(run_dir / "logs" / "wifi.log", "update"));
+
+  // Every process the run started has ended (the launcher too): none still names the run folder.
+  for (const auto& e : fs::directory_iterator("/proc")) {
+    const std::string pid = e.path().filename().string();
+    if (pid.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::string cmdline = read_file(e.path() / "cmdline");
+    std::replace(cmdline.begin(), cmdline.end(), '\0', ' ');
+    EXPECT_EQ(cmdline.find(run_dir.string()), std::string::npos) << "still running: " << cmdline;
+    EXPECT_EQ(cmdline.find(" --domain " + std::to_string(domain_ + 2) + " "), std::string::npos) << "still running: " << cmdline;
+  }
 }
 
 }  // namespace

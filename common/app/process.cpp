@@ -1,8 +1,15 @@
 #include "app/process.h"
 
+#include <signal.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <csignal>
 #include <cstdlib>
+#include <fstream>
 #include <memory>
+
+#include <fmt/format.h>
 
 #include <opencv2/core.hpp>
 #include <spdlog/sinks/stdout_color_sinks.h>
@@ -48,4 +55,38 @@ const std::atomic<bool>& stop_requested() {
   return g_stop;
 }
 
+void Heartbeat::beat(std::string_view status, bool force) {
+  if (file_.empty()) return;
+  const auto now = std::chrono::steady_clock::now();
+  if (!force && now - last_ < std::chrono::seconds(1)) return;
+  last_ = now;
+  const auto unix_s = std::chrono::duration_cast<std::chrono::seconds>(std::chrono::system_clock::now().time_since_epoch());
+  const std::filesystem::path tmp = file_.string() + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::trunc);
+    out << unix_s.count() << ' ' << getpid() << ' ' << status << '\n';
+    if (!out) {
+      spdlog::warn("cannot write the heartbeat file {}", tmp.string());
+      return;
+    }
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, file_, ec);
+  if (ec) spdlog::warn("cannot write the heartbeat file {} ({})", file_.string(), ec.message());
+}
+
+std::string heartbeat_problem(const std::filesystem::path& file, double max_age_s) {
+  std::ifstream in(file);
+  long long unix_s = 0;
+  long pid = 0;
+  if (!in) return fmt::format("{}: no heartbeat file (the process has not started its main loop)", file.string());
+  if (!(in >> unix_s >> pid) || pid <= 0) return fmt::format("{}: not a heartbeat file", file.string());
+  const auto now = std::chrono::duration_cast<std::chrono::seconds>(std::chrono::system_clock::now().time_since_epoch());
+  const double age = static_cast<double>(now.count() - unix_s);
+  if (age > max_age_s) return fmt::format("{}: the last heartbeat is {:.0f} s old (more than {} s)", file.string(), age, max_age_s);
+  if (kill(static_cast<pid_t>(pid), 0) != 0 && errno != EPERM) return fmt::format("{}: process {} is gone", file.string(), pid);
+  return {};
+}
+
 }  // namespace railsan::app
+

@@ -3,7 +3,10 @@
 // processes, and it keeps results repeatable), levelled logs on stderr, a --log-level option, and
 // SIGINT/SIGTERM turned into a stop request.
 #include <atomic>
+#include <chrono>
+#include <filesystem>
 #include <string>
+#include <string_view>
 
 #include <CLI/CLI.hpp>
 
@@ -20,4 +23,23 @@ std::string log_level_name();
 // Installs the SIGINT/SIGTERM handlers; the flag turns true on either.
 const std::atomic<bool>& stop_requested();
 
+// A file a process rewrites at least once a second while it is healthy (its main loop runs): one
+// line "<unix seconds> <pid> <status>". Container health checks (`railsan health FILE`) read its
+// age. An empty path makes every call a no-op. Writes go to a temporary file and are renamed.
+class Heartbeat {
+ public:
+  explicit Heartbeat(std::filesystem::path file) : file_(std::move(file)) {}
+  // Writes when a second has passed since the last write (or always, with force).
+  void beat(std::string_view status, bool force = false);
+
+ private:
+  std::filesystem::path file_;
+  std::chrono::steady_clock::time_point last_{};
+};
+
+// What `railsan health` checks: the heartbeat file exists, is at most max_age_s old, and its
+// process (the pid it names) is alive. Returns an empty string when healthy, else why not.
+std::string heartbeat_problem(const std::filesystem::path& file, double max_age_s);
+
 }  // namespace railsan::app
+

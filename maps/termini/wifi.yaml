@@ -8,6 +8,8 @@ wifi:
   rotation_rad: 0.0    # its x axis against the map's
   ref_lat_deg: 41.9009 # the map origin in latitude/longitude, for recordings in lat/lng
   ref_lng_deg: 12.5002
+# The trains of the simulated crowd (a path relative to this file): a synthetic day, see its header.
+timetable: timetable.csv
 places:
   # Entrances: the main hall (bottom centre), the two metro stairs, the side doors.
   - {kind: entrance, x_m: 83.5, y_m: 2.5, weight: 4}

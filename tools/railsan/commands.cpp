@@ -150,10 +150,50 @@ void add_run_command(CLI::App& app) {
       ->check(CLI::Range(1, 3'600'000))->capture_default_str();
   cmd->add_option("--tick-ms", launch->tick_ms, "dds realtime: the step period")->check(CLI::Range(1, 3'600'000))
       ->capture_default_str();
+  cmd->add_option("--crowd", launch->crowd,
+                  "sim: the config's simulated clusters; wifi: passenger positions from a railsan-wifi process "
+                  "(--wifi), folded into the heatmap every crowd.update_period_steps (dds runtime)")
+      ->check(CLI::IsMember({"sim", "wifi"}))->capture_default_str();
+  auto wifi_input = std::make_shared<std::string>("simulate");
+  cmd->add_option("--wifi", *wifi_input, "crowd wifi: a recording to replay (CSV or Meraki-style JSON), or simulate")
+      ->capture_default_str();
+  cmd->add_option("--wifi-station", launch->wifi.station, "crowd wifi: station file (default: wifi.yaml beside the map)");
+  cmd->add_option("--wifi-from-h", launch->wifi.from_h, "crowd wifi simulate: start, hours after midnight")
+      ->check(CLI::Range(0.0, 24.0))->capture_default_str();
+  cmd->add_option("--wifi-to-h", launch->wifi.to_h, "crowd wifi simulate: end, hours after midnight")
+      ->check(CLI::Range(0.0, 24.0))->capture_default_str();
+  cmd->add_option("--wifi-scale", launch->wifi.scale, "crowd wifi simulate: visitors per hour, as a share of the profile")
+      ->check(CLI::Range(0.0, 100.0))->capture_default_str();
+  cmd->add_option("--wifi-speed", launch->wifi.speed,
+                  "crowd wifi: station seconds per wall second (0: as fast as possible; the server folds the newest "
+                  "update it has)")
+      ->check(CLI::Range(0.0, 1e6))->capture_default_str();
+  cmd->add_option("--wifi-update-s", launch->wifi.update_s, "crowd wifi: station seconds between updates")
+      ->check(CLI::Range(0.1, 86400.0))->capture_default_str();
   cmd->callback([=] {
     opt->config = world->config();
     opt->map = world->map();
     opt->map_path = world->map_path;
+    if (launch->crowd == "wifi") {
+      if (*runtime != "dds") throw std::invalid_argument("--crowd wifi needs --runtime dds (railsan-wifi is a DDS process)");
+      if (*wifi_input != "simulate") {
+        std::error_code ec;
+        if (!fs::is_regular_file(*wifi_input, ec)) {
+          throw std::invalid_argument(fmt::format("--wifi {}: no such recording (give a file, or simulate)", *wifi_input));
+        }
+        launch->wifi.recording = fs::absolute(*wifi_input).string();
+      } else if (launch->wifi.to_h <= launch->wifi.from_h) {
+        throw std::invalid_argument("--wifi-to-h must be after --wifi-from-h");
+      }
+      const fs::path station = launch->wifi.station.empty()
+                                   ? fs::path(world->map_path).parent_path() / "wifi.yaml"
+                                   : fs::path(launch->wifi.station);
+      std::error_code ec;
+      if (!fs::is_regular_file(station, ec)) {
+        throw std::invalid_argument(fmt::format("crowd wifi: no station file {} (give --wifi-station)", station.string()));
+      }
+      launch->wifi.station = fs::absolute(station).string();
+    }
     opt->bodies = body_options->bodies(opt->robots, opt->config);
     if (opt->robots > 0 && static_cast<std::size_t>(opt->robots) > opt->map->free_cells()) {
       throw std::invalid_argument(fmt::format("--robots {}: the map has only {} free cells", opt->robots,
@@ -283,6 +323,27 @@ void add_panel_command(CLI::App& app) {
     }
     render::write_png(*out, render::side_by_side(images, captions));
     spdlog::info("panel: wrote {}", *out);
+  });
+}
+
+void add_health_command(CLI::App& app) {
+  auto* cmd = app.add_subcommand("health", "exit 0 if the process behind a heartbeat file (--heartbeat of "
+                                           "railsan-server or railsan-agent) is alive and beat lately; for health checks");
+  auto file = std::make_shared<std::string>();
+  auto max_age = std::make_shared<double>(10.0);
+  cmd->add_option("file", *file, "the heartbeat file")->required();
+  cmd->add_option("--max-age", *max_age, "seconds since the last beat that still count as healthy")
+      ->check(CLI::Range(0.0, 86400.0))->capture_default_str();
+  cmd->callback([=] {
+    const std::string problem = app::heartbeat_problem(*file, *max_age);
+    if (!problem.empty()) {
+      spdlog::error("health: {}", problem);
+      throw Exit{1};
+    }
+    std::ifstream in(*file);
+    std::string line;
+    std::getline(in, line);
+    std::printf("healthy: %s\n", line.c_str());
   });
 }
 

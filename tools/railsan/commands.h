@@ -22,6 +22,7 @@ void add_team_command(CLI::App& app);
 void add_panel_command(CLI::App& app);
 void add_config_command(CLI::App& app);
 void add_map_command(CLI::App& app);
+void add_health_command(CLI::App& app);
 void add_experiment_command(CLI::App& app);
 
 // Where the shipped data (maps/) lives: $RAILSAN_DATA_DIR, else the source tree it was built from.

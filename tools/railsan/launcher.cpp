@@ -127,6 +127,24 @@ fs::path discovery_profile(const fs::path& logs, int port) {
   return out;
 }
 
+// railsan-wifi's command line for a run: a replay or the simulated crowd, on the run's domain, with
+// its report in the run folder.
+std::vector<std::string> wifi_args(const fs::path& bin, const LaunchOptions& opt, int domain) {
+  const WifiSource& w = opt.wifi;
+  std::vector<std::string> args{(bin / "railsan-wifi").string()};
+  if (w.recording.empty()) {
+    args.insert(args.end(), {"simulate", "--from-h", fmt::format("{}", w.from_h), "--to-h", fmt::format("{}", w.to_h),
+                             "--scale", fmt::format("{}", w.scale), "--seed", std::to_string(opt.seed)});
+  } else {
+    args.insert(args.end(), {"replay", w.recording});
+  }
+  args.insert(args.end(), {"--map", opt.map_path, "--domain", std::to_string(domain), "--speed", fmt::format("{}", w.speed),
+                           "--update-s", fmt::format("{}", w.update_s), "--linger-s", "86400", "--report",
+                           (fs::path(opt.out) / "wifi.json").string(), "--log-level", opt.log_level});
+  if (!w.station.empty()) args.insert(args.end(), {"--station", w.station});
+  return args;
+}
+
 }  // namespace
 
 bool parse_progress_line(const std::string& line, LaunchProgress& p) {
@@ -184,11 +202,16 @@ int launch_distributed(const LaunchOptions& opt, const std::atomic<bool>& stop,
                                        "--log-level", opt.log_level,
                                        "--progress"};
   if (opt.force) server_args.push_back("--force");
+  if (opt.crowd == "wifi") server_args.insert(server_args.end(), {"--crowd", "wifi"});
   if (!opt.config_path.empty()) server_args.insert(server_args.end(), {"--config", opt.config_path});
   for (const auto& s : opt.overrides) server_args.insert(server_args.end(), {"--set", s});
 
-  spdlog::info("run: railsan-server and {} railsan-agent process(es) on DDS domain {} ({} transport); logs in {}",
-               opt.robots, domain, opt.transport, logs.string());
+  spdlog::info("run: railsan-server{} and {} railsan-agent process(es) on DDS domain {} ({} transport); logs in {}",
+               opt.crowd == "wifi" ? ", railsan-wifi" : "", opt.robots, domain, opt.transport, logs.string());
+  // railsan-wifi first: the server waits for its first update before the first episode. It stays on
+  // the domain after its last update (a long --linger-s) until the run ends and it is told to stop.
+  std::optional<Child> wifi;
+  if (opt.crowd == "wifi") wifi.emplace("railsan-wifi", wifi_args(bin, opt, domain), env, logs / "wifi.log", -1);
   Child server("railsan-server", server_args, env, logs / "server.log", pipe_fds[1]);
   close(pipe_fds[1]);
   std::vector<Child> agents;
@@ -261,6 +284,16 @@ int launch_distributed(const LaunchOptions& opt, const std::atomic<bool>& stop,
   for (auto& a : agents) {
     if (!a.wait_for(std::chrono::milliseconds(3000))) a.stop(std::chrono::milliseconds(3000));
     any_killed = any_killed || a.signalled();
+  }
+  if (wifi) {
+    // SIGINT: its graceful stop (it has written its report if it got to the end of its input).
+    wifi->signal(SIGINT);
+    if (!wifi->wait_for(std::chrono::milliseconds(5000))) wifi->stop(std::chrono::milliseconds(3000));
+    any_killed = any_killed || wifi->signalled();
+    if (wifi->status() != 0 && wifi->status() != 130) {
+      spdlog::warn("run: railsan-wifi ended with status {}; see {}:\n{}", wifi->status(), (logs / "wifi.log").string(),
+                   tail_of(logs / "wifi.log", 5));
+    }
   }
   if (discovery) {
     discovery->signal(SIGINT);  // its graceful shutdown

@@ -11,6 +11,16 @@
 
 namespace railsan::cli {
 
+// What railsan-wifi publishes in a `--crowd wifi` run: a recording replayed, or the simulated crowd.
+struct WifiSource {
+  std::string recording;          // a CSV or Meraki-style JSON file; empty: the simulated crowd
+  std::string station;            // station file (the WiFi frame, the places); empty: the map's wifi.yaml
+  double from_h = 8.0, to_h = 24.0;  // simulated crowd: hours after midnight
+  double scale = 1.0;             // simulated crowd: visitors per hour, as a share of the default profile
+  double speed = 15.0;            // station seconds per wall second (0: as fast as possible)
+  double update_s = 15.0;         // station seconds between updates
+};
+
 struct LaunchOptions {
   std::string map_path;
   std::string config_path;
@@ -40,6 +50,10 @@ struct LaunchOptions {
   bool eval = false;
   // One body per robot (heterogeneous teams); empty: every robot has the config's footprint, speed 1.
   std::vector<sim::RobotBody> bodies;
+  // The crowd: sim (the config's clusters) or wifi (a railsan-wifi process beside the server, whose
+  // observed clusters the server folds in; see docs/wifi.md).
+  std::string crowd = "sim";
+  WifiSource wifi;
 };
 
 struct LaunchProgress {

@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
   railsan::cli::add_panel_command(app);
   railsan::cli::add_config_command(app);
   railsan::cli::add_map_command(app);
+  railsan::cli::add_health_command(app);
 
   try {
     app.parse(argc, argv);

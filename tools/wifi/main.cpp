@@ -3,6 +3,7 @@
 // reads it, maps positions onto the station, groups them into clusters with the positioning
 // error in mind, and publishes one update every --update-s seconds of station time over DDS
 // (railsan/clusters and railsan/people). `generate` writes a synthetic recording instead.
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -31,7 +32,6 @@ std::string default_map() {
   const char* env = std::getenv("RAILSAN_DATA_DIR");
   return (fs::path(env && *env ? env : RAILSAN_SOURCE_DATA_DIR) / "maps" / "termini" / "termini.yaml").string();
 }
-std::string default_station() { return (fs::path(default_map()).parent_path() / "wifi.yaml").string(); }
 
 // The salt of the keyed hash: a file's first line, else $RAILSAN_WIFI_SALT, else a fresh random
 // one (ids are then not linkable across runs, which is the private default).
@@ -157,6 +157,24 @@ wifi::CrowdProfile profile_from(double scale) {
   return p;
 }
 
+// The crowd's trains: --timetable FILE, `none` for the fixed headway, or by default the station
+// file's own `timetable:` (the fixed headway when it names none).
+void set_trains(wifi::CrowdSimulator& crowd, const std::vector<wifi::Place>& places, const std::string& station,
+                const std::string& option, const wifi::CrowdProfile& profile) {
+  const std::string path = option.empty() ? wifi::timetable_path_of(station) : option == "none" ? "" : option;
+  if (path.empty()) {
+    spdlog::info("wifi: no timetable ({}): a train every {:.0f} s at a random gate",
+                 option.empty() ? station + " names none" : "--timetable none", profile.train_every_s);
+    return;
+  }
+  const auto gates = static_cast<int>(std::ranges::count_if(places, [](const wifi::Place& p) { return p.kind == "gate"; }));
+  std::vector<wifi::TrainEvent> trains = wifi::load_timetable(path, gates);
+  const auto arrivals = std::ranges::count_if(trains, [](const wifi::TrainEvent& t) { return t.arrival; });
+  spdlog::info("wifi: timetable {}: {} arrivals, {} departures", path, arrivals,
+               static_cast<std::ptrdiff_t>(trains.size()) - arrivals);
+  crowd.set_timetable(std::move(trains));
+}
+
 }  // namespace
 
 int wifi_main(int argc, char** argv) {
@@ -166,11 +184,12 @@ int wifi_main(int argc, char** argv) {
   cli.require_subcommand(1);
   cli.fallthrough();  // --log-level may follow the subcommand
   app::add_log_level_option(cli);
-  std::string map_path = default_map(), station = default_station(), salt_file, report;
+  std::string map_path = default_map(), station, salt_file, report;
   UpdateOptions o;
   auto add_common = [&](CLI::App* c) {
     c->add_option("--map", map_path, "station map (ROS map_server YAML)")->capture_default_str();
-    c->add_option("--station", station, "station file: the WiFi frame and the places of the crowd")->capture_default_str();
+    c->add_option("--station", station, "station file: the WiFi frame and the places of the crowd (default: wifi.yaml "
+                                        "beside the map)");
   };
   auto add_updates = [&](CLI::App* c) {
     c->add_option("--salt-file", salt_file, "salt of the id hash, first line (default $RAILSAN_WIFI_SALT, else random)");
@@ -195,12 +214,16 @@ int wifi_main(int argc, char** argv) {
 
   double from_h = 7.0, to_h = 8.0, scale = 1.0;
   std::uint64_t seed = 1;
+  std::string timetable;  // "": the station file's
   auto add_crowd = [&](CLI::App* c) {
     c->add_option("--from-h", from_h, "start, hours after midnight")->check(CLI::Range(0.0, 24.0))->capture_default_str();
     c->add_option("--to-h", to_h, "end, hours after midnight")->check(CLI::Range(0.0, 24.0))->capture_default_str();
     c->add_option("--scale", scale, "visitors per hour, as a share of the default profile")->check(CLI::Range(0.0, 100.0))
         ->capture_default_str();
     c->add_option("--seed", seed, "crowd seed")->capture_default_str();
+    c->add_option("--timetable", timetable,
+                  "train timetable (CSV: time,platform,event,passengers); default: the station file's `timetable:`; "
+                  "none: a train every 6 minutes at a random gate");
   };
   auto* simulate = cli.add_subcommand("simulate", "publish a simulated crowd (visitors per hour, trains, places)");
   add_common(simulate);
@@ -216,6 +239,7 @@ int wifi_main(int argc, char** argv) {
   try {
     cli.parse(argc, argv);
     if (to_h <= from_h && !replay->parsed()) throw std::invalid_argument("--to-h must be after --from-h");
+    if (station.empty()) station = (fs::path(map_path).parent_path() / "wifi.yaml").string();
     const auto map = std::make_shared<const sim::StationMap>(mapio::load_station_map(map_path));
     const wifi::StationFrame frame = wifi::load_station_frame(station);
     if (replay->parsed()) {
@@ -232,7 +256,10 @@ int wifi_main(int argc, char** argv) {
       updater.linger();
       return app::stop_requested() ? 130 : 0;
     }
-    wifi::CrowdSimulator crowd(map, wifi::load_places(station, *map), profile_from(scale), seed);
+    const std::vector<wifi::Place> places = wifi::load_places(station, *map);
+    const wifi::CrowdProfile profile = profile_from(scale);
+    wifi::CrowdSimulator crowd(map, places, profile, seed);
+    set_trains(crowd, places, station, timetable, profile);
     // Half an hour of warm-up, unseen, so that the station is not empty at the first sighting.
     crowd.start_at(std::max(0.0, from_h * 3600.0 - 1800.0));
     crowd.run_until(from_h * 3600.0, [](const wifi::Sighting&) {});
@@ -255,14 +282,20 @@ int wifi_main(int argc, char** argv) {
     const std::string salt = load_salt(salt_file);
     Updater updater(o, "simulated");
     wifi::Accounting a;
-    crowd.run_until(to_h * 3600.0, [&](const wifi::Sighting& s) {
+    // A minute of station time at a time, so that a stop request ends the crowd there (what it had
+    // published is what the report counts).
+    const auto on_sighting = [&](const wifi::Sighting& s) {
       ++a.read;
       const auto cell = wifi::to_cell(wifi::StationFrame{}, *map, s.x_m, s.y_m);  // the crowd lives in the map frame
       if (!cell) return a.reject(wifi::Reject::outside_station);
       if (!map->is_free(*cell)) return a.reject(wifi::Reject::in_obstacle);
       ++a.used;
       updater.add({s.time_s, wifi::anonymize(s.device, salt), s.x_m, s.y_m, s.accuracy_m, *cell});
-    });
+    };
+    for (double t = from_h * 3600.0; t < to_h * 3600.0 && !app::stop_requested();) {
+      t = std::min(t + 60.0, to_h * 3600.0);
+      crowd.run_until(t, on_sighting);
+    }
     updater.finish();
     write_report(report, a, updater.updates());
     std::printf("%s\n", wifi::describe(a).c_str());
