@@ -21,7 +21,7 @@ function(railsan_process_test name timeout)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE TIMEOUT ${timeout})
 endfunction()
 
-railsan_test(sim_test sim_rules_test.cpp sim_episode_test.cpp)
+railsan_test(sim_test sim_rules_test.cpp sim_episode_test.cpp sim_snapshot_test.cpp)
 target_link_libraries(sim_test PRIVATE railsan_sim railsan_mapio)
 railsan_test(mapio_test mapio_test.cpp)
 target_link_libraries(mapio_test PRIVATE railsan_mapio OpenCV::imgcodecs GTest::gmock)
@@ -56,6 +56,9 @@ target_link_libraries(learning_test PRIVATE railsan_runner railsan_dqn)
 
 railsan_test(checkpoint_test checkpoint_test.cpp)
 target_link_libraries(checkpoint_test PRIVATE railsan_checkpoint railsan_protocol)
+railsan_test(server_state_test server_state_test.cpp)
+target_link_libraries(server_state_test PRIVATE railsan_server_state railsan_checkpoint_framing railsan_checkpoint_pb
+                      railsan_protocol)
 
 # railsan train / eval / team over real processes.
 railsan_process_test(train_test 300)

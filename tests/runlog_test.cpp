@@ -136,6 +136,61 @@ TEST_F(RunFolderTest, EveryRowHasAsManyFieldsAsItsHeader) {
   EXPECT_EQ(split(to_csv(TimelineRow{})).size(), split(kTimelineHeader).size());
 }
 
+// A resumed run cuts each file back to the sizes of its persisted state and appends from there:
+// the rows written after the snapshot are gone (they are played again), the ones before stay.
+TEST_F(RunFolderTest, AResumedFolderCutsBackToTheSnapshotAndAppends) {
+  TimelineRow t{.episode = 1, .step = 0, .clean_fraction = 0.5, .priority_left = 3.0, .team_reward = 0.0,
+                .clusters_present = 0};
+  CsvSizes at;
+  {
+    RunFolder folder(run_, false);
+    folder.add_timeline(t);
+    at = folder.flush();
+    EXPECT_EQ(at.timeline, fs::file_size(run_ / "timeline.csv"));
+    EXPECT_EQ(at.episodes, std::string(kEpisodesHeader).size() + 1);  // the header line only
+    t.step = 1;
+    folder.add_timeline(t);  // after the snapshot: to be dropped
+    t.step = 2;
+    folder.add_timeline(t);
+    folder.flush();
+  }
+  ASSERT_EQ(lines_of(run_ / "timeline.csv").size(), 4u);
+  {
+    RunFolder resumed(run_, at);
+    t.step = 1;
+    t.team_reward = 7.0;  // played again, differently
+    resumed.add_timeline(t);
+    resumed.add_episode(EpisodeRow{.episode = 1, .seed = 9, .robots = 1, .policy = "greedy", .steps = 1});
+  }
+  const auto timeline = lines_of(run_ / "timeline.csv");
+  ASSERT_EQ(timeline.size(), 3u);
+  EXPECT_EQ(timeline[0], kTimelineHeader);
+  EXPECT_EQ(split(timeline[1])[1], "0");
+  EXPECT_EQ(split(timeline[2])[1], "1");
+  EXPECT_EQ(split(timeline[2])[4], "7.000000");
+  const auto episodes = lines_of(run_ / "episodes.csv");
+  ASSERT_EQ(episodes.size(), 2u);
+  EXPECT_EQ(split(episodes[1])[0], "1");
+  EXPECT_EQ(lines_of(run_ / "steps.csv").size(), 1u);  // the header, untouched
+}
+
+TEST_F(RunFolderTest, ResumingAFolderThatIsNotTheSnapshotsIsRefused) {
+  { RunFolder folder(run_, false); }
+  try {
+    RunFolder resumed(run_, CsvSizes{.episodes = 1'000'000, .steps = 10, .timeline = 10});
+    FAIL() << "resumed a folder shorter than its snapshot";
+  } catch (const RunFolderError& e) {
+    EXPECT_THAT(e.what(), AllOf(HasSubstr("episodes.csv"), HasSubstr("1000000")));
+  }
+  fs::remove(run_ / "steps.csv");
+  try {
+    RunFolder resumed(run_, CsvSizes{.episodes = 10, .steps = 10, .timeline = 10});
+    FAIL() << "resumed a folder without steps.csv";
+  } catch (const RunFolderError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("steps.csv"));
+  }
+}
+
 TEST_F(RunFolderTest, FramePath) {
   const RunFolder folder(run_, false);
   EXPECT_EQ(folder.frame_path(3, 12), run_ / "frames" / "ep0003_step0012.png");

@@ -3,10 +3,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
-#include <cstring>
 #include <ctime>
-#include <fstream>
-#include <iterator>
 #include <map>
 #include <sstream>
 #include <unordered_map>
@@ -15,30 +12,16 @@
 #include <google/protobuf/util/message_differencer.h>
 
 #include "checkpoint.pb.h"
+#include "checkpoint/framing.h"
 #include "protocol/codec.h"
 
 namespace railsan::checkpoint {
 namespace {
 namespace fs = std::filesystem;
 
-constexpr std::size_t kHeaderBytes = 24;
-constexpr std::size_t kTrailerBytes = 8;
-constexpr char kCheckpointMagic[8] = {'R', 'S', 'C', 'K', 'P', 'T', '\r', '\n'};
-constexpr char kReplayMagic[8] = {'R', 'S', 'R', 'P', 'L', 'Y', '\r', '\n'};
-
-std::uint64_t fnv1a(const std::string& bytes) {
-  return protocol::fnv1a64({reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()});
-}
-
-void put_le(std::string& out, std::uint64_t v, int bytes) {
-  for (int i = 0; i < bytes; ++i) out.push_back(static_cast<char>((v >> (8 * i)) & 0xff));
-}
-
-std::uint64_t get_le(const std::string& in, std::size_t at, int bytes) {
-  std::uint64_t v = 0;
-  for (int i = 0; i < bytes; ++i) v |= static_cast<std::uint64_t>(static_cast<unsigned char>(in[at + i])) << (8 * i);
-  return v;
-}
+using framing::get_le;
+using framing::put_le;
+using framing::write_framed;
 
 std::string utc_now() {
   const std::time_t t = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
@@ -47,89 +30,6 @@ std::string utc_now() {
   char buf[32];
   std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
   return buf;
-}
-
-// Header + payload + checksum, to a temporary file renamed over `file`.
-void write_framed(const fs::path& file, const char (&magic)[8], const google::protobuf::MessageLite& message,
-                  const char* what) {
-  std::string payload;
-  if (!message.SerializeToString(&payload)) throw CheckpointError(fmt::format("cannot serialize the {} for {}", what, file.string()));
-  std::string data(magic, magic + 8);
-  put_le(data, kSchemaVersion, 4);
-  put_le(data, 0, 4);
-  put_le(data, payload.size(), 8);
-  data += payload;
-  put_le(data, fnv1a(payload), 8);
-
-  std::error_code ec;
-  if (file.has_parent_path()) fs::create_directories(file.parent_path(), ec);
-  const fs::path tmp = file.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out.write(data.data(), static_cast<std::streamsize>(data.size()));
-    out.flush();
-    if (!out) {
-      fs::remove(tmp, ec);
-      throw CheckpointError(fmt::format("cannot write the {} {}: {}", what, tmp.string(), std::strerror(errno)));
-    }
-  }
-  fs::rename(tmp, file, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw CheckpointError(fmt::format("cannot move the {} into place at {}: {}", what, file.string(), ec.message()));
-  }
-}
-
-// Reads and checks the frame; returns the payload. `other` is the other kind of file, named in the
-// error when somebody passes one for the other.
-struct Kind {
-  const char* magic;
-  const char* what;
-};
-constexpr Kind kCheckpointKind{kCheckpointMagic, "checkpoint"};
-constexpr Kind kReplayKind{kReplayMagic, "replay snapshot"};
-
-std::string read_framed(const fs::path& file, const Kind& kind, const Kind& other) {
-  const char* what = kind.what;
-  // Protobuf reads messages of at most 2 GiB: a larger file is refused before it is read.
-  constexpr std::uintmax_t kMaxBytes = (std::uintmax_t{1} << 31) + kHeaderBytes + kTrailerBytes;
-  std::error_code size_error;
-  const std::uintmax_t size = fs::file_size(file, size_error);
-  if (!size_error && size > kMaxBytes) {
-    throw CheckpointError(fmt::format("{} is {} bytes; a {} holds at most 2 GiB", file.string(), size, what));
-  }
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw CheckpointError(fmt::format("cannot read the {} {}: {}", what, file.string(), std::strerror(errno)));
-  std::string data((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (data.size() < 8 || std::memcmp(data.data(), kind.magic, 8) != 0) {
-    std::string why;
-    if (data.size() < 8) {
-      why = fmt::format(" (only {} bytes)", data.size());
-    } else if (std::memcmp(data.data(), other.magic, 8) == 0) {
-      why = fmt::format(" (it is a {})", other.what);
-    }
-    throw CheckpointError(fmt::format("{} is not a railsan {}{}", file.string(), what, why));
-  }
-  if (data.size() < kHeaderBytes + kTrailerBytes) {
-    throw CheckpointError(fmt::format("{} is truncated: {} bytes, shorter than the {}-byte frame of a {}", file.string(),
-                                      data.size(), kHeaderBytes + kTrailerBytes, what));
-  }
-  const auto schema = static_cast<std::uint32_t>(get_le(data, 8, 4));
-  if (schema != kSchemaVersion) {
-    throw CheckpointError(fmt::format("{} has schema version {}; this railsan reads version {}", file.string(), schema,
-                                      kSchemaVersion));
-  }
-  const std::uint64_t length = get_le(data, 16, 8);
-  const std::uint64_t holds = data.size() - kHeaderBytes - kTrailerBytes;
-  if (length != holds) {
-    throw CheckpointError(fmt::format("{} is {}: its header announces {} bytes of payload, the file holds {}", file.string(),
-                                      length > holds ? "truncated" : "damaged (extra bytes)", length, holds));
-  }
-  std::string payload = data.substr(kHeaderBytes, length);
-  if (fnv1a(payload) != get_le(data, kHeaderBytes + length, 8)) {
-    throw CheckpointError(fmt::format("{} is corrupt: the payload does not match its checksum", file.string()));
-  }
-  return payload;
 }
 
 pb::Hyperparameters hyperparameters_of(dqn::DqnLearner& learner, int footprint_radius_cells) {
@@ -209,7 +109,7 @@ std::vector<nn::Matrix> take_tensors(const fs::path& file, const char* part,
 
 pb::Checkpoint parse_checkpoint(const fs::path& file) {
   pb::Checkpoint c;
-  if (!c.ParseFromString(read_framed(file, kCheckpointKind, kReplayKind))) {
+  if (!c.ParseFromString(framing::read_framed(file, framing::kCheckpointFile, kSchemaVersion))) {
     throw CheckpointError(fmt::format("{}: the checkpoint payload does not parse", file.string()));
   }
   if (c.schema_version() != kSchemaVersion) {
@@ -266,7 +166,7 @@ void save(const fs::path& file, dqn::DqnLearner& learner, int footprint_radius_c
   l->set_train_steps(learner.train_steps());
   l->set_last_loss(learner.last_loss());
   l->set_last_mean_q(learner.last_mean_q());
-  write_framed(file, kCheckpointMagic, c, "checkpoint");
+  write_framed(file, framing::kCheckpointFile, kSchemaVersion, c);
 }
 
 Provenance load(const fs::path& file, dqn::DqnLearner& learner, int footprint_radius_cells) {
@@ -345,7 +245,7 @@ void export_weights_only(const fs::path& from, const fs::path& to) {
   l->clear_adam_v();
   l->clear_rng_state();
   l->set_adam_steps(0);
-  write_framed(to, kCheckpointMagic, c, "checkpoint");
+  write_framed(to, framing::kCheckpointFile, kSchemaVersion, c);
 }
 
 void save_replay(const fs::path& file, const dqn::ReplayBuffer& replay, int rows, int cols) {
@@ -381,13 +281,13 @@ void save_replay(const fs::path& file, const dqn::ReplayBuffer& replay, int rows
     st->set_next_col(t.next.cell.col);
     st->set_done(t.done);
   }
-  write_framed(file, kReplayMagic, s, "replay snapshot");
+  write_framed(file, framing::kReplayFile, kSchemaVersion, s);
 }
 
 void load_replay(const fs::path& file, dqn::ReplayBuffer& replay, int rows, int cols) {
   const auto map_cells = static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols);
   pb::ReplaySnapshot s;
-  if (!s.ParseFromString(read_framed(file, kReplayKind, kCheckpointKind))) {
+  if (!s.ParseFromString(framing::read_framed(file, framing::kReplayFile, kSchemaVersion))) {
     throw CheckpointError(fmt::format("{}: the replay payload does not parse", file.string()));
   }
   if (s.capacity() != replay.capacity()) {

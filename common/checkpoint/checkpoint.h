@@ -12,16 +12,12 @@
 #include <stdexcept>
 #include <string>
 
+#include "checkpoint/checkpoint_error.h"
 #include "dqn/learner.h"
 
 namespace railsan::checkpoint {
 
 inline constexpr std::uint32_t kSchemaVersion = 1;
-
-class CheckpointError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
 
 // Where the learner comes from: informative, shown by `railsan team` and in logs.
 struct Provenance {

@@ -1,5 +1,7 @@
 #include "runlog/run_folder.h"
 
+#include <utility>
+
 #include <fmt/format.h>
 
 namespace railsan::runlog {
@@ -50,6 +52,47 @@ RunFolder::RunFolder(fs::path dir, bool overwrite) : dir_(std::move(dir)) {
   episodes_ = open_with_header(dir_ / "episodes.csv", kEpisodesHeader);
   steps_ = open_with_header(dir_ / "steps.csv", kStepsHeader);
   timeline_ = open_with_header(dir_ / "timeline.csv", kTimelineHeader);
+}
+
+RunFolder::RunFolder(fs::path dir, const CsvSizes& at) : dir_(std::move(dir)) {
+  const std::pair<const char*, std::uint64_t> files[] = {
+      {"episodes.csv", at.episodes}, {"steps.csv", at.steps}, {"timeline.csv", at.timeline}};
+  for (const auto& [name, size] : files) {
+    const fs::path path = dir_ / name;
+    std::error_code ec;
+    const std::uintmax_t now = fs::file_size(path, ec);
+    if (ec) throw RunFolderError(fmt::format("{}: cannot resume the run: {}", path.string(), ec.message()));
+    if (now < size) {
+      throw RunFolderError(fmt::format("{}: cannot resume the run: {} bytes, shorter than the {} the saved state "
+                                       "recorded", path.string(), now, size));
+    }
+    fs::resize_file(path, size, ec);
+    if (ec) throw RunFolderError(fmt::format("{}: cannot resume the run: {}", path.string(), ec.message()));
+  }
+  std::error_code ec;
+  fs::create_directories(dir_ / "frames", ec);
+  auto reopen = [&](const char* name) {
+    std::ofstream out(dir_ / name, std::ios::app);
+    if (!out) throw RunFolderError(fmt::format("{}: cannot open to resume the run", (dir_ / name).string()));
+    return out;
+  };
+  episodes_ = reopen("episodes.csv");
+  steps_ = reopen("steps.csv");
+  timeline_ = reopen("timeline.csv");
+}
+
+CsvSizes RunFolder::flush() {
+  episodes_.flush();
+  steps_.flush();
+  timeline_.flush();
+  if (!episodes_ || !steps_ || !timeline_) throw RunFolderError(fmt::format("{}: writing the CSV files failed (disk full?)", dir_.string()));
+  auto size = [&](const char* name) {
+    std::error_code ec;
+    const std::uintmax_t n = fs::file_size(dir_ / name, ec);
+    if (ec) throw RunFolderError(fmt::format("{}: {}", (dir_ / name).string(), ec.message()));
+    return static_cast<std::uint64_t>(n);
+  };
+  return {size("episodes.csv"), size("steps.csv"), size("timeline.csv")};
 }
 
 void RunFolder::add_step(const StepRow& row) { steps_ << to_csv(row) << '\n'; }

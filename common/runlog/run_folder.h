@@ -69,16 +69,29 @@ std::string to_csv(const EpisodeRow& row);
 std::string to_csv(const TimelineRow& row);
 std::string to_csv(const StepRow& row);
 
+// How long each CSV file was at a consistent moment (a persisted server state): a resumed run cuts
+// the files back to these sizes, so the rows written after that moment are neither lost (they are
+// played again) nor doubled.
+struct CsvSizes {
+  std::uint64_t episodes = 0, steps = 0, timeline = 0;
+};
+
 class RunFolder {
  public:
   // Creates the folder (and frames/). An existing folder that already holds run files is refused
   // unless `overwrite`, so no earlier result is lost by accident.
   RunFolder(std::filesystem::path dir, bool overwrite);
+  // Reopens a run folder to go on with it: each CSV file is cut back to `at` and appended to.
+  // Throws RunFolderError naming the file when one is missing or shorter than `at` (the folder is
+  // not the one the sizes were taken from).
+  RunFolder(std::filesystem::path dir, const CsvSizes& at);
 
   const std::filesystem::path& dir() const { return dir_; }
   void add_step(const StepRow& row);
   void add_timeline(const TimelineRow& row);
   void add_episode(const EpisodeRow& row);  // also flushes every CSV file
+  // Flushes every CSV file and returns their sizes (for a persisted state).
+  CsvSizes flush();
   std::filesystem::path frame_path(int episode, int step) const;
   // Written to a temporary file and renamed, so a reader never sees half a summary.
   void write_summary(const nlohmann::json& summary) const;

@@ -1,5 +1,9 @@
 #include "sim/crowd.h"
 
+#include <stdexcept>
+
+#include <fmt/format.h>
+
 #include "sim/actions.h"
 #include "sim/rules.h"
 
@@ -35,6 +39,34 @@ std::size_t Crowd::present() const {
   std::size_t n = 0;
   for (const Cluster& k : clusters_) n += k.rank < 1.0 - reduction_;
   return n;
+}
+
+CrowdState Crowd::state() const { return {rng_.state(), clusters_, reduction_}; }
+
+void Crowd::restore(const CrowdState& state, const StationMap& map) {
+  if (state.rng == std::array<std::uint64_t, 4>{}) {
+    throw std::invalid_argument("the crowd's random state is all zero (xoshiro256** would draw only zeros)");
+  }
+  if (!(state.reduction >= 0.0 && state.reduction <= 1.0)) {
+    throw std::invalid_argument(fmt::format("the crowd's reduction {} is outside [0, 1]", state.reduction));
+  }
+  for (std::size_t i = 0; i < state.clusters.size(); ++i) {
+    const Cluster& k = state.clusters[i];
+    if (!map.is_free(k.cell)) {
+      throw std::invalid_argument(fmt::format("cluster {} is at ({}, {}), which is not a free cell of the {} x {} map", i,
+                                              k.cell.row, k.cell.col, map.rows(), map.cols()));
+    }
+    if (k.heading < 0 || k.heading >= kActionCount) {
+      throw std::invalid_argument(
+          fmt::format("cluster {} has heading {}, outside 0..{}", i, k.heading, kActionCount - 1));
+    }
+    if (!(k.rank >= 0.0 && k.rank < 1.0)) {
+      throw std::invalid_argument(fmt::format("cluster {} has rank {}, outside [0, 1)", i, k.rank));
+    }
+  }
+  rng_.set_state(state.rng);
+  clusters_ = state.clusters;
+  reduction_ = state.reduction;
 }
 
 void Crowd::deposit_onto(cv::Mat1f& priority, const StationMap& map) const {

@@ -3,6 +3,7 @@
 // at the start of an episode; moving clusters (case study 2) walk around and are re-observed by a
 // simulated WiFi update every update_period_steps, when a random share of up to max_reduction of
 // them is absent (passengers leaving and arriving).
+#include <array>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -19,6 +20,16 @@ struct Cluster {
   Cell cell;
   int heading = 0;      // index into kActionOffsets
   double rank = 0.0;    // in [0,1): present at an update when rank < 1 - reduction
+  friend bool operator==(const Cluster&, const Cluster&) = default;
+};
+
+// Everything of a crowd that changes during an episode (a persisted server state): the rest follows
+// from the config.
+struct CrowdState {
+  std::array<std::uint64_t, 4> rng{};  // the crowd's xoshiro256** words
+  std::vector<Cluster> clusters;
+  double reduction = 0.0;
+  friend bool operator==(const CrowdState&, const CrowdState&) = default;
 };
 
 class Crowd {
@@ -37,6 +48,13 @@ class Crowd {
   const std::vector<Cluster>& clusters() const { return clusters_; }
   double reduction() const { return reduction_; }
   std::size_t present() const;
+
+  CrowdState state() const;
+  // Continues from a saved state: the crowd then advances exactly as the one that saved it. Throws
+  // std::invalid_argument naming the cluster and the value when a cluster is off the map's free
+  // cells, its heading is not an action index or its rank is outside [0, 1), when the reduction is
+  // outside [0, 1] or the random state is all zero; the crowd is left untouched then.
+  void restore(const CrowdState& state, const StationMap& map);
 
  private:
   CrowdConfig config_;

@@ -93,6 +93,68 @@ Episode::Episode(std::shared_ptr<const StationMap> map, const SimConfig& config,
   finish_step_bookkeeping();
 }
 
+EpisodeSnapshot Episode::snapshot() const {
+  return {seed_, step_, robots_, bodies_, priority_.clone(), wake_.clone(), crowd_.state(), done_, reached_goal_};
+}
+
+namespace {
+// The parts of a snapshot that are checked before an Episode is built from it.
+void validate_team_and_step(const StationMap& map, const SimConfig& config, const EpisodeSnapshot& s) {
+  if (s.robots.size() != s.bodies.size()) {
+    throw std::invalid_argument(fmt::format("the snapshot has {} robots but {} bodies", s.robots.size(), s.bodies.size()));
+  }
+  for (std::size_t i = 0; i < s.robots.size(); ++i) {
+    validate_body(s.bodies[i], static_cast<int>(i));
+    const Cell c = s.robots[i];
+    if (!map.in_bounds(c)) {
+      throw std::invalid_argument(
+          fmt::format("robot {} is at ({}, {}), outside the {} x {} map", i, c.row, c.col, map.rows(), map.cols()));
+    }
+    if (!map.is_free(c)) throw std::invalid_argument(fmt::format("robot {} is at ({}, {}), an obstacle", i, c.row, c.col));
+  }
+  if (s.step < 0 || s.step > config.episode.max_steps) {
+    throw std::invalid_argument(
+        fmt::format("the snapshot is at step {}, outside 0..{} (episode.max_steps)", s.step, config.episode.max_steps));
+  }
+  if (s.wake.rows != map.rows() || s.wake.cols != map.cols()) {
+    throw std::invalid_argument(
+        fmt::format("the wake is {} x {}, the map is {} x {}", s.wake.rows, s.wake.cols, map.rows(), map.cols()));
+  }
+  for (int r = 0; r < s.wake.rows; ++r) {
+    for (int c = 0; c < s.wake.cols; ++c) {
+      const int tag = s.wake(r, c);
+      if (tag > static_cast<int>(s.robots.size())) {
+        throw std::invalid_argument(
+            fmt::format("wake cell ({}, {}) names robot {} of a team of {}", r, c, tag - 1, s.robots.size()));
+      }
+      if (tag != 0 && !map.free(r, c)) {
+        throw std::invalid_argument(fmt::format("wake cell ({}, {}) is an obstacle but names robot {}", r, c, tag - 1));
+      }
+    }
+  }
+}
+}  // namespace
+
+Episode Episode::restore(std::shared_ptr<const StationMap> map, const SimConfig& config, const EpisodeSnapshot& s) {
+  map = checked(std::move(map), config);
+  validate_team_and_step(*map, config, s);
+  Episode ep(map, config, s.robots, s.bodies, s.seed);
+  ep.crowd_.restore(s.crowd, *map);
+  ep.restore_priority(s.priority);
+  s.wake.copyTo(ep.wake_);
+  ep.step_ = s.step;
+  // Recomputed, not trusted: the same rule as after every step.
+  ep.finish_step_bookkeeping();
+  if (ep.done_ != s.done || ep.reached_goal_ != s.reached_goal) {
+    throw std::invalid_argument(fmt::format(
+        "the snapshot says done = {}, reached_goal = {}, but at step {} of {} with {:.4f} of the floor clean (goal {}) "
+        "the episode is done = {}, reached_goal = {}: was it made under another config?",
+        s.done, s.reached_goal, s.step, config.episode.max_steps, ep.metrics_.clean_fraction,
+        config.episode.goal_clean_fraction, ep.done_, ep.reached_goal_));
+  }
+  return ep;
+}
+
 void Episode::restore_priority(const cv::Mat1f& priority) {
   if (priority.rows != map_->rows() || priority.cols != map_->cols()) {
     throw std::invalid_argument(fmt::format("heatmap is {} x {}, the map is {} x {}", priority.rows, priority.cols,

@@ -53,6 +53,21 @@ struct StepOutcome {
   bool reached_goal = false;
 };
 
+// Everything of an episode that changes as it is played (a persisted server state: railsan-server
+// --resume). The rest follows from the map and the config: the spreading kernel, the free-cell
+// count, the metrics.
+struct EpisodeSnapshot {
+  std::uint64_t seed = 0;
+  int step = 0;  // steps taken
+  std::vector<Cell> robots;
+  std::vector<RobotBody> bodies;
+  cv::Mat1f priority;
+  cv::Mat1b wake;
+  CrowdState crowd;
+  bool done = false;  // restore recomputes both from the heatmap and the step and checks them
+  bool reached_goal = false;
+};
+
 class Episode {
  public:
   // Random distinct free start cells (stream 1 of the seed: a smaller team starts on a prefix of a
@@ -83,6 +98,17 @@ class Episode {
   // (cells off the map or on obstacles are skipped) and updates the metrics. Returns how many
   // were deposited.
   std::size_t deposit_observed(std::span<const Cell> centres);
+
+  // A deep copy of what changes as the episode is played.
+  EpisodeSnapshot snapshot() const;
+  // The episode a snapshot was taken of, on the same map and config: it steps exactly, bit for bit,
+  // as the original would have. Throws std::invalid_argument naming what does not fit the map or
+  // the config: robots against bodies, a robot off the free cells, a body, the heatmap (as
+  // restore_priority), the wake (the map's size, 0 on obstacles, at most the robot count), the step
+  // (0..episode.max_steps), the crowd (Crowd::restore), or done / reached_goal disagreeing with
+  // the ones recomputed from the heatmap and the step (a snapshot made under another config).
+  static Episode restore(std::shared_ptr<const StationMap> map, const SimConfig& config,
+                         const EpisodeSnapshot& snapshot);
 
   // Replaces the heatmap (a persisted state, a hand-made test grid). It must have the map's size,
   // hold values in [0, 1] and 0 on obstacles; throws std::invalid_argument otherwise.
