@@ -37,6 +37,7 @@ class RejectionCounts {
   // Counts one; returns the new count of that kind.
   std::uint64_t add(Rejection r) { return ++counts_[static_cast<std::size_t>(r)]; }
   std::uint64_t operator[](Rejection r) const { return counts_[static_cast<std::size_t>(r)]; }
+  void set(Rejection r, std::uint64_t n) { counts_[static_cast<std::size_t>(r)] = n; }  // a resumed run's counts
   std::uint64_t total() const;
 
  private:

@@ -38,6 +38,11 @@ int main(int argc, char** argv) {
   app.add_option("--tick-ms", o.tick_ms, "realtime: step period")->check(CLI::Range(1, 3'600'000))->capture_default_str();
   app.add_option("--join-timeout", o.join_timeout_s, "seconds to wait for the agents")->check(CLI::Range(1, 86'400))
       ->capture_default_str();
+  app.add_flag("--resume", o.resume,
+               "go on from the run folder's server-state.bin if it holds a state of this run (after a crash or a "
+               "restart); without one, start afresh");
+  app.add_option("--persist-every", o.persist_every, "steps between two saves of the server's state (0: never)")
+      ->check(CLI::Range(0, 1'000'000))->capture_default_str();
   app.add_option("--heartbeat", o.heartbeat, "rewrite this file every second while running (for `railsan health`)");
   app.add_flag("--progress", o.progress, "print machine-readable progress lines on stdout");
   railsan::app::add_log_level_option(app);

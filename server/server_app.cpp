@@ -5,6 +5,7 @@
 #include <cmath>
 #include <fstream>
 #include <set>
+#include <sstream>
 #include <cstdio>
 #include <map>
 #include <memory>
@@ -19,6 +20,7 @@
 #include <spdlog/spdlog.h>
 
 #include "app/process.h"
+#include "checkpoint/server_state.h"
 #include "config/config_io.h"
 #include "dds/node.h"
 #include "lockstep.h"
@@ -68,7 +70,8 @@ class Server {
         map_hash_(protocol::map_hash(*map_)),
         registry_(protocol::kProtocolVersion, run_id_, static_cast<std::uint32_t>(map_->rows()),
                   static_cast<std::uint32_t>(map_->cols()), map_hash_, config_.cleaning.footprint_radius_cells),
-        folder_(std::make_unique<runlog::RunFolder>(opt.out, opt.force)),
+        resumed_(load_resumable_state()),
+        folder_(open_folder()),
         recorder_(folder_.get(), opt.frame_every_steps, opt.cell_px),
         node_(opt.domain, "railsan-server", [this](const std::string& owner) { events_.push(LostEvent{owner}); }),
         map_writer_(node_, dds::kStationMapTopic),
@@ -96,44 +99,60 @@ class Server {
       throw std::invalid_argument(fmt::format("--crowd {}: expected sim or wifi", opt_.crowd));
     }
     if (opt_.crowd == "wifi") {
-      // The crowd is observed, not simulated: no moving clusters of the config's own. The episode's
-      // starting dirt (clusters.*) stays: what the day has left so far, which the observed crowd adds
-      // to. Without it a station is 98% clean at step 0 (--set clusters.probability=0 for that).
-      config_.crowd.moving = false;
       clusters_reader_ = std::make_unique<dds::Reader<msg::ClusterObservation>>(
           node_, dds::kClustersTopic, [this](msg::ClusterObservation&& o, const auto&) { on_clusters(o); });
     }
     if (opt_.mode != "lockstep" && opt_.mode != "realtime") {
       throw std::invalid_argument(fmt::format("--mode {}: expected lockstep or realtime", opt_.mode));
     }
+    restore_counters();
   }
 
   int run() {
+    runner::RunResult result;
+    int first = opt_.first_episode;
+    if (resumed_) {
+      result.episodes = finished_rows();
+      if (resumed_->finished) {
+        spdlog::info("server: the run in {} is complete ({} episodes); nothing to resume", opt_.out, result.episodes.size());
+        finish(result);
+        return 0;
+      }
+      first = resumed_->next_episode;
+      ++counter("resumes");
+      spdlog::info("server: resuming the run in {} at episode {}{} ({} episode(s) done before)", opt_.out, first,
+                   resumed_->in_episode ? fmt::format(" step {}", resumed_->episode.step) : std::string(),
+                   result.episodes.size());
+    }
     publish_map();
     spdlog::info("server: run {:08x}, station '{}' {} x {}, domain {}, {} mode, waiting for {} agent(s)", run_id_,
                  map_->name, map_->rows(), map_->cols(), opt_.domain, opt_.mode, opt_.min_agents);
-    runner::RunResult result;
     int status = 0;
     const int last = opt_.first_episode + opt_.episodes - 1;
-    for (int e = opt_.first_episode; e <= last && !stop_; ++e) {
-      // The first episode waits for the whole team; later ones need at least one agent (if any).
+    for (int e = first; e <= last && !stop_; ++e) {
+      // The first episode waits for the whole team; later ones need at least one agent (if any). A
+      // resumed episode waits for its own team (up to the join timeout; who is missing stays put).
       const auto team_size = static_cast<std::size_t>(opt_.min_agents);
-      const std::size_t needed = e == opt_.first_episode ? team_size : std::min<std::size_t>(team_size, 1);
-      if (!wait_for_agents(needed)) {
+      const bool resuming = resumed_ && resumed_->in_episode && e == first;
+      const std::size_t needed = e == opt_.first_episode || resuming ? team_size : std::min<std::size_t>(team_size, 1);
+      if (resuming) {
+        wait_for_team(resumed_->team);
+      } else if (!wait_for_agents(needed)) {
         if (stop_) break;
         spdlog::error("server: only {} of {} agent(s) joined within {} s", live_agents().size(), needed,
                       opt_.join_timeout_s);
         status = 1;
         break;
       }
-      if (e == opt_.first_episode && opt_.crowd == "wifi") wait_for_wifi();
-      if (auto row = play_episode(e)) {
+      if (e == first && opt_.crowd == "wifi") wait_for_wifi();
+      if (auto row = play_episode(e, resuming ? &*resumed_ : nullptr)) {
         result.episodes.push_back(*row);
       } else {
         break;  // interrupted
       }
     }
     result.interrupted = static_cast<bool>(stop_);
+    if (!result.interrupted && status == 0) persist_between(last + 1, true);
     finish(result);
     if (result.interrupted) return 130;
     return status;
@@ -144,6 +163,10 @@ class Server {
     sim::SimConfig c = opt.config_path.empty() ? sim::SimConfig{} : config::load_sim_config(opt.config_path);
     for (const auto& o : opt.overrides) config::apply_override(c, o);
     sim::require_valid(c);
+    // A wifi crowd is observed, not simulated: no moving clusters of the config's own. The
+    // episode's starting dirt (clusters.*) stays: what the day has left so far, which the observed
+    // crowd adds to. Without it a station is 98% clean at step 0 (--set clusters.probability=0).
+    if (opt.crowd == "wifi") c.crowd.moving = false;
     return c;
   }
   static std::uint32_t fresh_run_id() {
@@ -151,6 +174,131 @@ class Server {
     std::uint32_t id = 0;
     while (id == 0) id = rd();
     return id;
+  }
+
+  // ---- persisted state (--resume) ----
+
+  std::filesystem::path state_file() const { return std::filesystem::path(opt_.out) / "server-state.bin"; }
+
+  checkpoint::Fingerprint fingerprint() const {
+    return {map_hash_, opt_.seed, checkpoint::config_digest(config_), opt_.episodes, opt_.first_episode, opt_.crowd,
+            opt_.min_agents};
+  }
+
+  // --resume and a state file in the run folder: the state, if it is this run's (else an error
+  // naming what differs). Runs in the member initializers, after map_ and config_.
+  std::optional<checkpoint::ServerState> load_resumable_state() {
+    std::error_code ec;
+    if (!opt_.resume || !std::filesystem::exists(state_file(), ec)) return std::nullopt;
+    checkpoint::ServerState st = checkpoint::load_server_state(state_file(), *map_);
+    if (auto why = checkpoint::fingerprint_mismatch(st.fingerprint, fingerprint())) {
+      throw std::runtime_error(fmt::format("{}: cannot resume: it is the state of another run ({}); use another --out, "
+                                           "or --force without --resume to start afresh",
+                                           state_file().string(), *why));
+    }
+    if (st.in_episode && (st.team.size() != st.episode.robots.size() || st.next_episode < opt_.first_episode ||
+                          st.next_episode >= opt_.first_episode + opt_.episodes)) {
+      throw std::runtime_error(fmt::format("{}: cannot resume: episode {} with {} agent(s) for {} robot(s) does not fit "
+                                           "this run", state_file().string(), st.next_episode, st.team.size(),
+                                           st.episode.robots.size()));
+    }
+    return st;
+  }
+
+  std::unique_ptr<runlog::RunFolder> open_folder() {
+    if (!resumed_) return std::make_unique<runlog::RunFolder>(opt_.out, opt_.force);
+    return std::make_unique<runlog::RunFolder>(
+        opt_.out, runlog::CsvSizes{resumed_->episodes_csv_bytes, resumed_->steps_csv_bytes, resumed_->timeline_csv_bytes});
+  }
+
+  sim::Episode restore_episode(const sim::EpisodeSnapshot& snapshot) {
+    try {
+      return sim::Episode::restore(map_, config_, snapshot);
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(fmt::format("{}: cannot resume its episode: {}", state_file().string(), e.what()));
+    }
+  }
+
+  // The episode rows the run folder kept (a resumed run's summary covers every episode).
+  std::vector<runlog::EpisodeRow> finished_rows() const {
+    std::vector<runlog::EpisodeRow> rows;
+    std::ifstream in(std::filesystem::path(opt_.out) / "episodes.csv");
+    std::string line;
+    std::getline(in, line);  // the header
+    while (std::getline(in, line)) {
+      std::vector<std::string> f;
+      std::stringstream ss(line);
+      for (std::string field; std::getline(ss, field, ',');) f.push_back(field);
+      if (f.size() != 9) continue;
+      try {
+        rows.push_back({std::stoi(f[0]), std::stoull(f[1]), std::stoi(f[2]), f[3], std::stoi(f[4]), f[5] == "1",
+                        std::stod(f[6]), std::stod(f[7]), std::stod(f[8])});
+      } catch (const std::exception&) {
+        spdlog::warn("server: {}/episodes.csv: skipped a row that does not parse: {}", opt_.out, line);
+      }
+    }
+    return rows;
+  }
+
+  std::uint64_t& counter(const std::string& name) { return counters_[name]; }
+
+  void restore_counters() {
+    if (!resumed_) return;
+    counters_ = resumed_->counters;
+    agents_lost_ = counters_["agents_lost"];
+    steps_with_missing_actions_ = counters_["steps_with_missing_actions"];
+    telemetry_rejected_ = counters_["telemetry_rejected"];
+    for (int k = 0; k < kRejectionKinds; ++k) {
+      const auto r = static_cast<Rejection>(k);
+      rejections_.set(r, counters_[std::string("rejected.") + name_of(r)]);
+    }
+    episodes_done_ = resumed_->episodes_done;
+  }
+
+  void save_state(checkpoint::ServerState& st) {
+    if (opt_.persist_every <= 0) return;
+    st.fingerprint = fingerprint();
+    st.episodes_done = episodes_done_;
+    const runlog::CsvSizes sizes = folder_->flush();
+    st.episodes_csv_bytes = sizes.episodes;
+    st.steps_csv_bytes = sizes.steps;
+    st.timeline_csv_bytes = sizes.timeline;
+    counter("agents_lost") = agents_lost_;
+    counter("steps_with_missing_actions") = steps_with_missing_actions_;
+    counter("telemetry_rejected") = telemetry_rejected_;
+    {
+      std::lock_guard<std::mutex> lock(state_mutex_);
+      for (int k = 0; k < kRejectionKinds; ++k) {
+        const auto r = static_cast<Rejection>(k);
+        counter(std::string("rejected.") + name_of(r)) = rejections_[r];
+      }
+    }
+    st.counters = counters_;
+    try {
+      checkpoint::save_server_state(state_file(), st);
+    } catch (const std::exception& e) {
+      // The run goes on; only a restart would lose more than it should.
+      spdlog::error("server: cannot persist the state: {}", e.what());
+    }
+  }
+
+  // In an episode: its state now.
+  void persist(int e, const std::vector<std::uint32_t>& team, const sim::Episode& episode) {
+    checkpoint::ServerState st;
+    st.next_episode = e;
+    st.in_episode = true;
+    st.team = team;
+    st.episode = episode.snapshot();
+    st.total_reward = recorder_.total_reward();
+    save_state(st);
+  }
+
+  // Between episodes (or at the end of the run): the next one starts afresh.
+  void persist_between(int next_episode, bool finished) {
+    checkpoint::ServerState st;
+    st.next_episode = next_episode;
+    st.finished = finished;
+    save_state(st);
   }
 
   void publish_map() {
@@ -238,6 +386,22 @@ class Server {
     status_ = fmt::format("waiting for {} agent(s)", needed);
     const auto deadline = Clock::now() + std::chrono::seconds(opt_.join_timeout_s);
     return pump_until(deadline, [&] { return live_agents().size() >= needed; });
+  }
+
+  // A resumed episode: its team, as many as come back within the join timeout.
+  void wait_for_team(const std::vector<std::uint32_t>& team) {
+    status_ = fmt::format("waiting for agents [{}] to resume episode {}", fmt::join(team, ","), resumed_->next_episode);
+    const auto back = [&] {
+      std::lock_guard<std::mutex> lock(state_mutex_);
+      return std::all_of(team.begin(), team.end(), [&](std::uint32_t id) {
+        const AgentInfo* a = registry_.find(id);
+        return a && a->alive;
+      });
+    };
+    if (!pump_until(Clock::now() + std::chrono::seconds(opt_.join_timeout_s), back) && !stop_) {
+      spdlog::warn("server: not every agent of [{}] is back within {} s; the episode goes on, the missing ones stay put",
+                   fmt::join(team, ","), opt_.join_timeout_s);
+    }
   }
 
   // A wifi crowd: the first episode waits (up to the join timeout) for railsan-wifi's first update,
@@ -393,18 +557,27 @@ class Server {
     ++wifi_.updates_folded;
   }
 
-  std::optional<runlog::EpisodeRow> play_episode(int e) {
-    const std::vector<std::uint32_t> team = live_agents();
+  // Plays episode e, or goes on with it from a persisted state.
+  std::optional<runlog::EpisodeRow> play_episode(int e, const checkpoint::ServerState* from) {
+    const std::vector<std::uint32_t> team = from ? from->team : live_agents();
     std::vector<sim::RobotBody> bodies;
     {
       std::lock_guard<std::mutex> lock(state_mutex_);
-      for (auto id : team) bodies.push_back(registry_.find(id)->body);
+      for (auto id : team) bodies.push_back(registry_.find(id) ? registry_.find(id)->body : sim::RobotBody{});
     }
-    sim::Episode episode(map_, config_, std::move(bodies), runner::episode_seed(opt_.seed, e));
-    fold_observed(episode);  // step 0: the crowd as last seen
-    recorder_.begin(e, episode);
-    spdlog::info("server: episode {}/{} starts with agents [{}], seed {}", e, opt_.episodes, fmt::join(team, ","),
-                 episode.seed());
+    sim::Episode episode = from ? restore_episode(from->episode)
+                                : sim::Episode(map_, config_, std::move(bodies), runner::episode_seed(opt_.seed, e));
+    if (from) {
+      recorder_.resume(e, from->total_reward);
+      spdlog::info("server: episode {}/{} resumes at step {} with agents [{}], seed {}", e, opt_.episodes,
+                   episode.steps_taken(), fmt::join(team, ","), episode.seed());
+    } else {
+      fold_observed(episode);  // step 0: the crowd as last seen
+      recorder_.begin(e, episode);
+      spdlog::info("server: episode {}/{} starts with agents [{}], seed {}", e, opt_.episodes, fmt::join(team, ","),
+                   episode.seed());
+    }
+    persist(e, team, episode);
     played_.insert(static_cast<std::uint32_t>(e));
     last_team_ = team;
     last_episode_ = static_cast<std::uint32_t>(e);
@@ -439,7 +612,10 @@ class Server {
         actions = coordinator_.actions();
         missing = coordinator_.waiting_for();
       }
-      if (stop_) return std::nullopt;
+      if (stop_) {
+        persist(e, team, episode);  // the state before this step: a restart goes on from here
+        return std::nullopt;
+      }
       if (lockstep && all_in) {
         round_trip_us_.push_back(std::chrono::duration<double, std::micro>(Clock::now() - opened).count());
       } else if (!all_in) {
@@ -458,6 +634,7 @@ class Server {
         out.reached_goal = episode.reached_goal();
       }
       const double team_reward = recorder_.record_step(episode, out, actions);
+      if (opt_.persist_every > 0 && out.step % opt_.persist_every == 0 && !episode.done()) persist(e, team, episode);
       publish_results(e, out, team);
       if (!episode.done()) open_step();
       publish_frame(e, episode, team_reward);
@@ -469,6 +646,8 @@ class Server {
     }
     const std::string label = policy_label(team);
     runlog::EpisodeRow row = recorder_.finish(episode, label);
+    ++episodes_done_;
+    persist_between(e + 1, false);
     publish_control(msg::EPISODE_END, e, &episode, team);
     policy_label_ = label;
     spdlog::info("server: episode {} ended after {} steps, {:.1f}% clean{}", e, episode.steps_taken(),
@@ -498,8 +677,11 @@ class Server {
       return;
     }
     if (!telemetry_) {
-      telemetry_ = std::make_unique<std::ofstream>(std::filesystem::path(opt_.out) / "telemetry.csv", std::ios::trunc);
-      *telemetry_ << "episode,agent_id,steps,episode_return,epsilon,loss,mean_q,env_steps,train_steps\n";
+      const auto path = std::filesystem::path(opt_.out) / "telemetry.csv";
+      std::error_code ec;
+      const bool append = resumed_ && std::filesystem::exists(path, ec);  // a resumed run goes on with its rows
+      telemetry_ = std::make_unique<std::ofstream>(path, append ? std::ios::app : std::ios::trunc);
+      if (!append) *telemetry_ << "episode,agent_id,steps,episode_return,epsilon,loss,mean_q,env_steps,train_steps\n";
       if (!*telemetry_) spdlog::error("server: cannot write {}/telemetry.csv; telemetry is not recorded", opt_.out);
     }
     *telemetry_ << t.episode() << ',' << t.agent_id() << ',' << t.step() << ',' << csv_number(t.episode_return()) << ','
@@ -546,6 +728,7 @@ class Server {
     summary["rejected"] = rejected;
     summary["agents_lost"] = agents_lost_;
     summary["first_episode"] = opt_.first_episode;
+    summary["resumes"] = counters_.count("resumes") ? counters_.at("resumes") : 0;
     summary["telemetry_rows"] = telemetry_seen_.size();
     summary["telemetry_rejected"] = telemetry_rejected_;
     summary["crowd"] = opt_.crowd;
@@ -579,6 +762,7 @@ class Server {
   AgentRegistry registry_;
   LockstepCoordinator coordinator_;
   RejectionCounts rejections_;
+  std::optional<checkpoint::ServerState> resumed_;  // --resume: the state the run goes on from
   std::unique_ptr<runlog::RunFolder> folder_;
   runner::EpisodeRecorder recorder_;
   std::vector<double> round_trip_us_;
@@ -590,6 +774,8 @@ class Server {
   std::vector<std::uint32_t> last_team_;
   std::uint32_t last_episode_ = 0;
   std::uint64_t telemetry_rejected_ = 0;
+  int episodes_done_ = 0;
+  std::map<std::string, std::uint64_t> counters_;  // persisted with the state
   app::Heartbeat heartbeat_{opt_.heartbeat};
   std::string status_ = "starting";  // what the heartbeat says
   // --crowd wifi: what railsan-wifi sent and what became of it.

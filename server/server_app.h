@@ -28,6 +28,11 @@ struct ServerOptions {
   // (railsan/clusters), folded into the heatmap at step 0 and every crowd.update_period_steps.
   std::string crowd = "sim";
   std::string heartbeat;  // a file rewritten every second while the server runs (health checks)
+  // The state (episode, step, heatmap, robots, crowd, counters) goes to <out>/server-state.bin at
+  // every episode start and end and every persist_every steps (0: never). With resume, a server
+  // whose run folder holds a state of this run goes on from there.
+  int persist_every = 10;
+  bool resume = false;
 };
 
 // Runs the server until the episodes are done or `stop` is set. Returns the process exit status.

@@ -10,6 +10,9 @@
 #include <sstream>
 #include <thread>
 
+#include <regex>
+#include <map>
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -54,15 +57,17 @@ class DdsRuntime : public ::testing::Test {
         dir_ / ("agent" + std::to_string(id) + ".out"), dir_ / ("agent" + std::to_string(id) + ".log"),
         std::vector<std::string>{kProfile});
   }
-  int last_progress_step() const {
+  int last_progress_step() const { return last_progress().second; }
+  // (episode, step) of the server's last progress line; (-1, -1) before the first.
+  std::pair<int, int> last_progress() const {
     const auto lines = split_lines(read_file(dir_ / "server.out"));
     for (auto it = lines.rbegin(); it != lines.rend(); ++it) {
       std::istringstream in(*it);
       std::string word;
       int e = 0, n = 0, step = 0;
-      if (in >> word >> e >> n >> step && word == "progress") return step;
+      if (in >> word >> e >> n >> step && word == "progress") return {e, step};
     }
-    return -1;
+    return {-1, -1};
   }
   nlohmann::json summary() const { return nlohmann::json::parse(read_file(dir_ / "run" / "summary.json")); }
   std::vector<std::vector<std::string>> episodes() const {
@@ -172,6 +177,108 @@ TEST_F(DdsRuntime, AnAgentKilledMidEpisodeIsDroppedWithinTwoSecondsAndTheEpisode
   // The killed agent could not remove its shared-memory segments: once every process has ended,
   // clean them as `railsan run` does after a kill (the ShmGuard then checks nothing is left).
   dds::clean_shared_memory();
+}
+
+// Every (episode, step[, agent]) key of a CSV file of the run folder, counted.
+std::map<std::string, int> key_counts(const fs::path& file, int key_fields) {
+  std::map<std::string, int> counts;
+  const auto lines = split_lines(read_file(file));
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    const auto f = split_csv(lines[i]);
+    std::string key;
+    for (int k = 0; k < key_fields; ++k) key += f.at(static_cast<std::size_t>(k)) + ",";
+    ++counts[key];
+  }
+  return counts;
+}
+
+TEST_F(DdsRuntime, AKilledServerResumesItsRunFromThePersistedStateWithNothingLostOrDoubled) {
+  ShmGuard shm;
+  const int domain = test_domain(8);
+  const std::vector<std::string> args{"--agents", "2", "--episodes", "3", "--resume", "--persist-every", "7",
+                                      "--mode", "realtime", "--tick-ms", "4"};
+  auto s = server(domain, args);
+  auto a0 = agent(domain, 0), a1 = agent(domain, 1);
+  ASSERT_TRUE(eventually([&] { return last_progress() >= std::pair{2, 30}; }, 60s)) << read_file(dir_ / "server.log");
+  s->signal(SIGKILL);
+  ASSERT_TRUE(s->wait_for(5s));
+  const int killed_at = last_progress_step();
+  ASSERT_TRUE(fs::exists(dir_ / "run" / "server-state.bin"));
+
+  auto s2 = server(domain, args);
+  ASSERT_TRUE(s2->wait_for(90s));
+  ASSERT_EQ(s2->status(), 0) << read_file(dir_ / "server.log");
+  // It went on with episode 2 from its last save: at most persist-every steps before the kill.
+  const std::string log = read_file(dir_ / "server.log");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(log, m, std::regex("episode 2/3 resumes at step (\\d+)"))) << log;
+  const int resumed_at = std::stoi(m[1]);
+  std::printf("[ measured ] killed at step %d, resumed at step %d\n", killed_at, resumed_at);
+  EXPECT_GT(resumed_at, 0);
+  EXPECT_LE(resumed_at, killed_at);
+  EXPECT_GE(resumed_at, killed_at - 7 - 2);  // the progress line may trail the step by a little
+
+  // Every episode once; every step of every episode once in the timeline, once per robot in steps.csv.
+  const auto rows = episodes();
+  ASSERT_EQ(rows.size(), 3u);
+  const auto timeline = key_counts(dir_ / "run" / "timeline.csv", 2);
+  const auto steps = key_counts(dir_ / "run" / "steps.csv", 3);
+  for (int e = 1; e <= 3; ++e) {
+    EXPECT_EQ(rows[static_cast<std::size_t>(e - 1)][0], std::to_string(e));
+    const int n = std::stoi(rows[static_cast<std::size_t>(e - 1)][4]);
+    for (int t = 0; t <= n; ++t) {
+      EXPECT_EQ(timeline.count(fmt::format("{},{},", e, t)) ? timeline.at(fmt::format("{},{},", e, t)) : 0, 1)
+          << "episode " << e << " step " << t;
+      for (int a = 0; a < 2 && t > 0; ++a) {
+        const std::string key = fmt::format("{},{},{},", e, t, a);
+        EXPECT_EQ(steps.count(key) ? steps.at(key) : 0, 1) << key;
+      }
+    }
+  }
+  std::size_t timeline_rows = 0, step_rows = 0;
+  for (const auto& [k, n] : timeline) timeline_rows += static_cast<std::size_t>(n);
+  for (const auto& [k, n] : steps) step_rows += static_cast<std::size_t>(n);
+  std::size_t expected_steps = 0;
+  for (const auto& r : rows) expected_steps += static_cast<std::size_t>(std::stoi(r[4]));
+  EXPECT_EQ(timeline_rows, expected_steps + 3);
+  EXPECT_EQ(step_rows, 2 * expected_steps);
+  EXPECT_EQ(summary()["resumes"], 1);
+  EXPECT_EQ(summary()["episodes_completed"], 3) << summary().dump();  // the summary covers the episodes before the kill
+
+  // A finished run resumed again does nothing and says so.
+  auto s3 = server(domain, args);
+  ASSERT_TRUE(s3->wait_for(30s));
+  EXPECT_EQ(s3->status(), 0);
+  EXPECT_TRUE(contains(dir_ / "server.log", "is complete (3 episodes); nothing to resume"));
+  EXPECT_EQ(episodes().size(), 3u);
+  ASSERT_TRUE(a0->wait_for(10s));
+  ASSERT_TRUE(a1->wait_for(10s));
+  dds::clean_shared_memory();  // the killed server's segments
+}
+
+TEST_F(DdsRuntime, AStateOfAnotherRunOrABrokenOneIsRefusedByName) {
+  ShmGuard shm;
+  const int domain = test_domain(9);
+  auto s = server(domain, {"--agents", "0", "--episodes", "1", "--seed", "5", "--set", "episode.max_steps=3"});
+  ASSERT_TRUE(s->wait_for(30s));
+  ASSERT_EQ(s->status(), 0) << read_file(dir_ / "server.log");
+  const fs::path state = dir_ / "run" / "server-state.bin";
+  ASSERT_TRUE(fs::exists(state));
+  // Another seed: another run.
+  auto other = server(domain, {"--agents", "0", "--episodes", "1", "--seed", "6", "--resume", "--set", "episode.max_steps=3"});
+  ASSERT_TRUE(other->wait_for(30s));
+  EXPECT_EQ(other->status(), 1);
+  EXPECT_TRUE(contains(dir_ / "server.log", "the run seed is 5 in the saved state, 6 now")) << read_file(dir_ / "server.log");
+  // A flipped byte: the checksum names the file.
+  std::string bytes = read_file(state);
+  bytes[bytes.size() / 2] = static_cast<char>(bytes[bytes.size() / 2] ^ 0x5a);
+  std::ofstream(state, std::ios::binary | std::ios::trunc) << bytes;
+  auto broken = server(domain, {"--agents", "0", "--episodes", "1", "--seed", "5", "--resume", "--set", "episode.max_steps=3"});
+  ASSERT_TRUE(broken->wait_for(30s));
+  EXPECT_EQ(broken->status(), 1);
+  EXPECT_TRUE(contains(dir_ / "server.log", state.string())) << read_file(dir_ / "server.log");
+  // Nothing of the run was touched by the refusals.
+  EXPECT_EQ(episodes().size(), 1u);
 }
 
 TEST_F(DdsRuntime, ALateJoinerReceivesTheMapAndPlaysTheNextEpisode) {

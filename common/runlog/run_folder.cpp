@@ -8,7 +8,8 @@ namespace railsan::runlog {
 namespace fs = std::filesystem;
 
 namespace {
-const char* const kRunFiles[] = {"episodes.csv", "steps.csv", "timeline.csv", "summary.json", "frames"};
+const char* const kRunFiles[] = {"episodes.csv", "steps.csv",  "timeline.csv",    "summary.json",
+                                 "frames",       "telemetry.csv", "server-state.bin"};
 
 std::ofstream open_with_header(const fs::path& path, const char* header) {
   std::ofstream out(path, std::ios::trunc);

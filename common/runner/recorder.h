@@ -18,6 +18,12 @@ class EpisodeRecorder {
       : folder_(folder), frame_every_steps_(frame_every_steps), cell_px_(cell_px) {}
 
   void begin(int episode_index, const sim::Episode& episode);
+  // Goes on with an episode restored from a persisted state: its rows up to now are in the folder
+  // already, so nothing is written; the running total is the one saved with it.
+  void resume(int episode_index, double total_reward) {
+    episode_index_ = episode_index;
+    total_reward_ = total_reward;
+  }
   // After every step; `actions[k]` is robot k's action (nullopt: it idled). Returns the team reward.
   double record_step(const sim::Episode& episode, const sim::StepOutcome& out,
                      std::span<const std::optional<sim::Action>> actions);
