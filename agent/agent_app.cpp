@@ -25,6 +25,7 @@
 
 namespace railsan::agent {
 namespace {
+using Clock = std::chrono::steady_clock;
 using Event = std::variant<msg::StationMap, msg::EpisodeControl, msg::HeatmapFrame, msg::AgentResult, std::string>;
 
 class Agent {
@@ -33,31 +34,21 @@ class Agent {
       : opt_(opt),
         stop_(stop),
         incarnation_(std::random_device{}() | (static_cast<std::uint64_t>(std::random_device{}()) << 32)),
-        node_(opt.domain, fmt::format("railsan-agent-{}", opt.id), [this](const std::string& who) { handle(Event(who)); }),
-        hello_writer_(node_, dds::kAgentHelloTopic),
-        action_writer_(node_, dds::kAgentActionTopic),
-        telemetry_writer_(node_, dds::kAgentTelemetryTopic),
-        // Samples are handled right on Fast DDS's listener threads (one mutex keeps them in turn):
-        // a hop to another thread per step would cost more than the policy itself.
-        map_reader_(node_, dds::kStationMapTopic, [this](msg::StationMap&& m, const auto& info) {
-          handle(Event(std::move(m)), dds::participant_key(info));
-        }),
-        control_reader_(node_, dds::kEpisodeControlTopic, [this](msg::EpisodeControl&& c, const auto&) { handle(Event(std::move(c))); }),
-        frame_reader_(node_, dds::kHeatmapTopic, [this](msg::HeatmapFrame&& f, const auto&) { handle(Event(std::move(f))); }),
-        // Only this robot's results: they travel in its own partition, so it never receives (or
-        // sees) the other robots'.
-        result_reader_(
-            node_, dds::kAgentResultTopic,
-            [this](msg::AgentResult&& r, const auto&) {
-              if (r.agent_id() == opt_.id) handle(Event(std::move(r)));
-            },
-            dds::agent_partition(opt.id)) {}
+        session_(std::make_unique<Session>(*this)) {
+    session_->start_readers(*this);
+  }
 
   int run() {
     spdlog::info("agent {}: policy {}, domain {}, waiting for the server's map", opt_.id, opt_.policy, opt_.domain);
     std::unique_lock<std::mutex> lock(mutex_);
     app::Heartbeat heartbeat(opt_.heartbeat);
     while (!stop_ && !run_over_ && fatal_.empty()) {
+      if (server_lost_at_ && Clock::now() - *server_lost_at_ > kReconnectAfter) {
+        lock.unlock();
+        reconnect();
+        lock.lock();
+        continue;
+      }
       heartbeat.beat(!map_ ? std::string("waiting for the server")
                            : in_episode_ ? fmt::format("run {:08x} episode {}", run_id_, episode_)
                                          : fmt::format("run {:08x} between episodes", run_id_));
@@ -95,6 +86,7 @@ class Agent {
     if (const auto* r = std::get_if<msg::AgentResult>(&e)) return on_result(*r);
     if (const auto* lost = std::get_if<std::string>(&e); lost && *lost == server_) {
       spdlog::warn("agent {}: the server left; waiting for a server to publish a map", opt_.id);
+      server_lost_at_ = Clock::now();
     }
   }
 
@@ -129,7 +121,8 @@ class Agent {
     h.map_hash(m.map_hash());
     h.footprint_radius_cells(opt_.footprint_radius_cells);
     h.speed_cells(opt_.speed_cells);
-    hello_writer_.write(h);
+    server_lost_at_.reset();
+    if (session_) session_->hello.write(h);
     spdlog::info("agent {}: got station '{}' ({} x {}) of run {:08x}; said hello", opt_.id, m.name(), m.rows(), m.cols(),
                  run_id_);
   }
@@ -182,11 +175,23 @@ class Agent {
       policy_->reset(runner::agent_seed(c.seed(), static_cast<int>(m.robot_index())));
       frame_.reset();
       spdlog::debug("agent {}: episode {} starts at ({}, {})", opt_.id, episode_, position_.row, position_.col);
+      if (early_frame_ && early_frame_->run_id() == run_id_ && early_frame_->episode() == episode_) {
+        msg::HeatmapFrame f = std::move(*early_frame_);
+        early_frame_.reset();
+        on_frame(std::move(f));
+      }
       return;
     }
   }
 
   void on_frame(msg::HeatmapFrame&& f) {
+    if (map_ && f.run_id() == run_id_ && f.episode() > episode_) {
+      // The first frame of an episode whose start has not arrived yet: the topics are repaired
+      // independently, so under packet loss the frame can overtake its episode start. Kept (the
+      // newest only) for that start; the server sends it once, and waits for this robot's action.
+      early_frame_ = std::move(f);
+      return;
+    }
     if (!in_episode_ || f.run_id() != run_id_ || f.episode() != episode_) return;
     if (f.rows() != static_cast<std::uint32_t>(map_->rows()) || f.cols() != static_cast<std::uint32_t>(map_->cols()) ||
         f.priority_q().size() != map_->free.total()) {
@@ -283,7 +288,7 @@ class Agent {
     t.epsilon(dqn_ ? (dqn_->learning() ? dqn_->learner().epsilon() : 0.0) : kNone);
     t.env_steps(dqn_ ? static_cast<std::uint64_t>(dqn_->learner().env_steps()) : 0);
     t.train_steps(dqn_ ? static_cast<std::uint64_t>(dqn_->learner().train_steps()) : 0);
-    telemetry_writer_.write(t);
+    if (session_) session_->telemetry.write(t);
     if (opt_.checkpoint_every > 0 && episodes_played_ % static_cast<std::uint64_t>(opt_.checkpoint_every) == 0) {
       save_checkpoint(false);
     }
@@ -306,7 +311,7 @@ class Agent {
     m.episode(episode_);
     m.step(known_step_);
     m.action(static_cast<std::uint8_t>(a));
-    action_writer_.write(m);
+    if (session_) session_->action.write(m);
     acted_step_ = known_step_;
   }
 
@@ -333,18 +338,84 @@ class Agent {
   int footprint_radius_ = 1;
   int speed_ = 1;
   std::optional<msg::HeatmapFrame> frame_;
+  std::optional<msg::HeatmapFrame> early_frame_;  // a frame that came before its episode's start
   std::uint64_t broken_frames_ = 0;
   std::string server_;
   std::mutex mutex_;  // guards everything above; the readers' callbacks run on several threads
   std::condition_variable run_over_changed_;
-  dds::Node node_;
-  dds::Writer<msg::AgentHello> hello_writer_;
-  dds::Writer<msg::AgentAction> action_writer_;
-  dds::Writer<msg::AgentTelemetry> telemetry_writer_;
-  dds::Reader<msg::StationMap> map_reader_;
-  dds::Reader<msg::EpisodeControl> control_reader_;
-  dds::Reader<msg::HeatmapFrame> frame_reader_;
-  dds::Reader<msg::AgentResult> result_reader_;
+  std::optional<Clock::time_point> server_lost_at_;  // the server's participant left, and no map since
+
+  // The agent's DDS side: a participant, its writers, and (started once the session is in place,
+  // so that no sample finds it missing) its readers. Rebuilt whole when the server stays lost.
+  struct Session {
+    explicit Session(Agent& a)
+        : node(a.opt_.domain, fmt::format("railsan-agent-{}", a.opt_.id), [&a](const std::string& who) { a.handle(Event(who)); }),
+          hello(node, dds::kAgentHelloTopic),
+          action(node, dds::kAgentActionTopic),
+          telemetry(node, dds::kAgentTelemetryTopic) {}
+    // Samples are handled right on Fast DDS's listener threads (one mutex keeps them in turn): a
+    // hop to another thread per step would cost more than the policy itself.
+    void start_readers(Agent& a) {
+      map = std::make_unique<dds::Reader<msg::StationMap>>(node, dds::kStationMapTopic, [&a](msg::StationMap&& m, const auto& info) {
+        a.handle(Event(std::move(m)), dds::participant_key(info));
+      });
+      control = std::make_unique<dds::Reader<msg::EpisodeControl>>(
+          node, dds::kEpisodeControlTopic, [&a](msg::EpisodeControl&& c, const auto&) { a.handle(Event(std::move(c))); });
+      frame = std::make_unique<dds::Reader<msg::HeatmapFrame>>(
+          node, dds::kHeatmapTopic, [&a](msg::HeatmapFrame&& f, const auto&) { a.handle(Event(std::move(f))); });
+      // Only this robot's results: they travel in its own partition, so it never receives (or sees)
+      // the other robots'.
+      result = std::make_unique<dds::Reader<msg::AgentResult>>(
+          node, dds::kAgentResultTopic,
+          [&a](msg::AgentResult&& r, const auto&) {
+            if (r.agent_id() == a.opt_.id) a.handle(Event(std::move(r)));
+          },
+          dds::agent_partition(a.opt_.id));
+    }
+    ~Session() {  // readers first: their callbacks use the writers
+      result.reset();
+      frame.reset();
+      control.reset();
+      map.reset();
+    }
+    dds::Node node;
+    dds::Writer<msg::AgentHello> hello;
+    dds::Writer<msg::AgentAction> action;
+    dds::Writer<msg::AgentTelemetry> telemetry;
+    std::unique_ptr<dds::Reader<msg::StationMap>> map;
+    std::unique_ptr<dds::Reader<msg::EpisodeControl>> control;
+    std::unique_ptr<dds::Reader<msg::HeatmapFrame>> frame;
+    std::unique_ptr<dds::Reader<msg::AgentResult>> result;
+  };
+
+  // The server has been gone for kReconnectAfter and no server has published a map: a new
+  // participant. Fast DDS 2.9 does not always rediscover a peer whose lease expired while the
+  // network was cut (measured: never within 15 s after a 4-10 s partition); a new participant is
+  // discovered like any late joiner. Main thread only, without the mutex (the old session's
+  // listeners may be waiting for it while it is torn down).
+  void reconnect() {
+    std::unique_ptr<Session> old;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      old = std::move(session_);
+      server_lost_at_.reset();
+      in_episode_ = false;
+      map_.reset();
+    }
+    spdlog::warn("agent {}: no server for {} s; rejoining the domain with a new participant", opt_.id,
+                 std::chrono::duration_cast<std::chrono::seconds>(kReconnectAfter).count());
+    old.reset();
+    auto fresh = std::make_unique<Session>(*this);
+    Session* s = fresh.get();
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      session_ = std::move(fresh);
+    }
+    s->start_readers(*this);
+  }
+
+  static constexpr std::chrono::seconds kReconnectAfter{3};
+  std::unique_ptr<Session> session_;  // last: torn down first, before the state its callbacks touch
 };
 
 }  // namespace

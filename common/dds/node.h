@@ -52,11 +52,14 @@ struct TopicQos {
 };
 TopicQos qos_for(const std::string& topic);
 
-// Participant liveliness: a process that dies without saying goodbye is noticed after the lease.
-inline constexpr int kLeaseMs = 1000;
+// Participant liveliness: a process that dies without saying goodbye is noticed after the lease
+// (1.5 s), and a live one is announced every 100 ms, so that 15 announcements in a row must be lost
+// before it is taken for dead (a 1e-8 chance at 30% packet loss; with 1 s and 250 ms, 4 in a row,
+// which 30% loss did within a few minutes). The profiles in deploy/fastdds/ say the same.
+inline constexpr int kLeaseMs = 1500;
 // Instances (agents) a keyed reader or writer holds at once.
 inline constexpr int kMaxInstances = 512;
-inline constexpr int kAnnounceMs = 250;
+inline constexpr int kAnnounceMs = 100;  // participant announcements (and writer liveliness)
 
 // A Fast DDS duration from milliseconds (its nanosecond field must stay below one second).
 inline eprosima::fastrtps::Duration_t duration_ms(int ms) {

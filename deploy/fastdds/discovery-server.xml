@@ -33,8 +33,8 @@
                 </metatrafficUnicastLocatorList>
               </RemoteServer>
             </discoveryServersList>
-            <leaseDuration><sec>1</sec></leaseDuration>
-            <leaseAnnouncement><nanosec>250000000</nanosec></leaseAnnouncement>
+            <leaseDuration><sec>1</sec><nanosec>500000000</nanosec></leaseDuration>
+            <leaseAnnouncement><nanosec>100000000</nanosec></leaseAnnouncement>
           </discovery_config>
         </builtin>
       </rtps>

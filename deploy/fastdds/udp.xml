@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8" ?>
-<!-- railsan over several hosts: UDPv4 only, multicast discovery, 1 s participant lease. -->
+<!-- railsan over several hosts: UDPv4 only, multicast discovery, 1.5 s participant lease (announced every 100 ms). -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
     <transport_descriptors>
@@ -18,8 +18,8 @@
         </userTransports>
         <builtin>
           <discovery_config>
-            <leaseDuration><sec>1</sec></leaseDuration>
-            <leaseAnnouncement><nanosec>250000000</nanosec></leaseAnnouncement>
+            <leaseDuration><sec>1</sec><nanosec>500000000</nanosec></leaseDuration>
+            <leaseAnnouncement><nanosec>100000000</nanosec></leaseAnnouncement>
           </discovery_config>
         </builtin>
       </rtps>

@@ -1,0 +1,44 @@
+# railsan in containers: a build stage that compiles the four binaries, then a runtime stage with
+# only their shared libraries, the station data and the Fast DDS profiles.
+#
+#   deploy/docker/base-image.sh                       # once, without a registry: makes the base
+#   docker build -f deploy/docker/Dockerfile -t railsan:latest .
+#
+# BASE is a Debian 12 image. Here it is made locally (base-image.sh); with a registry,
+# --build-arg BASE=debian:bookworm-slim does the same.
+ARG BASE=railsan/debian:bookworm
+
+FROM ${BASE} AS build
+ENV DEBIAN_FRONTEND=noninteractive
+COPY deploy/setup.sh /src/deploy/setup.sh
+RUN bash /src/deploy/setup.sh && rm -rf /var/lib/apt/lists/*
+COPY . /src
+# RAILSAN_CPU: the instruction set (CMakeLists.txt); x86-64 runs on any x86-64 host.
+ARG RAILSAN_CPU=x86-64-v3
+RUN cmake -S /src -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release -DRAILSAN_CPU=${RAILSAN_CPU} \
+      -DRAILSAN_BUILD_TESTS=OFF -DRAILSAN_BUILD_BENCHMARKS=OFF >/dev/null \
+ && cmake --build /build --target railsan railsan-server railsan-agent railsan-wifi \
+ && mkdir -p /opt/railsan/bin /opt/railsan/share/deploy \
+ && cp /build/bin/railsan /build/bin/railsan-server /build/bin/railsan-agent /build/bin/railsan-wifi /opt/railsan/bin/ \
+ && cp -r /src/maps /src/teams /opt/railsan/share/ \
+ && cp -r /src/deploy/fastdds /opt/railsan/share/deploy/
+
+FROM ${BASE} AS runtime
+ENV DEBIAN_FRONTEND=noninteractive
+# The shared libraries of the four binaries (and the Discovery Server, fastdds-tools); nothing to
+# build with.
+RUN apt-get update -qq \
+ && apt-get install -y -qq --no-install-recommends \
+      libfastrtps2.9 libfastcdr1 libopencv-core406 libopencv-imgproc406 libopencv-imgcodecs406 \
+      libprotobuf32 libyaml-cpp0.7 libspdlog1.10 libfmt9 libssl3 fastdds-tools >/dev/null \
+ && rm -rf /var/lib/apt/lists/* /var/cache/apt/archives/*.deb
+COPY --from=build /opt/railsan /opt/railsan
+COPY deploy/docker/entrypoint.sh /opt/railsan/bin/railsan-entrypoint
+ENV PATH=/opt/railsan/bin:$PATH \
+    RAILSAN_DATA_DIR=/opt/railsan/share \
+    RAILSAN_FASTDDS_PROFILE=udp
+# Run outputs (the server's run folder and state) and the team's checkpoints.
+VOLUME ["/runs", "/teams"]
+WORKDIR /runs
+ENTRYPOINT ["railsan-entrypoint"]
+CMD ["help"]
