@@ -124,6 +124,9 @@ class Server {
                    resumed_->in_episode ? fmt::format(" step {}", resumed_->episode.step) : std::string(),
                    result.episodes.size());
     }
+    // A state from the start, so that a server that fails before its first episode (no agents
+    // came) and is restarted with --resume goes on with this folder instead of refusing it.
+    if (!resumed_) persist_between(first, false);
     publish_map();
     spdlog::info("server: run {:08x}, station '{}' {} x {}, domain {}, {} mode, waiting for {} agent(s)", run_id_,
                  map_->name, map_->rows(), map_->cols(), opt_.domain, opt_.mode, opt_.min_agents);

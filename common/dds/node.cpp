@@ -95,6 +95,11 @@ Node::Node(int domain, const std::string& name, std::function<void(const std::st
     : on_participant_lost_(std::move(on_participant_lost)) {
 
   auto* factory = fdds::DomainParticipantFactory::get_instance();
+  // The XML profiles (FASTRTPS_DEFAULT_PROFILES_FILE) are read by load_profiles(); without this call
+  // get_default_participant_qos() returns the built-in default, and the profile was never applied
+  // (found by the container fault tests: with udp.xml a process still made shared-memory segments,
+  // and with the discovery profile it never talked to the Discovery Server).
+  factory->load_profiles();
   // Start from the default QoS, which an XML profile (FASTRTPS_DEFAULT_PROFILES_FILE, deploy/fastdds/)
   // may have set; shorten the 20 s lease unless the profile chose its own.
   fdds::DomainParticipantQos qos = factory->get_default_participant_qos();

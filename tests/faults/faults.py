@@ -65,6 +65,7 @@ class Deployment:
         os.makedirs(self.runs)
         os.makedirs(self.teams)
         self.agents = agents
+        self.files = [COMPOSE_FILE]
         self.env = dict(os.environ)
         self.env.update({
             "RAILSAN_IMAGE": IMAGE,
@@ -80,8 +81,8 @@ class Deployment:
         })
 
     def compose(self, *args, check_rc=True):
-        return run(["docker-compose", "-f", COMPOSE_FILE, "-p", self.project] + list(args), check_rc=check_rc,
-                   env=self.env)
+        files = [a for f in self.files for a in ("-f", f)]
+        return run(["docker-compose"] + files + ["-p", self.project] + list(args), check_rc=check_rc, env=self.env)
 
     def up(self):
         self.compose("up", "-d", "--scale", "agent={}".format(self.agents), "server", "agent")
@@ -357,12 +358,38 @@ def fault_restart_storm(report):
         d.down()
 
 
+def fault_discovery(report):
+    """Several hosts: every process a client of a Discovery Server container, each container with
+    its own address; the run completes, and the clients' discovery goes through that server."""
+    d = Deployment("discovery", agents=2, episodes=2, server_args="--set episode.max_steps=40")
+    d.files = [COMPOSE_FILE, os.path.join(ROOT, "deploy", "docker-compose.discovery.yml")]
+    try:
+        d.compose("up", "-d", "discovery")
+        # A counting rule (ACCEPT: it changes nothing) on the discovery server's port.
+        d.iptables("discovery", 1, "-A", "INPUT", "-p", "udp", "--dport", "11811", "-j", "ACCEPT")
+        d.compose("up", "-d", "--no-recreate", "--scale", "agent=2", "server", "agent")
+        took = d.wait_for_end(120)
+        eps = d.episodes()
+        check(len(eps) == 2 and all(e["robots"] == 2 for e in eps), "episodes: {}".format(eps))
+        out = run(["nsenter", "-t", d.pid("discovery", 1), "-n", "iptables", "-L", "INPUT", "-v", "-n", "-x"])
+        to_ds = sum(int(n) for n in re.findall(r"^\s*(\d+)\s+\d+\s+ACCEPT.*dpt:11811", out, re.M))
+        check(to_ds > 0, "no packet reached the discovery server's port 11811")
+        addresses = [run(["docker", "inspect", "-f", "{{range .NetworkSettings.Networks}}{{.IPAddress}} {{end}}",
+                          d.container(s, i)]).strip()
+                     for s, i in (("discovery", 1), ("server", 1), ("agent", 1), ("agent", 2))]
+        report("measured: 2 episodes with 2 robots in {:.1f} s across 4 containers ({}); {} packets to the "
+               "discovery server's port".format(took, ", ".join(addresses), to_ds))
+    finally:
+        d.down()
+
+
 FAULTS = {
     "agent_kill": fault_agent_kill,
     "server_restart": fault_server_restart,
     "partition": fault_partition,
     "loss": fault_loss,
     "restart_storm": fault_restart_storm,
+    "discovery": fault_discovery,
 }
 
 
