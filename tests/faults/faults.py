@@ -11,6 +11,7 @@ and partitions are iptables rules inside one container's network namespace), and
     tests/faults/faults.py agent_kill loss      # some of them (names: --list)
 """
 import argparse
+import json
 import os
 import random
 import re
@@ -180,9 +181,10 @@ def fault_agent_kill(report):
         run(["docker", "start", d.container("agent", 2)])
         report("injected: restarted agent 1")
         _, rejoined = wait_until("agent 1 to rejoin", lambda: count(d.logs("server"), r"agent 1 joined") >= 2, 30)
-        log = d.logs("agent", 2)
-        loaded = re.findall(r"loaded /teams/agent-1\.ckpt \((\d+) episodes", log)
-        check(loaded, "the restarted agent 1 did not load its checkpoint:\n" + log[-2000:])
+        # A rejoining agent plays from the next episode, and its learner (with the checkpoint) is
+        # made at that episode's start.
+        loaded, _ = wait_until("the restarted agent 1 to load its checkpoint", lambda: re.findall(
+            r"loaded /teams/agent-1\.ckpt \((\d+) episodes", d.logs("agent", 2)), 20)
         report("measured: agent 1 rejoined {:.1f} s after its restart, from its checkpoint of {} episode(s)".format(
             rejoined, loaded[-1]))
         d.wait_for_end(300)
@@ -358,6 +360,34 @@ def fault_restart_storm(report):
         d.down()
 
 
+def fault_deployment(report):
+    """The deployment as shipped: server, wifi and agents with the compose file's defaults (the
+    WiFi crowd); the server folds railsan-wifi's clusters, and every container is healthy."""
+    # Real time (50 ms steps, 15 s in all) so that the health checks (every 5 s) see the run.
+    d = Deployment("deployment", agents=2, episodes=3,
+                   server_args="--set episode.max_steps=100 --mode realtime --tick-ms 50")
+    d.env.update({"RAILSAN_CROWD": "wifi", "RAILSAN_WIFI_SPEED": "60"})
+    try:
+        d.compose("up", "-d", "--scale", "agent=2")
+        health, waited = wait_until("every container to be healthy", lambda: (lambda h: h if all(
+            x == "healthy" for x in h.values()) else None)({c: run(
+                ["docker", "inspect", "-f", "{{if .State.Health}}{{.State.Health.Status}}{{else}}healthy{{end}}", c],
+                check_rc=False).strip() for c in (d.container("server"), d.container("agent", 1),
+                                                  d.container("agent", 2))}), 60, poll_s=0.5)
+        report("measured: server and agents healthy {:.1f} s after `up` ({})".format(waited, ", ".join(sorted(health))))
+        took = d.wait_for_end(180)
+        summary = json.loads(d.read("summary.json"))
+        wifi = summary.get("wifi", {})
+        check(summary.get("crowd") == "wifi", "the server's crowd was {}".format(summary.get("crowd")))
+        check(wifi.get("observations", 0) >= 1 and wifi.get("updates_folded", 0) >= 2,
+              "railsan-wifi's updates did not reach the heatmap: {}".format(wifi))
+        report("measured: 3 episodes in {:.1f} s; the server got {} cluster update(s) from the wifi container and "
+               "folded {} cluster(s) in {} fold(s)".format(took, wifi["observations"], wifi["clusters_folded"],
+                                                         wifi["updates_folded"]))
+    finally:
+        d.down()
+
+
 def fault_discovery(report):
     """Several hosts: every process a client of a Discovery Server container, each container with
     its own address; the run completes, and the clients' discovery goes through that server."""
@@ -384,6 +414,7 @@ def fault_discovery(report):
 
 
 FAULTS = {
+    "deployment": fault_deployment,
     "agent_kill": fault_agent_kill,
     "server_restart": fault_server_restart,
     "partition": fault_partition,
