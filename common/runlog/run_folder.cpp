@@ -34,17 +34,24 @@ std::string to_csv(const TimelineRow& r) {
                      r.team_reward, r.clusters_present);
 }
 
+void refuse_existing_run(const fs::path& dir) {
+  for (const char* name : kRunFiles) {
+    std::error_code ec;
+    if (fs::exists(dir / name, ec)) {
+      throw RunFolderError(fmt::format("{}: already holds a run ({}); choose another --out or pass --force",
+                                       dir.string(), name));
+    }
+  }
+}
+
 RunFolder::RunFolder(fs::path dir, bool overwrite) : dir_(std::move(dir)) {
   std::error_code ec;
   if (fs::exists(dir_, ec) && !fs::is_directory(dir_, ec)) {
     throw RunFolderError(fmt::format("{}: exists and is not a folder", dir_.string()));
   }
+  if (!overwrite) refuse_existing_run(dir_);
   for (const char* name : kRunFiles) {
     if (!fs::exists(dir_ / name, ec)) continue;
-    if (!overwrite) {
-      throw RunFolderError(fmt::format("{}: already holds a run ({}); choose another --out or pass --force",
-                                       dir_.string(), name));
-    }
     fs::remove_all(dir_ / name, ec);
     if (ec) throw RunFolderError(fmt::format("{}: cannot remove ({})", (dir_ / name).string(), ec.message()));
   }

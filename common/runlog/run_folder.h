@@ -76,6 +76,11 @@ struct CsvSizes {
   std::uint64_t episodes = 0, steps = 0, timeline = 0;
 };
 
+// Throws RunFolderError naming the first run file (a CSV file, summary.json, frames/, the server's
+// state) that `dir` already holds: the check RunFolder makes unless told to overwrite, for callers
+// that must refuse before they start anything.
+void refuse_existing_run(const std::filesystem::path& dir);
+
 class RunFolder {
  public:
   // Creates the folder (and frames/). An existing folder that already holds run files is refused

@@ -84,14 +84,7 @@ std::string default_out_dir(const std::string& policy, int robots) {
 
 // Checked before any process starts, so that nothing earlier is overwritten by accident.
 void refuse_existing_run(const fs::path& dir, bool force) {
-  if (force) return;
-  for (const char* name : {"episodes.csv", "steps.csv", "timeline.csv", "summary.json"}) {
-    std::error_code ec;
-    if (fs::exists(dir / name, ec)) {
-      throw runlog::RunFolderError(fmt::format("{}: already holds a run ({}); choose another --out or pass --force",
-                                               dir.string(), name));
-    }
-  }
+  if (!force) runlog::refuse_existing_run(dir);
 }
 
 void run_distributed(const LaunchOptions& l, bool progress) {
