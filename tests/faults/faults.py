@@ -398,15 +398,16 @@ def fault_discovery(report):
         # A counting rule (ACCEPT: it changes nothing) on the discovery server's port.
         d.iptables("discovery", 1, "-A", "INPUT", "-p", "udp", "--dport", "11811", "-j", "ACCEPT")
         d.compose("up", "-d", "--no-recreate", "--scale", "agent=2", "server", "agent")
+        # Read while they run: an exited container has no address.
+        addresses = [run(["docker", "inspect", "-f", "{{range .NetworkSettings.Networks}}{{.IPAddress}} {{end}}",
+                          d.container(s, i)]).strip()
+                     for s, i in (("discovery", 1), ("server", 1), ("agent", 1), ("agent", 2))]
         took = d.wait_for_end(120)
         eps = d.episodes()
         check(len(eps) == 2 and all(e["robots"] == 2 for e in eps), "episodes: {}".format(eps))
         out = run(["nsenter", "-t", d.pid("discovery", 1), "-n", "iptables", "-L", "INPUT", "-v", "-n", "-x"])
         to_ds = sum(int(n) for n in re.findall(r"^\s*(\d+)\s+\d+\s+ACCEPT.*dpt:11811", out, re.M))
         check(to_ds > 0, "no packet reached the discovery server's port 11811")
-        addresses = [run(["docker", "inspect", "-f", "{{range .NetworkSettings.Networks}}{{.IPAddress}} {{end}}",
-                          d.container(s, i)]).strip()
-                     for s, i in (("discovery", 1), ("server", 1), ("agent", 1), ("agent", 2))]
         report("measured: 2 episodes with 2 robots in {:.1f} s across 4 containers ({}); {} packets to the "
                "discovery server's port".format(took, ", ".join(addresses), to_ds))
     finally:
