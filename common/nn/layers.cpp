@@ -35,6 +35,18 @@ Conv2d::Conv2d(Shape in, int out_channels, int kernel, int stride, int padding, 
   const int fan_in = in.channels * kernel * kernel;
   weight_ = {he_normal(out_channels, fan_in, fan_in, rng), Matrix::Zero(out_channels, fan_in), "conv.weight"};
   bias_ = {Matrix::Zero(1, out_channels), Matrix::Zero(1, out_channels), "conv.bias"};
+  padded_rows_ = in.rows + 2 * padding;
+  padded_cols_ = in.cols + 2 * padding;
+  for (int c = 0; c < in.channels; ++c)
+    for (int i = 0; i < kernel; ++i)
+      for (int j = 0; j < kernel; ++j)
+        patch_offsets_.push_back((static_cast<gemm::Offset>(c) * padded_rows_ + i) * padded_cols_ + j);
+  for (int oy = 0; oy < out_.rows; ++oy)
+    for (int ox = 0; ox < out_.cols; ++ox)
+      pixel_offsets_.push_back(static_cast<gemm::Offset>(oy) * stride * padded_cols_ + static_cast<gemm::Offset>(ox) * stride);
+  weight_rows_ = gemm::strided(out_channels, fan_in);  // W(k, q) = w[k * Q + q]
+  weight_cols_ = gemm::strided(fan_in, 1);
+  channel_rows_ = gemm::strided(out_channels, out_.rows * out_.cols);
 }
 
 std::string Conv2d::describe() const {
@@ -42,74 +54,26 @@ std::string Conv2d::describe() const {
                      kernel_, stride_, padding_, out_.channels, out_.rows, out_.cols);
 }
 
-namespace {
-// The output columns ox whose input column ox*s - p + j falls inside [0, W): [lo, hi).
-struct ColumnRange {
-  int lo, hi;
-};
-ColumnRange inside_columns(int j, int s, int p, int W, int Wo) {
-  int lo = 0;
-  while (lo < Wo && lo * s - p + j < 0) ++lo;
-  int hi = Wo;
-  while (hi > lo && (hi - 1) * s - p + j >= W) --hi;
-  return {lo, hi};
-}
-}  // namespace
-
-// cols(c*k*k + i*k + j, oy*Wo + ox) = image(c, oy*s - p + i, ox*s - p + j), 0 outside the image.
-// The columns inside the image are found once per kernel column j, so the inner loops have no
-// bounds test (with stride 1 they are plain copies).
-void Conv2d::im2col(const float* image, Matrix& cols) const {
-  const int k = kernel_, s = stride_, p = padding_, H = in_.rows, W = in_.cols;
-  const int Ho = out_.rows, Wo = out_.cols;
-  cols.resize(in_.channels * k * k, Ho * Wo);
-  for (int c = 0; c < in_.channels; ++c) {
-    const float* plane = image + static_cast<std::ptrdiff_t>(c) * H * W;
-    for (int i = 0; i < k; ++i) {
-      for (int j = 0; j < k; ++j) {
-        const auto [lo, hi] = inside_columns(j, s, p, W, Wo);
-        float* out = cols.row((c * k + i) * k + j).data();
-        for (int oy = 0; oy < Ho; ++oy) {
-          const int y = oy * s - p + i;
-          float* dst = out + oy * Wo;
-          if (y < 0 || y >= H) {
-            std::fill(dst, dst + Wo, 0.0f);
-            continue;
-          }
-          const float* src = plane + static_cast<std::ptrdiff_t>(y) * W;
-          const int shift = j - p;  // input column of ox = ox * s + shift, >= 0 from lo on
-          std::fill(dst, dst + lo, 0.0f);
-          if (s == 1) {
-            std::copy(src + lo + shift, src + hi + shift, dst + lo);
-          } else {
-            for (int ox = lo; ox < hi; ++ox) dst[ox] = src[ox * s + shift];
-          }
-          std::fill(dst + hi, dst + Wo, 0.0f);
-        }
-      }
-    }
-  }
-}
-
-void Conv2d::col2im(const Matrix& cols, float* image) const {
-  const int k = kernel_, s = stride_, p = padding_, H = in_.rows, W = in_.cols;
-  const int Ho = out_.rows, Wo = out_.cols;
-  std::fill(image, image + in_.size(), 0.0f);
-  for (int c = 0; c < in_.channels; ++c) {
-    float* plane = image + static_cast<std::ptrdiff_t>(c) * H * W;
-    for (int i = 0; i < k; ++i) {
-      for (int j = 0; j < k; ++j) {
-        const auto [lo, hi] = inside_columns(j, s, p, W, Wo);
-        const float* src = cols.row((c * k + i) * k + j).data();
-        for (int oy = 0; oy < Ho; ++oy) {
-          const int y = oy * s - p + i;
-          if (y < 0 || y >= H) continue;
-          float* dst = plane + static_cast<std::ptrdiff_t>(y) * W;
-          const int shift = j - p;
-          const float* row = src + oy * Wo;
-          for (int ox = lo; ox < hi; ++ox) dst[ox * s + shift] += row[ox];
-        }
-      }
+// The convolution as three products over the whole batch (Q = C*k*k patch elements, P = Ho*Wo
+// output pixels, K output channels):
+//   forward   y(K, batch*P)  = W(K, Q) * patches(Q, batch*P)
+//   weights   dW(K, Q)      += dy(K, batch*P) * patches(Q, batch*P)^T
+//   input     dx            += col2im(W(K, Q)^T * dy(K, batch*P))
+// where patches(q, (b, p)) = x_[b][corner(p) + offset(q)]: the patches are gathered from the
+// padded input as the product packs them, and col2im adds each tile into dx as it is stored.
+void Conv2d::prepare(int batch) {
+  if (batch == batch_) return;
+  batch_ = batch;
+  const gemm::Offset image = static_cast<gemm::Offset>(in_.channels) * padded_rows_ * padded_cols_;
+  const gemm::Offset pixels = static_cast<gemm::Offset>(out_.rows) * out_.cols;
+  const gemm::Offset output = out_.channels * pixels;
+  corners_.resize(static_cast<std::size_t>(batch * pixels));
+  outputs_.resize(corners_.size());
+  std::size_t n = 0;
+  for (int b = 0; b < batch; ++b) {
+    for (gemm::Offset p = 0; p < pixels; ++p, ++n) {
+      corners_[n] = b * image + pixel_offsets_[static_cast<std::size_t>(p)];
+      outputs_[n] = b * output + p;
     }
   }
 }
@@ -117,38 +81,73 @@ void Conv2d::col2im(const Matrix& cols, float* image) const {
 Matrix Conv2d::forward(const Matrix& x) {
   if (x.cols() != in_.size()) throw std::invalid_argument("Conv2d: input size does not match");
   const auto batch = static_cast<int>(x.rows());
-  Matrix y(batch, out_.size());
-  cols_.resize(static_cast<std::size_t>(batch));
-  for (int b = 0; b < batch; ++b) {
-    im2col(x.row(b).data(), cols_[b]);
-    // (K x Ckk) * (Ckk x HoWo): one GEMM per sample, written straight into the output row.
-    Eigen::Map<Matrix> out(y.row(b).data(), out_.channels, out_.rows * out_.cols);
-    out.noalias() = weight_.value * cols_[b];
-    out.colwise() += bias_.value.transpose().col(0);
+  if (padding_ == 0) {
+    x_ = x;
+  } else {
+    x_.setZero(batch, static_cast<Eigen::Index>(in_.channels) * padded_rows_ * padded_cols_);
+    for (int b = 0; b < batch; ++b) {
+      for (int c = 0; c < in_.channels; ++c) {
+        for (int r = 0; r < in_.rows; ++r) {
+          const float* src = x.row(b).data() + (static_cast<std::ptrdiff_t>(c) * in_.rows + r) * in_.cols;
+          float* dst = x_.row(b).data() +
+                       (static_cast<std::ptrdiff_t>(c) * padded_rows_ + r + padding_) * padded_cols_ + padding_;
+          std::copy(src, src + in_.cols, dst);
+        }
+      }
+    }
   }
+  prepare(batch);
+  const int pixels = out_.rows * out_.cols, patch = static_cast<int>(weight_.value.cols());
+  Matrix y(batch, out_.size());
+  for (int b = 0; b < batch; ++b) {
+    for (int k = 0; k < out_.channels; ++k) {
+      float* row = y.row(b).data() + static_cast<std::ptrdiff_t>(k) * pixels;
+      std::fill(row, row + pixels, bias_.value(0, k));
+    }
+  }
+  gemm::multiply(out_.channels, batch * pixels, patch, {weight_.value.data(), weight_rows_.data(), weight_cols_.data()},
+                 {x_.data(), corners_.data(), patch_offsets_.data()}, {y.data(), channel_rows_.data(), outputs_.data()},
+                 true);
   return y;
 }
 
-Matrix Conv2d::backward(const Matrix& dy) {
+void Conv2d::backward_params(const Matrix& dy) {
   const auto batch = static_cast<int>(dy.rows());
-  Matrix dx(batch, in_.size());
-  Matrix dcols;
+  if (batch != batch_ || dy.cols() != out_.size()) throw std::invalid_argument("Conv2d: gradient does not match the last forward");
+  const int pixels = out_.rows * out_.cols, patch = static_cast<int>(weight_.value.cols());
+  gemm::multiply(out_.channels, patch, batch * pixels, {dy.data(), channel_rows_.data(), outputs_.data()},
+                 {x_.data(), patch_offsets_.data(), corners_.data()},
+                 {weight_.grad.data(), weight_rows_.data(), weight_cols_.data()}, true);
   for (int b = 0; b < batch; ++b) {
-    Eigen::Map<const Matrix> g(dy.row(b).data(), out_.channels, out_.rows * out_.cols);
-    weight_.grad.noalias() += g * cols_[b].transpose();
+    Eigen::Map<const Matrix> g(dy.row(b).data(), out_.channels, pixels);
     bias_.grad += g.rowwise().sum().transpose();
-    dcols.noalias() = weight_.value.transpose() * g;
-    col2im(dcols, dx.row(b).data());
   }
-  return dx;
 }
 
-void Conv2d::backward_params(const Matrix& dy) {
-  for (Eigen::Index b = 0; b < dy.rows(); ++b) {
-    Eigen::Map<const Matrix> g(dy.row(b).data(), out_.channels, out_.rows * out_.cols);
-    weight_.grad.noalias() += g * cols_[static_cast<std::size_t>(b)].transpose();
-    bias_.grad += g.rowwise().sum().transpose();
+Matrix Conv2d::backward(const Matrix& dy) {
+  backward_params(dy);
+  const auto batch = static_cast<int>(dy.rows());
+  const int pixels = out_.rows * out_.cols, patch = static_cast<int>(weight_.value.cols());
+  const bool padded = padding_ > 0;
+  Matrix dx_padded;
+  Matrix dx = Matrix::Zero(batch, in_.size());
+  Matrix& target = padded ? dx_padded : dx;
+  if (padded) dx_padded.setZero(batch, x_.cols());
+  gemm::multiply(patch, batch * pixels, out_.channels, {weight_.value.data(), weight_cols_.data(), weight_rows_.data()},
+                 {dy.data(), outputs_.data(), channel_rows_.data()}, {target.data(), patch_offsets_.data(), corners_.data()},
+                 true);
+  if (padded) {
+    for (int b = 0; b < batch; ++b) {
+      for (int c = 0; c < in_.channels; ++c) {
+        for (int r = 0; r < in_.rows; ++r) {
+          const float* src = dx_padded.row(b).data() +
+                             (static_cast<std::ptrdiff_t>(c) * padded_rows_ + r + padding_) * padded_cols_ + padding_;
+          std::copy(src, src + in_.cols, dx.row(b).data() + (static_cast<std::ptrdiff_t>(c) * in_.rows + r) * in_.cols);
+        }
+      }
+    }
   }
+  return dx;
 }
 
 Linear::Linear(int in, int out, sim::Rng& rng) : in_(in), out_(out) {
@@ -159,23 +158,46 @@ Linear::Linear(int in, int out, sim::Rng& rng) : in_(in), out_(out) {
 
 std::string Linear::describe() const { return fmt::format("Linear({} -> {})", in_, out_); }
 
+// y(batch, out) = x(batch, in) * W(out, in)^T + b; dW += dy^T * x; dx = dy * W. A single state is
+// a matrix-vector product, bound by reading W (Eigen's is as good as any); batches run on gemm.
 Matrix Linear::forward(const Matrix& x) {
   if (x.cols() != in_) throw std::invalid_argument("Linear: input size does not match");
   x_ = x;
-  Matrix y = x * weight_.value.transpose();
-  y.rowwise() += bias_.value.row(0);
+  const auto batch = static_cast<int>(x.rows());
+  Matrix y(batch, out_);
+  y.rowwise() = bias_.value.row(0);
+  if (batch == 1) {
+    y.noalias() += x * weight_.value.transpose();
+    return y;
+  }
+  const auto in_rows = gemm::strided(batch, in_), out_rows = gemm::strided(batch, out_);
+  const auto weight_rows = gemm::strided(out_, in_), inputs = gemm::strided(in_, 1), outputs = gemm::strided(out_, 1);
+  gemm::multiply(batch, out_, in_, {x_.data(), in_rows.data(), inputs.data()},
+                 {weight_.value.data(), weight_rows.data(), inputs.data()}, {y.data(), out_rows.data(), outputs.data()},
+                 true);
   return y;
 }
 
-Matrix Linear::backward(const Matrix& dy) {
-  weight_.grad.noalias() += dy.transpose() * x_;
+void Linear::backward_params(const Matrix& dy) {
+  const auto batch = static_cast<int>(dy.rows());
+  if (dy.cols() != out_ || batch != x_.rows()) throw std::invalid_argument("Linear: gradient does not match the last forward");
+  const auto in_rows = gemm::strided(batch, in_), out_rows = gemm::strided(batch, out_);
+  const auto weight_rows = gemm::strided(out_, in_), inputs = gemm::strided(in_, 1), outputs = gemm::strided(out_, 1);
+  gemm::multiply(out_, in_, batch, {dy.data(), outputs.data(), out_rows.data()}, {x_.data(), inputs.data(), in_rows.data()},
+                 {weight_.grad.data(), weight_rows.data(), inputs.data()}, true);
   bias_.grad += dy.colwise().sum();
-  return dy * weight_.value;
 }
 
-void Linear::backward_params(const Matrix& dy) {
-  weight_.grad.noalias() += dy.transpose() * x_;
-  bias_.grad += dy.colwise().sum();
+Matrix Linear::backward(const Matrix& dy) {
+  backward_params(dy);
+  const auto batch = static_cast<int>(dy.rows());
+  const auto in_rows = gemm::strided(batch, in_), out_rows = gemm::strided(batch, out_);
+  const auto weight_rows = gemm::strided(out_, in_), inputs = gemm::strided(in_, 1), outputs = gemm::strided(out_, 1);
+  Matrix dx(batch, in_);
+  gemm::multiply(batch, in_, out_, {dy.data(), out_rows.data(), outputs.data()},
+                 {weight_.value.data(), inputs.data(), weight_rows.data()}, {dx.data(), in_rows.data(), inputs.data()},
+                 false);
+  return dx;
 }
 
 // The output is kept instead of a mask: y > 0 exactly where x > 0, and one pass makes both.

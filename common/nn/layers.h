@@ -4,7 +4,8 @@
 // for a seed; single-threaded (one Eigen thread per agent process).
 //
 // Every activation is a row-major matrix with one row per sample; an image of C channels, H rows
-// and W columns is stored channel-major in a row (C*H*W values).
+// and W columns is stored channel-major in a row (C*H*W values). The products run on the blocked
+// kernels of nn/gemm.h, one product per layer for the whole batch.
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -12,6 +13,7 @@
 
 #include <Eigen/Core>
 
+#include "nn/gemm.h"
 #include "sim/rng.h"
 
 namespace railsan::nn {
@@ -57,13 +59,22 @@ class Conv2d final : public Layer {
   std::string describe() const override;
 
  private:
-  void im2col(const float* image, Matrix& cols) const;
-  void col2im(const Matrix& cols, float* image) const;
+  // The batch's offset tables (rebuilt when the batch size changes).
+  void prepare(int batch);
   Shape in_, out_;
   int kernel_, stride_, padding_;
-  Param weight_;  // out_channels x (in_channels * kernel * kernel)
+  int padded_rows_, padded_cols_;
+  Param weight_;  // out_channels x (in_channels * kernel * kernel), a row per output channel
   Param bias_;    // 1 x out_channels
-  std::vector<Matrix> cols_;  // per sample of the last forward: (C*k*k) x (Ho*Wo)
+  // The last forward's input, zero-padded: batch x (in_channels * padded rows * padded cols).
+  Matrix x_;
+  // A patch element q = (c, i, j) of the kernel: its offset from the patch's corner in the
+  // padded image. An output pixel p = (oy, ox): the offset of its patch's corner.
+  std::vector<gemm::Offset> patch_offsets_, pixel_offsets_;
+  std::vector<gemm::Offset> weight_rows_, weight_cols_, channel_rows_;  // k * Q, q and k * P
+  // Per (sample, pixel), in batch order: the patch corner in x_, and the place in an output row.
+  int batch_ = -1;
+  std::vector<gemm::Offset> corners_, outputs_;
 };
 
 class Linear final : public Layer {
