@@ -78,7 +78,8 @@ TEST(Conv2dLayer, ForwardEqualsADirectConvolution) {
   struct Case {
     int kernel, stride, padding;
   };
-  for (const Case cs : {Case{3, 2, 1}, Case{3, 1, 1}, Case{3, 1, 2}, Case{4, 3, 2}, Case{2, 1, 0}, Case{5, 4, 0}}) {
+  for (const Case cs : {Case{3, 2, 1}, Case{3, 1, 1}, Case{3, 1, 2}, Case{4, 3, 2}, Case{2, 1, 0}, Case{5, 4, 0},
+                        Case{8, 4, 0}}) {  // the last overhangs the 7 x 6 input: zeros beyond it
     SCOPED_TRACE(testing::Message() << "kernel " << cs.kernel << " stride " << cs.stride << " padding " << cs.padding);
     sim::Rng rng(2);
     const Shape in{2, 7, 6};
@@ -115,6 +116,8 @@ TEST(Conv2dLayer, GradientsMatchFiniteDifferences) {
   check_gradients(strided, random_matrix(3, 81, rng), rng);
   Conv2d same({2, 5, 6}, 2, 3, 1, 2, rng);  // stride 1, padding wider than the kernel's reach
   check_gradients(same, random_matrix(2, 60, rng), rng);
+  Conv2d overhang({4, 2, 2}, 3, 3, 2, 0, rng);  // a 3 x 3 kernel on a 2 x 2 input (the fast net on a 5 x 5 window)
+  check_gradients(overhang, random_matrix(3, 16, rng), rng);
 }
 
 TEST(LinearLayer, ForwardIsXWtPlusBAndGradientsMatch) {
@@ -246,9 +249,10 @@ TEST(AdamOptimiser, MatchesTheUpdateRuleComputedByHand) {
   adam.step();
   EXPECT_NEAR(p.value(0, 0), 0.9, 1e-6);
   EXPECT_NEAR(p.value(0, 1), 1.1, 1e-6);
-  EXPECT_TRUE(p.grad.isZero());
+  EXPECT_TRUE(p.stale);  // consumed: the next backward writes it
   // Step 2 with g = (1, 1), computed here in double from the textbook formulas.
   p.grad << 1.0f, 1.0f;
+  p.stale = false;  // as a backward leaves it
   adam.step();
   const double g1[2] = {0.5, -2.0};
   for (int i = 0; i < 2; ++i) {
@@ -258,6 +262,52 @@ TEST(AdamOptimiser, MatchesTheUpdateRuleComputedByHand) {
     EXPECT_NEAR(p.value(0, i), expected, 1e-5) << i;
   }
   EXPECT_EQ(adam.steps(), 2);
+}
+
+TEST(AdamOptimiser, AStepWithoutABackwardSinceTheLastIsAZeroGradientStep) {
+  Param p{Matrix::Constant(1, 1, 1.0f), Matrix::Zero(1, 1), "p"};
+  Adam adam({&p}, AdamConfig{0.1, 0.9, 0.999, 1e-8});
+  p.grad << 2.0f;
+  adam.step();  // m = 0.2, v = 0.004; the value moves to 0.9
+  p.grad << 100.0f;  // written by hand after the step, without a backward: not a gradient
+  adam.step();
+  const double m = 0.9 * 0.2, v = 0.999 * 0.004;
+  const double expected = 0.9 - 0.1 * (m / (1 - 0.81)) / (std::sqrt(v / (1 - 0.999 * 0.999)) + 1e-8);
+  EXPECT_NEAR(p.value(0, 0), expected, 1e-5);
+}
+
+TEST(AdamOptimiser, TheBackwardAfterAStepWritesTheGradientInsteadOfAddingToIt) {
+  sim::Rng rng(31);
+  Linear lin(5, 3, rng);
+  Conv2d conv({1, 4, 4}, 2, 3, 1, 0, rng);
+  for (Layer* layer : std::initializer_list<Layer*>{&lin, &conv}) {
+    const int in = layer == &lin ? 5 : 16;
+    const Matrix x = random_matrix(2, in, rng);
+    const Matrix dy = random_matrix(2, layer->output_shape().size(), rng);
+    Adam adam(layer->params(), AdamConfig{});
+    for (Param* p : layer->params()) p->grad.setZero();
+    layer->forward(x);
+    layer->backward(dy);
+    adam.step();
+    // The gradient at the new weights, from zeroed gradients on a copy of them.
+    std::vector<Matrix> weights;
+    for (Param* p : layer->params()) weights.push_back(p->value);
+    layer->forward(x);
+    layer->backward(dy);
+    std::vector<Matrix> after_step;
+    for (Param* p : layer->params()) after_step.push_back(p->grad);
+    for (Param* p : layer->params()) {
+      p->grad.setZero();
+      p->stale = false;
+    }
+    layer->forward(x);
+    layer->backward(dy);
+    const auto params = layer->params();
+    for (std::size_t i = 0; i < params.size(); ++i) {
+      EXPECT_EQ(params[i]->value, weights[i]);
+      EXPECT_EQ(after_step[i], params[i]->grad) << layer->describe() << " " << params[i]->name;
+    }
+  }
 }
 
 TEST(Training, AdamAndHuberFitASmallRegression) {

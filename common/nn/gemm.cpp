@@ -226,6 +226,19 @@ void pack(const Operand& op, int o0, int count, int d0, int kc, int width, float
   int runs = 1;
   for (int k = 1; k < kc; ++k) runs += depth[k] != depth[k - 1] + 1;
   const bool transpose = kind != Kernel::kPortable && kc >= 16 * runs;
+  const Offset* outer_all = op.outer + o0;
+  // Outer indices contiguous over the whole block (a row-major B, a column-major A): each depth's
+  // row is read front to back across the panels, which the prefetcher follows.
+  bool contiguous_block = count % width == 0;
+  for (int r = 1; r < count && contiguous_block; ++r) contiguous_block = outer_all[r] == outer_all[0] + r;
+  if (contiguous_block) {
+    const std::ptrdiff_t panel = static_cast<std::ptrdiff_t>(kc) * width;
+    for (int k = 0; k < kc; ++k) {
+      const float* row = op.data + outer_all[0] + depth[k];
+      for (int p0 = 0; p0 < count; p0 += width) copy_row(row + p0, dst + (p0 / width) * panel + k * width, width);
+    }
+    return;
+  }
   std::int32_t index[64];
   for (int p0 = 0; p0 < count; p0 += width, dst += static_cast<std::ptrdiff_t>(kc) * width) {
     const int n = std::min(width, count - p0);
@@ -268,6 +281,27 @@ void store(const float* __restrict tile, int stride, int mr, int nr, const Targe
   const Offset* cols = c.cols + n0;
   bool contiguous = true;
   for (int j = 1; j < nr && contiguous; ++j) contiguous = cols[j] == cols[0] + j;
+  if (!contiguous && add) {
+    // Columns in runs (col2im of a stride-1 or space-to-depth image: runs of an output row):
+    // each run is one short contiguous add.
+    int starts[65], runs = 0;
+    starts[0] = 0;
+    for (int j = 1; j < nr; ++j)
+      if (cols[j] != cols[j - 1] + 1) starts[++runs] = j;
+    starts[++runs] = nr;
+    if (runs * 4 <= nr) {
+      for (int r = 0; r < mr; ++r, tile += stride) {
+        float* row = c.data + c.rows[m0 + r];
+        for (int i = 0; i < runs; ++i) {
+          float* __restrict out = row + cols[starts[i]];
+          const float* in = tile + starts[i];
+          const int len = starts[i + 1] - starts[i];
+          for (int j = 0; j < len; ++j) out[j] += in[j];
+        }
+      }
+      return;
+    }
+  }
 #if defined(__x86_64__)
   std::int32_t index[64];
   if (!contiguous && add && kind == Kernel::kAvx512 && nr % 16 == 0 && nr <= 64 && relative_indices(cols, nr, index)) {

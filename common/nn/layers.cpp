@@ -35,15 +35,22 @@ Conv2d::Conv2d(Shape in, int out_channels, int kernel, int stride, int padding, 
   const int fan_in = in.channels * kernel * kernel;
   weight_ = {he_normal(out_channels, fan_in, fan_in, rng), Matrix::Zero(out_channels, fan_in), "conv.weight"};
   bias_ = {Matrix::Zero(1, out_channels), Matrix::Zero(1, out_channels), "conv.bias"};
-  padded_rows_ = in.rows + 2 * padding;
-  padded_cols_ = in.cols + 2 * padding;
+  // The working copy of the input: a zero border of `padding` on every side, and on the far
+  // sides as much as a kernel needs that overhangs the input (a 3 x 3 kernel of stride 2 on a
+  // 2 x 2 input sees one row and column of zeros beyond it); for stride s > 1, space-to-depth
+  // (rows and columns rounded up to multiples of s), so that the patches of neighbouring output
+  // pixels lie next to each other in memory.
+  block_ = stride;
+  const int rows = std::max(in.rows + 2 * padding, (out_.rows - 1) * stride + kernel);
+  const int cols = std::max(in.cols + 2 * padding, (out_.cols - 1) * stride + kernel);
+  block_rows_ = (rows + block_ - 1) / block_;
+  block_cols_ = (cols + block_ - 1) / block_;
+  copy_input_ = block_ > 1 || rows != in.rows || cols != in.cols;
   for (int c = 0; c < in.channels; ++c)
     for (int i = 0; i < kernel; ++i)
-      for (int j = 0; j < kernel; ++j)
-        patch_offsets_.push_back((static_cast<gemm::Offset>(c) * padded_rows_ + i) * padded_cols_ + j);
+      for (int j = 0; j < kernel; ++j) patch_offsets_.push_back(working_offset(c, i, j));
   for (int oy = 0; oy < out_.rows; ++oy)
-    for (int ox = 0; ox < out_.cols; ++ox)
-      pixel_offsets_.push_back(static_cast<gemm::Offset>(oy) * stride * padded_cols_ + static_cast<gemm::Offset>(ox) * stride);
+    for (int ox = 0; ox < out_.cols; ++ox) pixel_offsets_.push_back(working_offset(0, oy * stride, ox * stride));
   weight_rows_ = gemm::strided(out_channels, fan_in);  // W(k, q) = w[k * Q + q]
   weight_cols_ = gemm::strided(fan_in, 1);
   channel_rows_ = gemm::strided(out_channels, out_.rows * out_.cols);
@@ -64,7 +71,7 @@ std::string Conv2d::describe() const {
 void Conv2d::prepare(int batch) {
   if (batch == batch_) return;
   batch_ = batch;
-  const gemm::Offset image = static_cast<gemm::Offset>(in_.channels) * padded_rows_ * padded_cols_;
+  const gemm::Offset image = working_size();
   const gemm::Offset pixels = static_cast<gemm::Offset>(out_.rows) * out_.cols;
   const gemm::Offset output = out_.channels * pixels;
   corners_.resize(static_cast<std::size_t>(batch * pixels));
@@ -81,20 +88,12 @@ void Conv2d::prepare(int batch) {
 Matrix Conv2d::forward(const Matrix& x) {
   if (x.cols() != in_.size()) throw std::invalid_argument("Conv2d: input size does not match");
   const auto batch = static_cast<int>(x.rows());
-  if (padding_ == 0) {
-    x_ = x;
+  if (!copy_input_) {
+    x_ = &x;
   } else {
-    x_.setZero(batch, static_cast<Eigen::Index>(in_.channels) * padded_rows_ * padded_cols_);
-    for (int b = 0; b < batch; ++b) {
-      for (int c = 0; c < in_.channels; ++c) {
-        for (int r = 0; r < in_.rows; ++r) {
-          const float* src = x.row(b).data() + (static_cast<std::ptrdiff_t>(c) * in_.rows + r) * in_.cols;
-          float* dst = x_.row(b).data() +
-                       (static_cast<std::ptrdiff_t>(c) * padded_rows_ + r + padding_) * padded_cols_ + padding_;
-          std::copy(src, src + in_.cols, dst);
-        }
-      }
-    }
+    x_ = &padded_;
+    padded_.setZero(batch, working_size());
+    for (int b = 0; b < batch; ++b) to_working(x.row(b).data(), padded_.row(b).data());
   }
   prepare(batch);
   const int pixels = out_.rows * out_.cols, patch = static_cast<int>(weight_.value.cols());
@@ -106,18 +105,21 @@ Matrix Conv2d::forward(const Matrix& x) {
     }
   }
   gemm::multiply(out_.channels, batch * pixels, patch, {weight_.value.data(), weight_rows_.data(), weight_cols_.data()},
-                 {x_.data(), corners_.data(), patch_offsets_.data()}, {y.data(), channel_rows_.data(), outputs_.data()},
+                 {x_->data(), corners_.data(), patch_offsets_.data()}, {y.data(), channel_rows_.data(), outputs_.data()},
                  true);
   return y;
 }
 
 void Conv2d::backward_params(const Matrix& dy) {
   const auto batch = static_cast<int>(dy.rows());
-  if (batch != batch_ || dy.cols() != out_.size()) throw std::invalid_argument("Conv2d: gradient does not match the last forward");
+  if (x_ == nullptr || batch != batch_ || dy.cols() != out_.size()) throw std::invalid_argument("Conv2d: gradient does not match the last forward");
   const int pixels = out_.rows * out_.cols, patch = static_cast<int>(weight_.value.cols());
   gemm::multiply(out_.channels, patch, batch * pixels, {dy.data(), channel_rows_.data(), outputs_.data()},
-                 {x_.data(), patch_offsets_.data(), corners_.data()},
-                 {weight_.grad.data(), weight_rows_.data(), weight_cols_.data()}, true);
+                 {x_->data(), patch_offsets_.data(), corners_.data()},
+                 {weight_.grad.data(), weight_rows_.data(), weight_cols_.data()}, !weight_.stale);
+  weight_.stale = false;
+  if (bias_.stale) bias_.grad.setZero();
+  bias_.stale = false;
   for (int b = 0; b < batch; ++b) {
     Eigen::Map<const Matrix> g(dy.row(b).data(), out_.channels, pixels);
     bias_.grad += g.rowwise().sum().transpose();
@@ -128,26 +130,56 @@ Matrix Conv2d::backward(const Matrix& dy) {
   backward_params(dy);
   const auto batch = static_cast<int>(dy.rows());
   const int pixels = out_.rows * out_.cols, patch = static_cast<int>(weight_.value.cols());
-  const bool padded = padding_ > 0;
+  const bool padded = x_ == &padded_;
   Matrix dx_padded;
   Matrix dx = Matrix::Zero(batch, in_.size());
   Matrix& target = padded ? dx_padded : dx;
-  if (padded) dx_padded.setZero(batch, x_.cols());
+  if (padded) dx_padded.setZero(batch, working_size());
   gemm::multiply(patch, batch * pixels, out_.channels, {weight_.value.data(), weight_cols_.data(), weight_rows_.data()},
                  {dy.data(), outputs_.data(), channel_rows_.data()}, {target.data(), patch_offsets_.data(), corners_.data()},
                  true);
   if (padded) {
-    for (int b = 0; b < batch; ++b) {
-      for (int c = 0; c < in_.channels; ++c) {
-        for (int r = 0; r < in_.rows; ++r) {
-          const float* src = dx_padded.row(b).data() +
-                             (static_cast<std::ptrdiff_t>(c) * padded_rows_ + r + padding_) * padded_cols_ + padding_;
-          std::copy(src, src + in_.cols, dx.row(b).data() + (static_cast<std::ptrdiff_t>(c) * in_.rows + r) * in_.cols);
-        }
+    for (int b = 0; b < batch; ++b) from_working(dx_padded.row(b).data(), dx.row(b).data());
+  }
+  return dx;
+}
+
+// Pixel (c, y, x) of the padded input (y, x counted from the border's corner) in the working
+// copy: channel c's s x s phases (y mod s, x mod s), each a block_rows x block_cols grid.
+gemm::Offset Conv2d::working_offset(int c, int y, int x) const {
+  const gemm::Offset phase = (static_cast<gemm::Offset>(c) * block_ + y % block_) * block_ + x % block_;
+  return (phase * block_rows_ + y / block_) * block_cols_ + x / block_;
+}
+
+gemm::Offset Conv2d::working_size() const {
+  return static_cast<gemm::Offset>(in_.channels) * block_ * block_ * block_rows_ * block_cols_;
+}
+
+void Conv2d::to_working(const float* image, float* working) const {
+  for (int c = 0; c < in_.channels; ++c) {
+    for (int y = 0; y < in_.rows; ++y) {
+      const float* src = image + (static_cast<std::ptrdiff_t>(c) * in_.rows + y) * in_.cols;
+      for (int phase = 0; phase < block_; ++phase) {
+        // Input columns x with (x + padding) mod s == phase: consecutive in the working copy.
+        const int first = ((phase - padding_) % block_ + block_) % block_;
+        float* dst = working + working_offset(c, y + padding_, first + padding_);
+        for (int x = first, i = 0; x < in_.cols; x += block_, ++i) dst[i] = src[x];
       }
     }
   }
-  return dx;
+}
+
+void Conv2d::from_working(const float* working, float* image) const {
+  for (int c = 0; c < in_.channels; ++c) {
+    for (int y = 0; y < in_.rows; ++y) {
+      float* dst = image + (static_cast<std::ptrdiff_t>(c) * in_.rows + y) * in_.cols;
+      for (int phase = 0; phase < block_; ++phase) {
+        const int first = ((phase - padding_) % block_ + block_) % block_;
+        const float* src = working + working_offset(c, y + padding_, first + padding_);
+        for (int x = first, i = 0; x < in_.cols; x += block_, ++i) dst[x] = src[i];
+      }
+    }
+  }
 }
 
 Linear::Linear(int in, int out, sim::Rng& rng) : in_(in), out_(out) {
@@ -162,7 +194,7 @@ std::string Linear::describe() const { return fmt::format("Linear({} -> {})", in
 // a matrix-vector product, bound by reading W (Eigen's is as good as any); batches run on gemm.
 Matrix Linear::forward(const Matrix& x) {
   if (x.cols() != in_) throw std::invalid_argument("Linear: input size does not match");
-  x_ = x;
+  x_ = &x;
   const auto batch = static_cast<int>(x.rows());
   Matrix y(batch, out_);
   y.rowwise() = bias_.value.row(0);
@@ -172,7 +204,7 @@ Matrix Linear::forward(const Matrix& x) {
   }
   const auto in_rows = gemm::strided(batch, in_), out_rows = gemm::strided(batch, out_);
   const auto weight_rows = gemm::strided(out_, in_), inputs = gemm::strided(in_, 1), outputs = gemm::strided(out_, 1);
-  gemm::multiply(batch, out_, in_, {x_.data(), in_rows.data(), inputs.data()},
+  gemm::multiply(batch, out_, in_, {x.data(), in_rows.data(), inputs.data()},
                  {weight_.value.data(), weight_rows.data(), inputs.data()}, {y.data(), out_rows.data(), outputs.data()},
                  true);
   return y;
@@ -180,12 +212,20 @@ Matrix Linear::forward(const Matrix& x) {
 
 void Linear::backward_params(const Matrix& dy) {
   const auto batch = static_cast<int>(dy.rows());
-  if (dy.cols() != out_ || batch != x_.rows()) throw std::invalid_argument("Linear: gradient does not match the last forward");
+  if (x_ == nullptr || dy.cols() != out_ || batch != x_->rows()) {
+    throw std::invalid_argument("Linear: gradient does not match the last forward");
+  }
   const auto in_rows = gemm::strided(batch, in_), out_rows = gemm::strided(batch, out_);
   const auto weight_rows = gemm::strided(out_, in_), inputs = gemm::strided(in_, 1), outputs = gemm::strided(out_, 1);
-  gemm::multiply(out_, in_, batch, {dy.data(), outputs.data(), out_rows.data()}, {x_.data(), inputs.data(), in_rows.data()},
-                 {weight_.grad.data(), weight_rows.data(), inputs.data()}, true);
-  bias_.grad += dy.colwise().sum();
+  gemm::multiply(out_, in_, batch, {dy.data(), outputs.data(), out_rows.data()}, {x_->data(), inputs.data(), in_rows.data()},
+                 {weight_.grad.data(), weight_rows.data(), inputs.data()}, !weight_.stale);
+  weight_.stale = false;
+  if (bias_.stale) {
+    bias_.grad = dy.colwise().sum();
+  } else {
+    bias_.grad += dy.colwise().sum();
+  }
+  bias_.stale = false;
 }
 
 Matrix Linear::backward(const Matrix& dy) {
@@ -200,12 +240,16 @@ Matrix Linear::backward(const Matrix& dy) {
   return dx;
 }
 
-// The output is kept instead of a mask: y > 0 exactly where x > 0, and one pass makes both.
 Matrix ReLU::forward(const Matrix& x) {
-  y_ = x.cwiseMax(0.0f);
-  return y_;
+  x_ = &x;
+  return x.cwiseMax(0.0f);
 }
 
-Matrix ReLU::backward(const Matrix& dy) { return (y_.array() > 0.0f).select(dy, 0.0f); }
+Matrix ReLU::backward(const Matrix& dy) {
+  if (x_ == nullptr || dy.rows() != x_->rows() || dy.cols() != x_->cols()) {
+    throw std::invalid_argument("ReLU: gradient does not match the last forward");
+  }
+  return (x_->array() > 0.0f).select(dy, 0.0f);
+}
 
 }  // namespace railsan::nn

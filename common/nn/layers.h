@@ -26,18 +26,23 @@ struct Shape {
   friend bool operator==(const Shape&, const Shape&) = default;
 };
 
-// A trainable tensor and its gradient (accumulated by backward, cleared by zero_grad).
+// A trainable tensor and its gradient (accumulated by backward, cleared by zero_grad). After an
+// optimiser step the gradient is `stale`: it counts as zero and the next backward writes it
+// instead of adding to it, which saves the step a pass that writes zeros and the next backward
+// one that reads them (the paper network's dense layer has 5.3 M weights).
 struct Param {
   Matrix value;
   Matrix grad;
   std::string name;
+  bool stale = false;
 };
 
 class Layer {
  public:
   virtual ~Layer() = default;
   virtual Shape output_shape() const = 0;
-  // x: batch x input size. Keeps what backward needs.
+  // x: batch x input size. A layer may keep a reference to x for backward, so x must stay alive
+  // and unchanged until then (Network keeps every layer's input).
   virtual Matrix forward(const Matrix& x) = 0;
   // dy: batch x output size, for the last forward; accumulates parameter gradients, returns dx.
   virtual Matrix backward(const Matrix& dy) = 0;
@@ -61,13 +66,20 @@ class Conv2d final : public Layer {
  private:
   // The batch's offset tables (rebuilt when the batch size changes).
   void prepare(int batch);
+  // The working copy of an input image (see the constructor) and back.
+  gemm::Offset working_offset(int c, int y, int x) const;
+  gemm::Offset working_size() const;
+  void to_working(const float* image, float* working) const;
+  void from_working(const float* working, float* image) const;
   Shape in_, out_;
   int kernel_, stride_, padding_;
-  int padded_rows_, padded_cols_;
+  int block_ = 1, block_rows_ = 0, block_cols_ = 0;
+  bool copy_input_ = false;
   Param weight_;  // out_channels x (in_channels * kernel * kernel), a row per output channel
   Param bias_;    // 1 x out_channels
-  // The last forward's input, zero-padded: batch x (in_channels * padded rows * padded cols).
-  Matrix x_;
+  // The last forward's input: the caller's, or its working copy (padded_: batch x working_size()).
+  const Matrix* x_ = nullptr;
+  Matrix padded_;
   // A patch element q = (c, i, j) of the kernel: its offset from the patch's corner in the
   // padded image. An output pixel p = (oy, ox): the offset of its patch's corner.
   std::vector<gemm::Offset> patch_offsets_, pixel_offsets_;
@@ -91,7 +103,7 @@ class Linear final : public Layer {
   int in_, out_;
   Param weight_;  // out x in
   Param bias_;    // 1 x out
-  Matrix x_;
+  const Matrix* x_ = nullptr;  // the last forward's input
 };
 
 class ReLU final : public Layer {
@@ -104,7 +116,7 @@ class ReLU final : public Layer {
 
  private:
   Shape shape_;
-  Matrix y_;  // the last forward's output
+  const Matrix* x_ = nullptr;  // the last forward's input: the gradient passes where it is > 0
 };
 
 // Rows are already flat: Flatten only changes the shape that the next layer sees.

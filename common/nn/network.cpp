@@ -25,9 +25,20 @@ Network& Network::linear(int out, sim::Rng& rng) {
 }
 
 Matrix Network::forward(const Matrix& x) {
-  Matrix h = x;
-  for (auto& layer : layers_) h = layer->forward(h);
-  return h;
+  inputs_.resize(layers_.size() + 1);
+  inputs_[0] = x;
+  return run_layers();
+}
+
+Matrix Network::forward(Matrix&& x) {
+  inputs_.resize(layers_.size() + 1);
+  inputs_[0] = std::move(x);
+  return run_layers();
+}
+
+Matrix Network::run_layers() {
+  for (std::size_t i = 0; i < layers_.size(); ++i) inputs_[i + 1] = layers_[i]->forward(inputs_[i]);
+  return inputs_.back();
 }
 
 void Network::backward(const Matrix& dloss) {
@@ -38,7 +49,10 @@ void Network::backward(const Matrix& dloss) {
 }
 
 void Network::zero_grad() {
-  for (Param* p : params()) p->grad.setZero();
+  for (Param* p : params()) {
+    p->grad.setZero();
+    p->stale = false;
+  }
 }
 
 std::vector<Param*> Network::params() {
@@ -111,7 +125,7 @@ void Adam::step() {
   const auto b1 = static_cast<float>(config_.beta1), b2 = static_cast<float>(config_.beta2);
   const auto step_size = static_cast<float>(config_.learning_rate * std::sqrt(c2) / c1);
   const auto eps = static_cast<float>(config_.epsilon * std::sqrt(c2));
-  // One pass per tensor: each of m, v, the weights and the gradient is read and written once
+  // One pass per tensor: m, v and the weights are read and written once, the gradient read
   // (the dense layer of the paper network has 5.3 M weights, so this step is memory-bound).
   for (std::size_t i = 0; i < params_.size(); ++i) {
     Param& p = *params_[i];
@@ -120,6 +134,14 @@ void Adam::step() {
     float* w = p.value.data();
     float* g = p.grad.data();
     const Eigen::Index n = p.value.size();
+    if (p.stale) {  // no backward since the last step: a zero gradient
+      for (Eigen::Index j = 0; j < n; ++j) {
+        m[j] *= b1;
+        v[j] *= b2;
+        w[j] -= step_size * m[j] / (std::sqrt(v[j]) + eps);
+      }
+      continue;
+    }
     for (Eigen::Index j = 0; j < n; ++j) {
       const float gj = g[j];
       const float mj = b1 * m[j] + (1.0f - b1) * gj;
@@ -127,8 +149,8 @@ void Adam::step() {
       m[j] = mj;
       v[j] = vj;
       w[j] -= step_size * mj / (std::sqrt(vj) + eps);
-      g[j] = 0.0f;
     }
+    p.stale = true;
   }
 }
 

@@ -17,7 +17,9 @@ class Network {
   Network& flatten();
   Network& linear(int out, sim::Rng& rng);
 
+  // Keeps every layer's input until the next forward (for backward); an rvalue input is moved in.
   Matrix forward(const Matrix& x);
+  Matrix forward(Matrix&& x);
   // Back-propagates the loss gradient of the last forward; parameter gradients accumulate.
   void backward(const Matrix& dloss);
   void zero_grad();
@@ -30,8 +32,10 @@ class Network {
   void copy_parameters_from(Network& other);
 
  private:
+  Matrix run_layers();
   Shape input_;
   std::vector<std::unique_ptr<Layer>> layers_;
+  std::vector<Matrix> inputs_;  // inputs_[i]: layer i's input in the last forward
 };
 
 struct Loss {
@@ -54,7 +58,7 @@ struct AdamConfig {
 class Adam {
  public:
   Adam(std::vector<Param*> params, AdamConfig config);
-  // One update from the accumulated gradients (which it then clears).
+  // One update from the accumulated gradients (which it then marks stale: zero).
   void step();
   long steps() const { return t_; }
   std::vector<Matrix>& first_moments() { return m_; }
