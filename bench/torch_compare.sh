@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# railsan's Eigen networks against PyTorch on this machine, one thread each: the paper network and
-# the fast preset's, single-state inference and a batch-32 training step (median CPU time).
+# railsan's networks against PyTorch on this machine, one thread each: the paper network and
+# the fast preset's, single-state inference and a batch-32 training step (CPU time).
 # Issue 4's goals: train step <= 0.6x PyTorch, inference <= 1 ms.
-#   bench/torch_compare.sh [REPETITIONS]          (default 5)
+#   bench/torch_compare.sh [ROUNDS]          (default 5)
 # Needs Debian's PyTorch for Debian's own /usr/bin/python3, with OpenBLAS (with the reference BLAS
 # PyTorch is ~4x slower, an unfair anchor):  apt-get install python3-torch libopenblas0-openmp
 set -euo pipefail
@@ -19,18 +19,30 @@ case "$blas" in
 esac
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 "$here/build/bin/railsan-bench-nn" --benchmark_repetitions="$reps" \
-  --benchmark_report_aggregates_only=true --benchmark_format=json > "$work/railsan.json"
-OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 /usr/bin/python3 "$here/bench/torch_nn.py" "$reps" > "$work/torch.json"
-python3 - "$work/railsan.json" "$work/torch.json" "$blas" <<'PY'
-import json, sys
-ours = {b["run_name"]: b["cpu_time"] for b in json.load(open(sys.argv[1]))["benchmarks"] if b.get("aggregate_name") == "median"}
-torch = json.load(open(sys.argv[2]))
-print(f"PyTorch {torch['torch']}, {torch['threads']} thread, BLAS {sys.argv[3]}; median CPU ms")
-print("| network | step | railsan | PyTorch | railsan / PyTorch |")
+# Interleaved rounds, one railsan run then one PyTorch run each, so that a busy spell of the
+# machine falls on both: the ratio is taken per round and its median reported.
+for round in $(seq "$reps"); do
+  OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 "$here/build/bin/railsan-bench-nn" --benchmark_min_time=1 \
+    --benchmark_format=json > "$work/railsan-$round.json"
+  OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 /usr/bin/python3 "$here/bench/torch_nn.py" 1 > "$work/torch-$round.json"
+done
+python3 - "$work" "$reps" "$blas" <<'PY'
+import json, statistics, sys
+work, reps, blas = sys.argv[1], int(sys.argv[2]), sys.argv[3]
+rows = {}
+for r in range(1, reps + 1):
+    ours = {b["run_name"]: b["cpu_time"] for b in json.load(open(f"{work}/railsan-{r}.json"))["benchmarks"]}
+    torch = json.load(open(f"{work}/torch-{r}.json"))
+    for net, prefix in (("paper", "PaperNet"), ("fast", "FastNet")):
+        for step, name, key in (("inference (1 state)", "Inference", "inference_ms"),
+                                ("train step (batch 32)", "TrainStep/32", "train_step_ms")):
+            rows.setdefault((net, step), []).append((ours[prefix + name], torch[net][key]))
+print(f"PyTorch {torch['torch']}, {torch['threads']} thread, BLAS {blas}; CPU ms, medians of {reps} interleaved rounds")
+print("| network | step | railsan | PyTorch | railsan / PyTorch (per round) |")
 print("|---|---|---|---|---|")
-for net, prefix in (("paper", "PaperNet"), ("fast", "FastNet")):
-    for step, name, key in (("inference (1 state)", "Inference", "inference_ms"), ("train step (batch 32)", "TrainStep/32", "train_step_ms")):
-        r, t = ours[prefix + name], torch[net][key]
-        print(f"| {net} | {step} | {r:.3f} | {t:.3f} | {r / t:.2f} |")
+for (net, step), pairs in rows.items():
+    r = statistics.median(p[0] for p in pairs)
+    t = statistics.median(p[1] for p in pairs)
+    ratios = sorted(p[0] / p[1] for p in pairs)
+    print(f"| {net} | {step} | {r:.3f} | {t:.3f} | {statistics.median(ratios):.2f} ({ratios[0]:.2f}-{ratios[-1]:.2f}) |")
 PY

@@ -37,15 +37,12 @@ Conv2d::Conv2d(Shape in, int out_channels, int kernel, int stride, int padding, 
   bias_ = {Matrix::Zero(1, out_channels), Matrix::Zero(1, out_channels), "conv.bias"};
   // The working copy of the input: a zero border of `padding` on every side, and on the far
   // sides as much as a kernel needs that overhangs the input (a 3 x 3 kernel of stride 2 on a
-  // 2 x 2 input sees one row and column of zeros beyond it); for stride s > 1, space-to-depth
-  // (rows and columns rounded up to multiples of s), so that the patches of neighbouring output
-  // pixels lie next to each other in memory.
-  block_ = stride;
-  const int rows = std::max(in.rows + 2 * padding, (out_.rows - 1) * stride + kernel);
-  const int cols = std::max(in.cols + 2 * padding, (out_.cols - 1) * stride + kernel);
-  block_rows_ = (rows + block_ - 1) / block_;
-  block_cols_ = (cols + block_ - 1) / block_;
-  copy_input_ = block_ > 1 || rows != in.rows || cols != in.cols;
+  // 2 x 2 input sees one row and column of zeros beyond it). (Tried and dropped: a
+  // space-to-depth copy for strided kernels, so that neighbouring patches lie side by side; the
+  // copies cost more than the packing saved, 10-25% slower.)
+  padded_rows_ = std::max(in.rows + 2 * padding, (out_.rows - 1) * stride + kernel);
+  padded_cols_ = std::max(in.cols + 2 * padding, (out_.cols - 1) * stride + kernel);
+  copy_input_ = padded_rows_ != in.rows || padded_cols_ != in.cols;
   for (int c = 0; c < in.channels; ++c)
     for (int i = 0; i < kernel; ++i)
       for (int j = 0; j < kernel; ++j) patch_offsets_.push_back(working_offset(c, i, j));
@@ -144,27 +141,20 @@ Matrix Conv2d::backward(const Matrix& dy) {
   return dx;
 }
 
-// Pixel (c, y, x) of the padded input (y, x counted from the border's corner) in the working
-// copy: channel c's s x s phases (y mod s, x mod s), each a block_rows x block_cols grid.
+// Pixel (c, y, x) of the padded input (y, x counted from the border's corner) in the working copy.
 gemm::Offset Conv2d::working_offset(int c, int y, int x) const {
-  const gemm::Offset phase = (static_cast<gemm::Offset>(c) * block_ + y % block_) * block_ + x % block_;
-  return (phase * block_rows_ + y / block_) * block_cols_ + x / block_;
+  return (static_cast<gemm::Offset>(c) * padded_rows_ + y) * padded_cols_ + x;
 }
 
 gemm::Offset Conv2d::working_size() const {
-  return static_cast<gemm::Offset>(in_.channels) * block_ * block_ * block_rows_ * block_cols_;
+  return static_cast<gemm::Offset>(in_.channels) * padded_rows_ * padded_cols_;
 }
 
 void Conv2d::to_working(const float* image, float* working) const {
   for (int c = 0; c < in_.channels; ++c) {
     for (int y = 0; y < in_.rows; ++y) {
       const float* src = image + (static_cast<std::ptrdiff_t>(c) * in_.rows + y) * in_.cols;
-      for (int phase = 0; phase < block_; ++phase) {
-        // Input columns x with (x + padding) mod s == phase: consecutive in the working copy.
-        const int first = ((phase - padding_) % block_ + block_) % block_;
-        float* dst = working + working_offset(c, y + padding_, first + padding_);
-        for (int x = first, i = 0; x < in_.cols; x += block_, ++i) dst[i] = src[x];
-      }
+      std::copy(src, src + in_.cols, working + working_offset(c, y + padding_, padding_));
     }
   }
 }
@@ -172,12 +162,8 @@ void Conv2d::to_working(const float* image, float* working) const {
 void Conv2d::from_working(const float* working, float* image) const {
   for (int c = 0; c < in_.channels; ++c) {
     for (int y = 0; y < in_.rows; ++y) {
-      float* dst = image + (static_cast<std::ptrdiff_t>(c) * in_.rows + y) * in_.cols;
-      for (int phase = 0; phase < block_; ++phase) {
-        const int first = ((phase - padding_) % block_ + block_) % block_;
-        const float* src = working + working_offset(c, y + padding_, first + padding_);
-        for (int x = first, i = 0; x < in_.cols; x += block_, ++i) dst[x] = src[i];
-      }
+      const float* src = working + working_offset(c, y + padding_, padding_);
+      std::copy(src, src + in_.cols, image + (static_cast<std::ptrdiff_t>(c) * in_.rows + y) * in_.cols);
     }
   }
 }

@@ -73,7 +73,7 @@ class Conv2d final : public Layer {
   void from_working(const float* working, float* image) const;
   Shape in_, out_;
   int kernel_, stride_, padding_;
-  int block_ = 1, block_rows_ = 0, block_cols_ = 0;
+  int padded_rows_ = 0, padded_cols_ = 0;
   bool copy_input_ = false;
   Param weight_;  // out_channels x (in_channels * kernel * kernel), a row per output channel
   Param bias_;    // 1 x out_channels
