@@ -38,11 +38,12 @@ for r in range(1, reps + 1):
                                 ("train step (batch 32)", "TrainStep/32", "train_step_ms")):
             rows.setdefault((net, step), []).append((ours[prefix + name], torch[net][key]))
 print(f"PyTorch {torch['torch']}, {torch['threads']} thread, BLAS {blas}; CPU ms, medians of {reps} interleaved rounds")
-print("| network | step | railsan | PyTorch | railsan / PyTorch (per round) |")
-print("|---|---|---|---|---|")
+print("| network | step | railsan | PyTorch | railsan / PyTorch: median of rounds (range) | fastest / fastest |")
+print("|---|---|---|---|---|---|")
 for (net, step), pairs in rows.items():
     r = statistics.median(p[0] for p in pairs)
     t = statistics.median(p[1] for p in pairs)
     ratios = sorted(p[0] / p[1] for p in pairs)
-    print(f"| {net} | {step} | {r:.3f} | {t:.3f} | {statistics.median(ratios):.2f} ({ratios[0]:.2f}-{ratios[-1]:.2f}) |")
+    best = min(p[0] for p in pairs) / min(p[1] for p in pairs)
+    print(f"| {net} | {step} | {r:.3f} | {t:.3f} | {statistics.median(ratios):.2f} ({ratios[0]:.2f}-{ratios[-1]:.2f}) | {best:.2f} |")
 PY
