@@ -1,7 +1,8 @@
 // The paper-family DQN network on the full 2 x 100 x 172 state (conv 32 8x8/4, conv 64 4x4/2,
 // conv 64 3x3/1, FC 512, 8 outputs) and the `fast` preset's network on its 4 x 21 x 21 window,
 // one thread: single-state inference and one training step (batch 32: forward, Huber loss,
-// backward, Adam). Issue 4's goals: inference <= 1 ms, train step <= 0.6x PyTorch's time on the
+// backward, Adam), and inference with the dense layer in half precision (acting without
+// learning). Issue 4's goals: inference <= 1 ms, train step <= 0.6x PyTorch's time on the
 // same machine and thread count (bench/torch_compare.sh runs both).
 //   build/bin/railsan-bench-nn --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
@@ -34,6 +35,18 @@ void Inference(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(net.forward(x));
   state.counters["params"] = static_cast<double>(net.parameter_count());
 }
+// Acting without learning, as DqnPolicy does in evaluation: the large dense layer in half precision.
+template <Network (*Make)(railsan::sim::Rng&)>
+void InferenceHalf(benchmark::State& state) {
+  railsan::sim::Rng rng(1);
+  Network net = Make(rng);
+  if (net.set_half_inference(true) == 0) {
+    state.SkipWithError("no dense layer in half precision (no F16C/AVX2, or none large enough)");
+    return;
+  }
+  const Matrix x = random_batch(1, net.input_shape().size(), rng);
+  for (auto _ : state) benchmark::DoNotOptimize(net.forward(x));
+}
 template <Network (*Make)(railsan::sim::Rng&)>
 void TrainStep(benchmark::State& state) {
   railsan::sim::Rng rng(2);
@@ -50,6 +63,7 @@ void TrainStep(benchmark::State& state) {
   }
 }
 BENCHMARK(Inference<paper_network>)->Name("PaperNetInference")->Unit(benchmark::kMillisecond);
+BENCHMARK(InferenceHalf<paper_network>)->Name("PaperNetInferenceHalf")->Unit(benchmark::kMillisecond);
 BENCHMARK(TrainStep<paper_network>)->Name("PaperNetTrainStep")->Arg(32)->Unit(benchmark::kMillisecond);
 BENCHMARK(Inference<fast_network>)->Name("FastNetInference")->Unit(benchmark::kMillisecond);
 BENCHMARK(TrainStep<fast_network>)->Name("FastNetTrainStep")->Arg(32)->Unit(benchmark::kMillisecond);

@@ -34,8 +34,11 @@ for r in range(1, reps + 1):
     ours = {b["run_name"]: b["cpu_time"] for b in json.load(open(f"{work}/railsan-{r}.json"))["benchmarks"]}
     torch = json.load(open(f"{work}/torch-{r}.json"))
     for net, prefix in (("paper", "PaperNet"), ("fast", "FastNet")):
-        for step, name, key in (("inference (1 state)", "Inference", "inference_ms"),
-                                ("train step (batch 32)", "TrainStep/32", "train_step_ms")):
+        steps = [("inference (1 state)", "Inference", "inference_ms"),
+                 ("train step (batch 32)", "TrainStep/32", "train_step_ms")]
+        if prefix + "InferenceHalf" in ours:  # railsan acting without learning: half-precision dense weights
+            steps.insert(1, ("inference, half-precision dense layer", "InferenceHalf", "inference_ms"))
+        for step, name, key in steps:
             rows.setdefault((net, step), []).append((ours[prefix + name], torch[net][key]))
 print(f"PyTorch {torch['torch']}, {torch['threads']} thread, BLAS {blas}; CPU ms, medians of {reps} interleaved rounds")
 print("| network | step | railsan | PyTorch | railsan / PyTorch: median of rounds (range) | fastest / fastest |")

@@ -335,6 +335,47 @@ TEST(Training, AdamAndHuberFitASmallRegression) {
   EXPECT_LT(huber(net.forward(x), y).value, first / 10);
 }
 
+TEST(HalfInference, ASingleStateThroughHalfWeightsStaysCloseAndFollowsEveryWeightChange) {
+  sim::Rng rng(51);
+  Linear lin(1000, 37, rng);
+  if (!lin.set_half_inference(true)) GTEST_SKIP() << "no F16C/AVX2 on this CPU";
+  ASSERT_TRUE(lin.set_half_inference(false));
+  const Matrix x = random_matrix(1, 1000, rng);
+  const Matrix exact = lin.forward(x);
+  ASSERT_TRUE(lin.set_half_inference(true));
+  auto close_to_float = [&](const Matrix& half, const Matrix& full) {
+    // Half precision keeps 11 significant bits: each weight within 2^-11 of itself, so the sum
+    // is within 2^-11 * sum |w x| (plus float rounding).
+    const Matrix scale = x.cwiseAbs() * lin.params()[0]->value.cwiseAbs().transpose();
+    for (int o = 0; o < 37; ++o) EXPECT_NEAR(half(0, o), full(0, o), 1e-3f * scale(0, o) + 1e-6f) << o;
+  };
+  const Matrix half = lin.forward(x);
+  EXPECT_NE(half, exact);  // it is the half path
+  close_to_float(half, exact);
+  // An optimiser step changes the weights: the next single state must see them.
+  Adam adam(lin.params(), AdamConfig{0.05});
+  lin.forward(random_matrix(4, 1000, rng));  // batches stay in float
+  lin.backward(random_matrix(4, 37, rng));
+  adam.step();
+  const Matrix after = lin.forward(x);
+  ASSERT_TRUE(lin.set_half_inference(false));
+  const Matrix exact_after = lin.forward(x);
+  EXPECT_GT((exact_after - exact).cwiseAbs().maxCoeff(), 0.01f);
+  close_to_float(after, exact_after);
+  // So must a target sync (copy_parameters_from) into a network that acts in half precision.
+  Network a({1, 1, 1000}), b({1, 1, 1000});
+  sim::Rng ra(1), rb(2);
+  a.flatten().linear(37, ra);
+  b.flatten().linear(37, rb);
+  EXPECT_EQ(a.set_half_inference(true, 1000), 1);
+  const Matrix before_sync = a.forward(x);
+  a.copy_parameters_from(b);
+  const Matrix synced = a.forward(x), reference = b.forward(x);
+  EXPECT_GT((synced - before_sync).cwiseAbs().maxCoeff(), 0.01f);
+  for (int o = 0; o < 37; ++o) EXPECT_NEAR(synced(0, o), reference(0, o), 0.01f);
+  EXPECT_EQ(a.set_half_inference(true, 1'000'000), 0);  // no layer that large
+}
+
 TEST(TargetSync, CopyParametersMakesTheNetworksAgree) {
   sim::Rng a(1), b(2);
   Network main_net({3, 1, 1}), target({3, 1, 1});

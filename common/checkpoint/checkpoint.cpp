@@ -207,9 +207,11 @@ Provenance load(const fs::path& file, dqn::DqnLearner& learner, int footprint_ra
   // Everything checked: only now does the learner change.
   auto mains = values_of(learner.main_network());
   for (std::size_t i = 0; i < mains.size(); ++i) *mains[i] = std::move(main[i]);
+  learner.main_network().parameters_changed();
   if (full) {
     auto targets = values_of(learner.target_network());
     for (std::size_t i = 0; i < targets.size(); ++i) *targets[i] = std::move(target[i]);
+    learner.target_network().parameters_changed();
     for (std::size_t i = 0; i < m.size(); ++i) learner.optimizer().first_moments()[i] = std::move(m[i]);
     for (std::size_t i = 0; i < v.size(); ++i) learner.optimizer().second_moments()[i] = std::move(v[i]);
     learner.optimizer().set_steps(l.adam_steps());

@@ -24,6 +24,12 @@ sim::Action DqnPolicy::act(const policy::Observation& observation) {
     learner_.observe({*last_obs_, last_action_, static_cast<float>(*pending_reward_), obs, false});
   }
   pending_reward_.reset();
+  // Acting without learning reads the large dense layers in half precision (the paper network's:
+  // half the bytes of its memory-bound product); learning keeps them in float.
+  if (half_for_learning_ != static_cast<int>(learn_)) {
+    learner_.main_network().set_half_inference(!learn_);
+    half_for_learning_ = static_cast<int>(learn_);
+  }
   last_action_ = learner_.act(obs, learn_);
   last_obs_ = std::move(obs);
   return static_cast<sim::Action>(last_action_);

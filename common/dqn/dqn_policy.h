@@ -26,6 +26,7 @@ class DqnPolicy final : public policy::Policy {
  private:
   DqnLearner learner_;
   bool learn_;
+  int half_for_learning_ = -1;  // the learn_ that set_half_inference was last set for
   std::optional<RawObservation> last_obs_;  // s of the transition being completed
   int last_action_ = 0;
   std::optional<double> pending_reward_;    // r, waiting for s'

@@ -5,3 +5,4 @@ target_link_libraries(railsan_nn PUBLIC Eigen3::Eigen railsan_sim PRIVATE fmt::f
 target_compile_options(railsan_nn PRIVATE -fno-math-errno)
 # GCC 12 reports false maybe-uninitialized warnings inside its own AVX-512 intrinsics.
 set_source_files_properties(gemm.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
+set_source_files_properties(layers.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)

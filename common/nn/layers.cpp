@@ -4,6 +4,10 @@
 #include <cmath>
 #include <stdexcept>
 
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
 #include <fmt/format.h>
 
 namespace railsan::nn {
@@ -176,6 +180,100 @@ Linear::Linear(int in, int out, sim::Rng& rng) : in_(in), out_(out) {
 
 std::string Linear::describe() const { return fmt::format("Linear({} -> {})", in_, out_); }
 
+namespace {
+bool half_supported() {
+#if defined(__x86_64__)
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("f16c") && __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+#else
+  return false;
+#endif
+}
+}  // namespace
+
+#if defined(__x86_64__)
+__attribute__((target("f16c,avx2,fma"))) void Linear::to_half(const float* w, std::uint16_t* h, Eigen::Index n) {
+  Eigen::Index i = 0;
+  for (; i + 8 <= n; i += 8) {
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(h + i), _mm256_cvtps_ph(_mm256_loadu_ps(w + i), _MM_FROUND_TO_NEAREST_INT));
+  }
+  for (; i < n; ++i) h[i] = _cvtss_sh(w[i], _MM_FROUND_TO_NEAREST_INT);
+}
+
+// y[o] += sum_i W[o][i] x[i], four rows at a time (x is read once per four rows, W once).
+__attribute__((target("f16c,avx2,fma"))) void Linear::half_matrix_vector(const std::uint16_t* w, int rows, int cols,
+                                                                       const float* x, float* y) {
+  auto row_sum = [&](const std::uint16_t* r, int i) { return _cvtsh_ss(r[i]); };
+  int o = 0;
+  for (; o + 4 <= rows; o += 4) {
+    const std::uint16_t* r0 = w + static_cast<std::ptrdiff_t>(o) * cols;
+    const std::uint16_t *r1 = r0 + cols, *r2 = r1 + cols, *r3 = r2 + cols;
+    __m256 a0 = _mm256_setzero_ps(), a1 = a0, a2 = a0, a3 = a0;
+    int i = 0;
+    for (; i + 8 <= cols; i += 8) {
+      const __m256 xv = _mm256_loadu_ps(x + i);
+      a0 = _mm256_fmadd_ps(_mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(r0 + i))), xv, a0);
+      a1 = _mm256_fmadd_ps(_mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(r1 + i))), xv, a1);
+      a2 = _mm256_fmadd_ps(_mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(r2 + i))), xv, a2);
+      a3 = _mm256_fmadd_ps(_mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(r3 + i))), xv, a3);
+    }
+    float s[4][8];
+    _mm256_storeu_ps(s[0], a0), _mm256_storeu_ps(s[1], a1), _mm256_storeu_ps(s[2], a2), _mm256_storeu_ps(s[3], a3);
+    const std::uint16_t* rs[4] = {r0, r1, r2, r3};
+    for (int r = 0; r < 4; ++r) {
+      float sum = 0.0f;
+      for (int j = 0; j < 8; ++j) sum += s[r][j];
+      for (int j = i; j < cols; ++j) sum += row_sum(rs[r], j) * x[j];
+      y[o + r] += sum;
+    }
+  }
+  for (; o < rows; ++o) {
+    const std::uint16_t* r = w + static_cast<std::ptrdiff_t>(o) * cols;
+    float sum = 0.0f;
+    for (int i = 0; i < cols; ++i) sum += row_sum(r, i) * x[i];
+    y[o] += sum;
+  }
+}
+
+// The same with sixteen lanes, where the CPU has AVX-512.
+__attribute__((target("avx512f,f16c,avx2,fma"))) void Linear::half_matrix_vector_avx512(const std::uint16_t* w, int rows,
+                                                                                      int cols, const float* x, float* y) {
+  int o = 0;
+  for (; o + 4 <= rows; o += 4) {
+    const std::uint16_t* r0 = w + static_cast<std::ptrdiff_t>(o) * cols;
+    const std::uint16_t *r1 = r0 + cols, *r2 = r1 + cols, *r3 = r2 + cols;
+    __m512 a0 = _mm512_setzero_ps(), a1 = a0, a2 = a0, a3 = a0;
+    int i = 0;
+    for (; i + 16 <= cols; i += 16) {
+      const __m512 xv = _mm512_loadu_ps(x + i);
+      a0 = _mm512_fmadd_ps(_mm512_cvtph_ps(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(r0 + i))), xv, a0);
+      a1 = _mm512_fmadd_ps(_mm512_cvtph_ps(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(r1 + i))), xv, a1);
+      a2 = _mm512_fmadd_ps(_mm512_cvtph_ps(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(r2 + i))), xv, a2);
+      a3 = _mm512_fmadd_ps(_mm512_cvtph_ps(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(r3 + i))), xv, a3);
+    }
+    float sums[4] = {_mm512_reduce_add_ps(a0), _mm512_reduce_add_ps(a1), _mm512_reduce_add_ps(a2), _mm512_reduce_add_ps(a3)};
+    const std::uint16_t* rs[4] = {r0, r1, r2, r3};
+    for (int r = 0; r < 4; ++r) {
+      for (int j = i; j < cols; ++j) sums[r] += _cvtsh_ss(rs[r][j]) * x[j];
+      y[o + r] += sums[r];
+    }
+  }
+  if (o < rows) half_matrix_vector(w + static_cast<std::ptrdiff_t>(o) * cols, rows - o, cols, x, y + o);
+}
+#else
+void Linear::half_matrix_vector_avx512(const std::uint16_t*, int, int, const float*, float*) {}
+void Linear::to_half(const float*, std::uint16_t*, Eigen::Index) {}
+void Linear::half_matrix_vector(const std::uint16_t*, int, int, const float*, float*) {}
+#endif
+
+bool Linear::set_half_inference(bool on) {
+  if (on && !half_supported()) return false;
+  half_ = on;
+  half_built_ = false;
+  if (!on) std::vector<std::uint16_t>().swap(half_weights_);
+  return true;
+}
+
 // y(batch, out) = x(batch, in) * W(out, in)^T + b; dW += dy^T * x; dx = dy * W. A single state is
 // a matrix-vector product, bound by reading W (Eigen's is as good as any); batches run on gemm.
 Matrix Linear::forward(const Matrix& x) {
@@ -184,6 +282,20 @@ Matrix Linear::forward(const Matrix& x) {
   const auto batch = static_cast<int>(x.rows());
   Matrix y(batch, out_);
   y.rowwise() = bias_.value.row(0);
+  if (batch == 1 && half_) {
+    if (!half_built_ || half_version_ != weight_.version) {
+      half_weights_.resize(weight_count());
+      to_half(weight_.value.data(), half_weights_.data(), weight_.value.size());
+      half_version_ = weight_.version;
+      half_built_ = true;
+    }
+    if (gemm::current() == gemm::Kernel::kAvx512) {
+      half_matrix_vector_avx512(half_weights_.data(), out_, in_, x.data(), y.data());
+    } else {
+      half_matrix_vector(half_weights_.data(), out_, in_, x.data(), y.data());
+    }
+    return y;
+  }
   if (batch == 1) {
     y.noalias() += x * weight_.value.transpose();
     return y;

@@ -35,6 +35,9 @@ struct Param {
   Matrix grad;
   std::string name;
   bool stale = false;
+  // Counts writes to `value` by the optimiser, target syncs and checkpoint loads (anything else
+  // that writes it must count too, or a half-precision copy of it goes stale: Linear).
+  std::uint64_t version = 0;
 };
 
 class Layer {
@@ -98,9 +101,22 @@ class Linear final : public Layer {
   void backward_params(const Matrix& dy) override;
   std::vector<Param*> params() override { return {&weight_, &bias_}; }
   std::string describe() const override;
+  // Single states with the weights in half precision (IEEE binary16, sums in float): half the
+  // bytes of a matrix-vector product that is bound by reading them. The copy is remade at the
+  // first single-state forward after the weights' version changes. False, and no change, where
+  // the CPU lacks F16C and AVX2.
+  bool set_half_inference(bool on);
+  bool half_inference() const { return half_; }
+  std::size_t weight_count() const { return static_cast<std::size_t>(in_) * static_cast<std::size_t>(out_); }
 
  private:
+  static void to_half(const float* w, std::uint16_t* h, Eigen::Index n);
+  static void half_matrix_vector(const std::uint16_t* w, int rows, int cols, const float* x, float* y);
+  static void half_matrix_vector_avx512(const std::uint16_t* w, int rows, int cols, const float* x, float* y);
   int in_, out_;
+  bool half_ = false, half_built_ = false;
+  std::uint64_t half_version_ = 0;
+  std::vector<std::uint16_t> half_weights_;
   Param weight_;  // out x in
   Param bias_;    // 1 x out
   const Matrix* x_ = nullptr;  // the last forward's input

@@ -82,7 +82,21 @@ void Network::copy_parameters_from(Network& other) {
       throw std::invalid_argument("copy_parameters_from: different architectures");
     }
     mine[i]->value = theirs[i]->value;
+    ++mine[i]->version;
   }
+}
+
+void Network::parameters_changed() {
+  for (Param* p : params()) ++p->version;
+}
+
+int Network::set_half_inference(bool on, std::size_t min_weights) {
+  int n = 0;
+  for (auto& layer : layers_) {
+    auto* linear = dynamic_cast<Linear*>(layer.get());
+    if (linear != nullptr && linear->weight_count() >= min_weights && linear->set_half_inference(on) && on) ++n;
+  }
+  return n;
 }
 
 Loss mse(const Matrix& p, const Matrix& t) {
@@ -140,6 +154,7 @@ void Adam::step() {
         v[j] *= b2;
         w[j] -= step_size * m[j] / (std::sqrt(v[j]) + eps);
       }
+      ++p.version;
       continue;
     }
     for (Eigen::Index j = 0; j < n; ++j) {
@@ -151,6 +166,7 @@ void Adam::step() {
       w[j] -= step_size * mj / (std::sqrt(vj) + eps);
     }
     p.stale = true;
+    ++p.version;
   }
 }
 

@@ -30,6 +30,11 @@ class Network {
   std::string describe() const;
   // Copies every parameter value from a network of the same architecture (the target network sync).
   void copy_parameters_from(Network& other);
+  // Counts a write to every parameter (after setting values by hand, e.g. a checkpoint load).
+  void parameters_changed();
+  // Single states through the dense layers of at least `min_weights` weights in half precision
+  // (Linear::set_half_inference): for acting without learning. Returns how many layers use it.
+  int set_half_inference(bool on, std::size_t min_weights = std::size_t{1} << 20);
 
  private:
   Matrix run_layers();
