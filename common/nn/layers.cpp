@@ -203,7 +203,6 @@ __attribute__((target("f16c,avx2,fma"))) void Linear::to_half(const float* w, st
 // y[o] += sum_i W[o][i] x[i], four rows at a time (x is read once per four rows, W once).
 __attribute__((target("f16c,avx2,fma"))) void Linear::half_matrix_vector(const std::uint16_t* w, int rows, int cols,
                                                                        const float* x, float* y) {
-  auto row_sum = [&](const std::uint16_t* r, int i) { return _cvtsh_ss(r[i]); };
   int o = 0;
   for (; o + 4 <= rows; o += 4) {
     const std::uint16_t* r0 = w + static_cast<std::ptrdiff_t>(o) * cols;
@@ -223,14 +222,14 @@ __attribute__((target("f16c,avx2,fma"))) void Linear::half_matrix_vector(const s
     for (int r = 0; r < 4; ++r) {
       float sum = 0.0f;
       for (int j = 0; j < 8; ++j) sum += s[r][j];
-      for (int j = i; j < cols; ++j) sum += row_sum(rs[r], j) * x[j];
+      for (int j = i; j < cols; ++j) sum += _cvtsh_ss(rs[r][j]) * x[j];
       y[o + r] += sum;
     }
   }
   for (; o < rows; ++o) {
     const std::uint16_t* r = w + static_cast<std::ptrdiff_t>(o) * cols;
     float sum = 0.0f;
-    for (int i = 0; i < cols; ++i) sum += row_sum(r, i) * x[i];
+    for (int i = 0; i < cols; ++i) sum += _cvtsh_ss(r[i]) * x[i];
     y[o] += sum;
   }
 }
