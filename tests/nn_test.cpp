@@ -349,9 +349,17 @@ TEST(HalfInference, ASingleStateThroughHalfWeightsStaysCloseAndFollowsEveryWeigh
     const Matrix scale = x.cwiseAbs() * lin.params()[0]->value.cwiseAbs().transpose();
     for (int o = 0; o < 37; ++o) EXPECT_NEAR(half(0, o), full(0, o), 1e-3f * scale(0, o) + 1e-6f) << o;
   };
-  const Matrix half = lin.forward(x);
-  EXPECT_NE(half, exact);  // it is the half path
-  close_to_float(half, exact);
+  // Both matrix-vector products (AVX2 eight lanes, AVX-512 sixteen), 37 rows: 9 blocks of four
+  // and a single row, 1000 columns: a tail after the last full vector.
+  const gemm::Kernel saved = gemm::current();
+  for (const gemm::Kernel k : {gemm::Kernel::kAvx2, gemm::Kernel::kAvx512}) {
+    if (!gemm::use(k)) continue;
+    SCOPED_TRACE(gemm::name(k));
+    const Matrix half = lin.forward(x);
+    EXPECT_NE(half, exact);  // it is the half path
+    close_to_float(half, exact);
+  }
+  gemm::use(saved);
   // An optimiser step changes the weights: the next single state must see them.
   Adam adam(lin.params(), AdamConfig{0.05});
   lin.forward(random_matrix(4, 1000, rng));  // batches stay in float
