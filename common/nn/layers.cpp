@@ -176,6 +176,16 @@ Linear::Linear(int in, int out, sim::Rng& rng) : in_(in), out_(out) {
   if (in <= 0 || out <= 0) throw std::invalid_argument("Linear: sizes must be positive");
   weight_ = {he_normal(out, in, in, rng), Matrix::Zero(out, in), "linear.weight"};
   bias_ = {Matrix::Zero(1, out), Matrix::Zero(1, out), "linear.bias"};
+  weight_rows_ = gemm::strided(out, in);  // W(o, i) = w[o * in + i]
+  inputs_ = gemm::strided(in, 1);
+  outputs_ = gemm::strided(out, 1);
+}
+
+void Linear::prepare(int batch) {
+  if (batch == batch_) return;
+  batch_ = batch;
+  in_rows_ = gemm::strided(batch, in_);
+  out_rows_ = gemm::strided(batch, out_);
 }
 
 std::string Linear::describe() const { return fmt::format("Linear({} -> {})", in_, out_); }
@@ -268,7 +278,6 @@ void Linear::half_matrix_vector(const std::uint16_t*, int, int, const float*, fl
 bool Linear::set_half_inference(bool on) {
   if (on && !half_supported()) return false;
   half_ = on;
-  half_built_ = false;
   if (!on) std::vector<std::uint16_t>().swap(half_weights_);
   return true;
 }
@@ -282,11 +291,10 @@ Matrix Linear::forward(const Matrix& x) {
   Matrix y(batch, out_);
   y.rowwise() = bias_.value.row(0);
   if (batch == 1 && half_) {
-    if (!half_built_ || half_version_ != weight_.version) {
+    if (half_weights_.empty() || half_version_ != weight_.version) {
       half_weights_.resize(weight_count());
       to_half(weight_.value.data(), half_weights_.data(), weight_.value.size());
       half_version_ = weight_.version;
-      half_built_ = true;
     }
     if (gemm::current() == gemm::Kernel::kAvx512) {
       half_matrix_vector_avx512(half_weights_.data(), out_, in_, x.data(), y.data());
@@ -299,10 +307,9 @@ Matrix Linear::forward(const Matrix& x) {
     y.noalias() += x * weight_.value.transpose();
     return y;
   }
-  const auto in_rows = gemm::strided(batch, in_), out_rows = gemm::strided(batch, out_);
-  const auto weight_rows = gemm::strided(out_, in_), inputs = gemm::strided(in_, 1), outputs = gemm::strided(out_, 1);
-  gemm::multiply(batch, out_, in_, {x.data(), in_rows.data(), inputs.data()},
-                 {weight_.value.data(), weight_rows.data(), inputs.data()}, {y.data(), out_rows.data(), outputs.data()},
+  prepare(batch);
+  gemm::multiply(batch, out_, in_, {x.data(), in_rows_.data(), inputs_.data()},
+                 {weight_.value.data(), weight_rows_.data(), inputs_.data()}, {y.data(), out_rows_.data(), outputs_.data()},
                  true);
   return y;
 }
@@ -312,10 +319,9 @@ void Linear::backward_params(const Matrix& dy) {
   if (x_ == nullptr || dy.cols() != out_ || batch != x_->rows()) {
     throw std::invalid_argument("Linear: gradient does not match the last forward");
   }
-  const auto in_rows = gemm::strided(batch, in_), out_rows = gemm::strided(batch, out_);
-  const auto weight_rows = gemm::strided(out_, in_), inputs = gemm::strided(in_, 1), outputs = gemm::strided(out_, 1);
-  gemm::multiply(out_, in_, batch, {dy.data(), outputs.data(), out_rows.data()}, {x_->data(), inputs.data(), in_rows.data()},
-                 {weight_.grad.data(), weight_rows.data(), inputs.data()}, !weight_.stale);
+  prepare(batch);
+  gemm::multiply(out_, in_, batch, {dy.data(), outputs_.data(), out_rows_.data()}, {x_->data(), inputs_.data(), in_rows_.data()},
+                 {weight_.grad.data(), weight_rows_.data(), inputs_.data()}, !weight_.stale);
   weight_.stale = false;
   if (bias_.stale) {
     bias_.grad = dy.colwise().sum();
@@ -326,13 +332,11 @@ void Linear::backward_params(const Matrix& dy) {
 }
 
 Matrix Linear::backward(const Matrix& dy) {
-  backward_params(dy);
+  backward_params(dy);  // checks dy and prepares the batch's tables
   const auto batch = static_cast<int>(dy.rows());
-  const auto in_rows = gemm::strided(batch, in_), out_rows = gemm::strided(batch, out_);
-  const auto weight_rows = gemm::strided(out_, in_), inputs = gemm::strided(in_, 1), outputs = gemm::strided(out_, 1);
   Matrix dx(batch, in_);
-  gemm::multiply(batch, in_, out_, {dy.data(), out_rows.data(), outputs.data()},
-                 {weight_.value.data(), inputs.data(), weight_rows.data()}, {dx.data(), in_rows.data(), inputs.data()},
+  gemm::multiply(batch, in_, out_, {dy.data(), out_rows_.data(), outputs_.data()},
+                 {weight_.value.data(), inputs_.data(), weight_rows_.data()}, {dx.data(), in_rows_.data(), inputs_.data()},
                  false);
   return dx;
 }

@@ -110,13 +110,17 @@ class Linear final : public Layer {
   std::size_t weight_count() const { return static_cast<std::size_t>(in_) * static_cast<std::size_t>(out_); }
 
  private:
+  void prepare(int batch);  // the batch's offset tables (rebuilt when the batch size changes)
   static void to_half(const float* w, std::uint16_t* h, Eigen::Index n);
   static void half_matrix_vector(const std::uint16_t* w, int rows, int cols, const float* x, float* y);
   static void half_matrix_vector_avx512(const std::uint16_t* w, int rows, int cols, const float* x, float* y);
   int in_, out_;
-  bool half_ = false, half_built_ = false;
-  std::uint64_t half_version_ = 0;
-  std::vector<std::uint16_t> half_weights_;
+  bool half_ = false;
+  std::vector<std::uint16_t> half_weights_;  // empty until the first single state in half precision
+  std::uint64_t half_version_ = 0;           // the weights' version that half_weights_ holds
+  std::vector<gemm::Offset> weight_rows_, inputs_, outputs_;  // o * in, i and o
+  int batch_ = -1;
+  std::vector<gemm::Offset> in_rows_, out_rows_;  // b * in and b * out
   Param weight_;  // out x in
   Param bias_;    // 1 x out
   const Matrix* x_ = nullptr;  // the last forward's input
