@@ -349,10 +349,13 @@ class Agent {
   // so that no sample finds it missing) its readers. Rebuilt whole when the server stays lost.
   struct Session {
     explicit Session(Agent& a)
-        : node(a.opt_.domain, fmt::format("railsan-agent-{}", a.opt_.id), [&a](const std::string& who) { a.handle(Event(who)); }),
-          hello(node, dds::kAgentHelloTopic),
-          action(node, dds::kAgentActionTopic),
-          telemetry(node, dds::kAgentTelemetryTopic) {}
+        : node(a.opt_.domain, fmt::format("railsan-agent-{}", a.opt_.id), [&a](const std::string& who) { a.handle(Event(who)); },
+               dds::Security{a.opt_.security_dir, a.opt_.identity.empty() ? dds::agent_identity(a.opt_.id) : a.opt_.identity}),
+          // In this robot's own partition: the server takes a hello for agent k only from there,
+          // and with DDS-Security only agent k's permissions allow writing in it.
+          hello(node, dds::kAgentHelloTopic, dds::agent_partition(a.opt_.id)),
+          action(node, dds::kAgentActionTopic, dds::agent_partition(a.opt_.id)),
+          telemetry(node, dds::kAgentTelemetryTopic, dds::agent_partition(a.opt_.id)) {}
     // Samples are handled right on Fast DDS's listener threads (one mutex keeps them in turn): a
     // hop to another thread per step would cost more than the policy itself.
     void start_readers(Agent& a) {

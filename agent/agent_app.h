@@ -22,6 +22,10 @@ struct AgentOptions {
   // the cells it moves per step.
   int footprint_radius_cells = -1;
   int speed_cells = 1;
+  // DDS-Security (docs/security.md): the folder of deploy/security/make-pki.sh, and the identity
+  // in it to run as (empty: agent-<id>). Empty folder: no security.
+  std::string security_dir;
+  std::string identity;
 };
 
 // Plays the episodes the server includes this agent in, until the server ends the run (exit 0) or

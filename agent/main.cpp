@@ -30,6 +30,10 @@ int main(int argc, char** argv) {
   app.add_option("--speed", o.speed_cells, "cells this robot moves per step")->check(CLI::Range(1, 5))->capture_default_str();
   app.add_option("--heartbeat", o.heartbeat, "rewrite this file every second while running (for `railsan health`)");
   app.add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
+  app.add_option("--security", o.security_dir,
+                 "run with DDS-Security from this folder (deploy/security/make-pki.sh), as identity agent-<id>");
+  app.add_option("--identity", o.identity, "with --security: run as this identity of the folder instead of agent-<id>")
+      ->needs("--security");
   railsan::app::add_log_level_option(app);
   CLI11_PARSE(app, argc, argv);
   if ((o.eval || !o.load_dir.empty() || !o.save_dir.empty()) && o.policy != "dqn") {

@@ -10,6 +10,8 @@ packages=(
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
   # the WiFi side: HMAC-SHA256 for the salted hash of device ids (OpenSSL, which Fast DDS uses too)
   libssl-dev
+  # DDS-Security: the openssl command line makes the CAs, certificates and signed permissions (deploy/security/make-pki.sh)
+  openssl
   # numerics and images: Eigen for the networks; OpenCV core/imgproc for the Gaussian spreading, imgcodecs for PGM/PNG
   libeigen3-dev libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev
   # checkpoints
@@ -18,6 +20,8 @@ packages=(
   libyaml-cpp-dev libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
+  # fuzzing (tests/fuzz/run.sh): clang with libFuzzer and the sanitizer runtimes
+  clang-14 libclang-rt-14-dev
 )
 
 missing=()

@@ -1,6 +1,6 @@
 add_library(railsan_server_core lockstep.cpp)
 target_include_directories(railsan_server_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(railsan_server_core PUBLIC railsan_sim PRIVATE railsan_warnings)
+target_link_libraries(railsan_server_core PUBLIC railsan_sim PRIVATE railsan_wifi railsan_warnings)
 
 add_executable(railsan-server main.cpp server_app.cpp)
 target_link_libraries(railsan-server PRIVATE railsan_server_state railsan_wifi railsan_app railsan_server_core railsan_dds railsan_runner railsan_mapio railsan_config

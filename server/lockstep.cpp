@@ -1,6 +1,9 @@
 #include "lockstep.h"
 
 #include <algorithm>
+#include <cmath>
+
+#include "wifi/wifi.h"
 
 namespace railsan::server {
 
@@ -18,6 +21,7 @@ const char* name_of(Rejection r) {
     case Rejection::kBadAction: return "bad_action";
     case Rejection::kDuplicateAction: return "duplicate_action";
     case Rejection::kBadBody: return "bad_body";
+    case Rejection::kWrongPartition: return "wrong_partition";
     case Rejection::kCount: break;
   }
   return "?";
@@ -115,5 +119,19 @@ std::vector<std::uint32_t> LockstepCoordinator::waiting_for() const {
 }
 
 std::vector<std::optional<sim::Action>> LockstepCoordinator::actions() const { return actions_; }
+
+std::optional<sim::Cell> observed_cluster_cell(const sim::StationMap& map, double x_m, double y_m, double radius_m,
+                                               std::uint32_t people, const char** why) {
+  if (!std::isfinite(x_m) || !std::isfinite(y_m) || !std::isfinite(radius_m) || people == 0) {
+    *why = "bad_cluster";
+    return std::nullopt;
+  }
+  const auto cell = wifi::map_point_to_cell(map, {x_m, y_m});
+  if (!cell || !map.is_free(*cell)) {
+    *why = "off_the_floor";
+    return std::nullopt;
+  }
+  return cell;
+}
 
 }  // namespace railsan::server

@@ -11,6 +11,7 @@
 
 #include "sim/actions.h"
 #include "sim/episode.h"
+#include "sim/station_map.h"
 
 namespace railsan::server {
 
@@ -27,6 +28,7 @@ enum class Rejection : int {
   kBadAction,        // not one of the 8 actions
   kDuplicateAction,  // a second action for the same step (the first one counts)
   kBadBody,          // a hello whose footprint or speed is out of range
+  kWrongPartition,   // a hello for agent k not written in partition agent/<k> (another robot's identity)
   kCount
 };
 inline constexpr int kRejectionKinds = static_cast<int>(Rejection::kCount);
@@ -120,5 +122,11 @@ class LockstepCoordinator {
   std::vector<std::optional<sim::Action>> actions_;
   std::vector<bool> dropped_;
 };
+
+// railsan/clusters (--crowd wifi): the free map cell where one observed cluster is folded in, or
+// nullopt with `why` set to the counter it is dropped under: "bad_cluster" (a coordinate or radius
+// that is not a finite number, or nobody in it) or "off_the_floor" (off the map, or an obstacle).
+std::optional<sim::Cell> observed_cluster_cell(const sim::StationMap& map, double x_m, double y_m, double radius_m,
+                                               std::uint32_t people, const char** why);
 
 }  // namespace railsan::server

@@ -45,6 +45,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 1'000'000))->capture_default_str();
   app.add_option("--heartbeat", o.heartbeat, "rewrite this file every second while running (for `railsan health`)");
   app.add_flag("--progress", o.progress, "print machine-readable progress lines on stdout");
+  app.add_option("--security", o.security_dir,
+                 "run with DDS-Security from this folder (deploy/security/make-pki.sh), as identity 'server'");
   railsan::app::add_log_level_option(app);
   CLI11_PARSE(app, argc, argv);
   try {

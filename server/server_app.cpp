@@ -7,6 +7,7 @@
 #include <set>
 #include <sstream>
 #include <cstdio>
+#include <deque>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -38,7 +39,9 @@ using Clock = std::chrono::steady_clock;
 
 struct HelloEvent {
   Hello hello;
+  eprosima::fastrtps::rtps::GUID_t writer;  // the DataWriter it came from
 };
+struct WriterSeen {};  // discovery announced a remote writer: pending hellos may be decided now
 struct LostEvent {
   std::string owner;
 };
@@ -47,7 +50,7 @@ struct TelemetryEvent {
   msg::AgentTelemetry t;
   std::string owner;
 };
-using Event = std::variant<HelloEvent, LostEvent, StepComplete, TelemetryEvent>;
+using Event = std::variant<HelloEvent, LostEvent, StepComplete, TelemetryEvent, WriterSeen>;
 
 // A CSV number; NaN (a value the policy does not have) as an empty field.
 std::string csv_number(double v) { return std::isfinite(v) ? fmt::format("{:.9g}", v) : std::string(); }
@@ -73,28 +76,34 @@ class Server {
         resumed_(load_resumable_state()),
         folder_(open_folder()),
         recorder_(folder_.get(), opt.frame_every_steps, opt.cell_px),
-        node_(opt.domain, "railsan-server", [this](const std::string& owner) { events_.push(LostEvent{owner}); }),
+        node_(opt.domain, "railsan-server", [this](const std::string& owner) { events_.push(LostEvent{owner}); },
+              dds::Security{opt.security_dir, "server"}),
         map_writer_(node_, dds::kStationMapTopic),
         frame_writer_(node_, dds::kHeatmapTopic),
         control_writer_(node_, dds::kEpisodeControlTopic),
+        // The agents write in their own partitions (agent/<id>); the server reads them all.
         hello_reader_(node_, dds::kAgentHelloTopic,
                       [this](msg::AgentHello&& h, const dds::fdds::SampleInfo& info) {
                         events_.push(HelloEvent{Hello{h.agent_id(), h.protocol(), h.incarnation(), h.policy(), h.run_id(),
                                                       h.map_rows(), h.map_cols(), h.map_hash(), dds::participant_key(info),
-                                                      h.footprint_radius_cells(), h.speed_cells()}});
-                      }),
+                                                      h.footprint_radius_cells(), h.speed_cells()},
+                                                info.sample_identity.writer_guid()});
+                      },
+                      dds::kAnyAgentPartition),
         // Actions are offered right on the listener thread (under the state lock, which the main
         // thread gives up only while it waits), and the main thread is woken once per step, when the
         // last one arrives: one wake-up instead of one per agent.
         telemetry_reader_(node_, dds::kAgentTelemetryTopic,
                           [this](msg::AgentTelemetry&& t, const dds::fdds::SampleInfo& info) {
                             events_.push(TelemetryEvent{std::move(t), dds::participant_key(info)});
-                          }),
+                          },
+                          dds::kAnyAgentPartition),
         action_reader_(node_, dds::kAgentActionTopic, [this](msg::AgentAction&& a, const dds::fdds::SampleInfo& info) {
           std::lock_guard<std::mutex> lock(state_mutex_);
           on_action(ActionSample{a.agent_id(), a.run_id(), a.episode(), a.step(), static_cast<int>(a.action()),
                                  dds::participant_key(info)});
-        }) {
+        }, dds::kAnyAgentPartition) {
+    node_.on_writer_discovered([this] { events_.push(WriterSeen{}); });
     if (opt_.crowd != "sim" && opt_.crowd != "wifi") {
       throw std::invalid_argument(fmt::format("--crowd {}: expected sim or wifi", opt_.crowd));
     }
@@ -334,23 +343,11 @@ class Server {
   // thread may be waiting for it.
   void handle(const Event& event) {
     if (const auto* h = std::get_if<HelloEvent>(&event)) {
-      bool joined = false;
-      {
-        std::lock_guard<std::mutex> lock(state_mutex_);
-        const AgentInfo* before = registry_.find(h->hello.agent_id);
-        const bool was_alive = before && before->alive && before->owner == h->hello.owner;
-        if (auto r = registry_.offer(h->hello)) {
-          reject(*r, fmt::format("hello from agent {}", h->hello.agent_id));
-        } else {
-          joined = !was_alive;
-        }
-      }
-      if (joined) {
-        result_writer(h->hello.agent_id);  // match its results partition before its first episode
-        const sim::RobotBody body = registry_.find(h->hello.agent_id)->body;
-        spdlog::info("server: agent {} joined (policy {}, footprint radius {}, speed {}); it plays from the next episode",
-                     h->hello.agent_id, h->hello.policy, body.footprint_radius_cells, body.speed_cells);
-      }
+      on_hello(*h);
+    } else if (std::holds_alternative<WriterSeen>(event)) {
+      std::deque<HelloEvent> pending;
+      pending.swap(pending_hellos_);
+      for (const HelloEvent& p : pending) on_hello(p);
     } else if (const auto* t = std::get_if<TelemetryEvent>(&event)) {
       on_telemetry(*t);
     } else if (const auto* l = std::get_if<LostEvent>(&event)) {
@@ -360,6 +357,41 @@ class Server {
         coordinator_.drop(id);
         ++agents_lost_;
       }
+    }
+  }
+
+  // Main thread. A hello counts only if it was written in the partition of the agent it names
+  // (agent/<id>): with DDS-Security only agent k's certificate may write there, so no process
+  // joins as another robot, and from then on only the participant that joined may act for it.
+  void on_hello(const HelloEvent& h) {
+    const std::optional<std::vector<std::string>> partitions = node_.writer_partitions(h.writer);
+    if (!partitions) {  // the writer's discovery has not reached us yet: decide when it does
+      if (pending_hellos_.size() >= kMaxPendingHellos) pending_hellos_.pop_front();
+      pending_hellos_.push_back(h);
+      return;
+    }
+    const std::string expected = dds::agent_partition(h.hello.agent_id);
+    if (std::find(partitions->begin(), partitions->end(), expected) == partitions->end()) {
+      reject(Rejection::kWrongPartition, fmt::format("hello from agent {} written outside partition {}", h.hello.agent_id,
+                                                     expected));
+      return;
+    }
+    bool joined = false;
+    {
+      std::lock_guard<std::mutex> lock(state_mutex_);
+      const AgentInfo* before = registry_.find(h.hello.agent_id);
+      const bool was_alive = before && before->alive && before->owner == h.hello.owner;
+      if (auto r = registry_.offer(h.hello)) {
+        reject(*r, fmt::format("hello from agent {}", h.hello.agent_id));
+      } else {
+        joined = !was_alive;
+      }
+    }
+    if (joined) {
+      result_writer(h.hello.agent_id);  // match its results partition before its first episode
+      const sim::RobotBody body = registry_.find(h.hello.agent_id)->body;
+      spdlog::info("server: agent {} joined (policy {}, footprint radius {}, speed {}); it plays from the next episode",
+                   h.hello.agent_id, h.hello.policy, body.footprint_radius_cells, body.speed_cells);
     }
   }
 
@@ -531,13 +563,10 @@ class Server {
     }
     std::vector<sim::Cell> cells;
     for (const msg::ObservedCluster& c : o.clusters()) {
-      if (!std::isfinite(c.x_m()) || !std::isfinite(c.y_m()) || !std::isfinite(c.radius_m()) || c.people() == 0) {
-        ++wifi_.rejected["bad_cluster"];
-        continue;
-      }
-      const auto cell = wifi::map_point_to_cell(*map_, {c.x_m(), c.y_m()});
-      if (!cell || !map_->is_free(*cell)) {
-        ++wifi_.rejected["off_the_floor"];
+      const char* why = nullptr;
+      const auto cell = observed_cluster_cell(*map_, c.x_m(), c.y_m(), c.radius_m(), c.people(), &why);
+      if (!cell) {
+        ++wifi_.rejected[why];
         continue;
       }
       cells.push_back(*cell);
@@ -765,6 +794,8 @@ class Server {
   AgentRegistry registry_;
   LockstepCoordinator coordinator_;
   RejectionCounts rejections_;
+  static constexpr std::size_t kMaxPendingHellos = 1024;
+  std::deque<HelloEvent> pending_hellos_;  // main thread: hellos whose writer is not yet discovered
   std::optional<checkpoint::ServerState> resumed_;  // --resume: the state the run goes on from
   std::unique_ptr<runlog::RunFolder> folder_;
   runner::EpisodeRecorder recorder_;

@@ -33,6 +33,9 @@ struct ServerOptions {
   // whose run folder holds a state of this run goes on from there.
   int persist_every = 10;
   bool resume = false;
+  // DDS-Security (docs/security.md): the folder of deploy/security/make-pki.sh; the server runs as
+  // its identity "server". Empty: no security.
+  std::string security_dir;
 };
 
 // Runs the server until the episodes are done or `stop` is set. Returns the process exit status.

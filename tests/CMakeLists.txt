@@ -74,3 +74,7 @@ target_link_libraries(crowd_sim_test PRIVATE railsan_crowd_sim railsan_mapio)
 # railsan-wifi into a real railsan-server over DDS.
 railsan_process_test(wifi_e2e_test 300)
 target_link_libraries(wifi_e2e_test PRIVATE railsan_wifi railsan_mapio)
+
+# DDS-Security over real processes: a PKI from deploy/security/make-pki.sh, outsiders, an agent
+# passing for another, tampered files.
+railsan_process_test(security_test 300)

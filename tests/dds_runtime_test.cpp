@@ -335,15 +335,14 @@ TEST_F(DdsRuntime, RealTimeModeStepsOnAFixedTickWithoutWaiting) {
   }
 }
 
-// A participant of the test's own plays the intruder on the server's domain.
+// A participant of the test's own plays the intruder on the server's domain. Agents write in their
+// own partitions (agent/<id>), so the intruder has writers in the partition of every id it uses.
 class Intruder {
  public:
+  static constexpr std::uint32_t kIds[] = {0, 50, 51, 52, 53, 54, 55, 60, 77};
   explicit Intruder(int domain)
       : node_(domain, "intruder"),
-        hello_(node_, dds::kAgentHelloTopic),
-        action_(node_, dds::kAgentActionTopic),
         frame_(node_, dds::kHeatmapTopic),
-        telemetry_(node_, dds::kAgentTelemetryTopic),
         map_reader_(node_, dds::kStationMapTopic,
                     [this](msg::StationMap&& m, const auto&) {
                       std::lock_guard<std::mutex> lock(mutex_);
@@ -352,7 +351,14 @@ class Intruder {
         control_reader_(node_, dds::kEpisodeControlTopic, [this](msg::EpisodeControl&& c, const auto&) {
           std::lock_guard<std::mutex> lock(mutex_);
           if (c.event() == msg::EPISODE_START) starts_.push_back(c);
-        }) {}
+        }) {
+    for (std::uint32_t id : kIds) {
+      const std::string partition = dds::agent_partition(id);
+      hello_[id] = std::make_unique<dds::Writer<msg::AgentHello>>(node_, dds::kAgentHelloTopic, partition);
+      action_[id] = std::make_unique<dds::Writer<msg::AgentAction>>(node_, dds::kAgentActionTopic, partition);
+      telemetry_[id] = std::make_unique<dds::Writer<msg::AgentTelemetry>>(node_, dds::kAgentTelemetryTopic, partition);
+    }
+  }
 
   std::optional<msg::StationMap> map() {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -364,8 +370,9 @@ class Intruder {
       if (c.episode() == episode) return c;
     return std::nullopt;
   }
+  // Written in the partition of `id`, or of `partition_of` (another agent's).
   void hello(std::uint32_t id, std::uint32_t protocol, std::uint32_t run_id, std::uint64_t hash, int footprint = -1,
-             int speed = 1) {
+             int speed = 1, std::optional<std::uint32_t> partition_of = std::nullopt) {
     const auto m = *map();
     msg::AgentHello h;
     h.agent_id(id);
@@ -378,7 +385,7 @@ class Intruder {
     h.map_hash(hash);
     h.footprint_radius_cells(footprint);
     h.speed_cells(speed);
-    hello_.write(h);
+    hello_.at(partition_of.value_or(id))->write(h);
     std::this_thread::sleep_for(50ms);
   }
   void act(std::uint32_t id, std::uint32_t run_id, std::uint32_t episode, std::uint32_t step, int action) {
@@ -388,7 +395,7 @@ class Intruder {
     a.episode(episode);
     a.step(step);
     a.action(static_cast<std::uint8_t>(action));
-    action_.write(a);
+    action_.at(id)->write(a);
     std::this_thread::sleep_for(50ms);
   }
   void telemetry(std::uint32_t id, std::uint32_t run_id, std::uint32_t episode) {
@@ -397,7 +404,7 @@ class Intruder {
     t.run_id(run_id);
     t.episode(episode);
     t.episode_return(1e9);
-    telemetry_.write(t);
+    telemetry_.at(id)->write(t);
     std::this_thread::sleep_for(50ms);
   }
   void bad_frame(std::uint32_t run_id, std::uint32_t episode) {
@@ -433,12 +440,12 @@ class Intruder {
   std::optional<msg::StationMap> map_;
   std::vector<msg::EpisodeControl> starts_;
   dds::Node node_;
-  dds::Writer<msg::AgentHello> hello_;
-  dds::Writer<msg::AgentAction> action_;
   dds::Writer<msg::HeatmapFrame> frame_;
-  dds::Writer<msg::AgentTelemetry> telemetry_;
   dds::Reader<msg::StationMap> map_reader_;
   dds::Reader<msg::EpisodeControl> control_reader_;
+  std::map<std::uint32_t, std::unique_ptr<dds::Writer<msg::AgentHello>>> hello_;
+  std::map<std::uint32_t, std::unique_ptr<dds::Writer<msg::AgentAction>>> action_;
+  std::map<std::uint32_t, std::unique_ptr<dds::Writer<msg::AgentTelemetry>>> telemetry_;
 };
 
 TEST_F(DdsRuntime, HostileMessagesAreRejectedCountedAndTheRunGoesOn) {
@@ -463,6 +470,7 @@ TEST_F(DdsRuntime, HostileMessagesAreRejectedCountedAndTheRunGoesOn) {
     intruder.hello(52, protocol::kProtocolVersion, run + 1, hash);  // wrong_run
     intruder.hello(53, protocol::kProtocolVersion, run, hash, 1, 0);   // speed 0: bad_body
     intruder.hello(54, protocol::kProtocolVersion, run, hash, 99, 1);  // footprint 99: bad_body
+    intruder.hello(55, protocol::kProtocolVersion, run, hash, -1, 1, 0);  // in agent 0's partition: wrong_partition
     intruder.act(77, run, 1, 0, 2);                                 // never said hello: unknown_agent
     intruder.act(0, run, 1, 0, 2);                                  // agent 0's id, not its process: not_owner
     intruder.hello(60, protocol::kProtocolVersion, run, hash);      // a valid newcomer...
@@ -489,6 +497,7 @@ TEST_F(DdsRuntime, HostileMessagesAreRejectedCountedAndTheRunGoesOn) {
     EXPECT_EQ(r[kind], 1) << kind;
   }
   EXPECT_EQ(r["bad_body"], 2);
+  EXPECT_EQ(r["wrong_partition"], 1);
   EXPECT_GE(r["wrong_run"], 1);
   EXPECT_GE(r["not_in_team"], 1);
   EXPECT_GE(r["wrong_step"], 1);

@@ -442,7 +442,7 @@ TEST(RejectionNames, EveryKindHasADistinctNonEmptyName) {
     names.insert(name);
   }
   EXPECT_EQ(names.size(), static_cast<std::size_t>(kRejectionKinds));
-  EXPECT_EQ(kRejectionKinds, 12);  // the enum as documented in lockstep.h
+  EXPECT_EQ(kRejectionKinds, 13);  // the enum as documented in lockstep.h
 }
 
 TEST_F(Lockstep, AClosedStepRefusesLateActionsAfterCheckingWhoSentThem) {

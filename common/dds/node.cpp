@@ -1,5 +1,7 @@
 #include "dds/node.h"
 
+#include "dds/checked_type.h"
+
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -76,23 +78,33 @@ std::string participant_key(const fdds::SampleInfo& info) {
 }
 
 namespace {
+// Checked: a sample that Fast CDR refuses is dropped instead of aborting the process (checked_type.h).
 fdds::TypeSupport type_for(const std::string& topic) {
   using namespace railsan::msg;
-  if (topic == kStationMapTopic) return fdds::TypeSupport(new StationMapPubSubType());
-  if (topic == kHeatmapTopic) return fdds::TypeSupport(new HeatmapFramePubSubType());
-  if (topic == kAgentResultTopic) return fdds::TypeSupport(new AgentResultPubSubType());
-  if (topic == kAgentActionTopic) return fdds::TypeSupport(new AgentActionPubSubType());
-  if (topic == kEpisodeControlTopic) return fdds::TypeSupport(new EpisodeControlPubSubType());
-  if (topic == kAgentHelloTopic) return fdds::TypeSupport(new AgentHelloPubSubType());
-  if (topic == kAgentTelemetryTopic) return fdds::TypeSupport(new AgentTelemetryPubSubType());
-  if (topic == kClustersTopic) return fdds::TypeSupport(new ClusterObservationPubSubType());
-  if (topic == kPeopleTopic) return fdds::TypeSupport(new PeopleObservationPubSubType());
+  if (topic == kStationMapTopic) return fdds::TypeSupport(new Checked<StationMapPubSubType>());
+  if (topic == kHeatmapTopic) return fdds::TypeSupport(new Checked<HeatmapFramePubSubType>());
+  if (topic == kAgentResultTopic) return fdds::TypeSupport(new Checked<AgentResultPubSubType>());
+  if (topic == kAgentActionTopic) return fdds::TypeSupport(new Checked<AgentActionPubSubType>());
+  if (topic == kEpisodeControlTopic) return fdds::TypeSupport(new Checked<EpisodeControlPubSubType>());
+  if (topic == kAgentHelloTopic) return fdds::TypeSupport(new Checked<AgentHelloPubSubType>());
+  if (topic == kAgentTelemetryTopic) return fdds::TypeSupport(new Checked<AgentTelemetryPubSubType>());
+  if (topic == kClustersTopic) return fdds::TypeSupport(new Checked<ClusterObservationPubSubType>());
+  if (topic == kPeopleTopic) return fdds::TypeSupport(new Checked<PeopleObservationPubSubType>());
   throw std::invalid_argument("unknown topic " + topic);
 }
 }  // namespace
 
-Node::Node(int domain, const std::string& name, std::function<void(const std::string&)> on_participant_lost)
-    : on_participant_lost_(std::move(on_participant_lost)) {
+std::string refusal(const Node& node, const char* verb, const std::string& topic, const std::string& partition) {
+  const std::string where = partition.empty() ? "" : fmt::format(" in partition {}", partition);
+  if (!node.security().enabled()) return fmt::format("cannot create a DDS {} for {}{}", verb, topic, where);
+  return fmt::format("cannot create a DDS {} for {}{}: the permissions of identity {} ({}/{}/permissions.p7s) do not "
+                     "allow it", verb, topic, where, node.security().identity, node.security().dir, node.security().identity);
+}
+
+Node::Node(int domain, const std::string& name, std::function<void(const std::string&)> on_participant_lost,
+           const Security& security)
+    : security_(security), on_participant_lost_(std::move(on_participant_lost)) {
+  check_security_files(security_);
 
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   // The XML profiles (FASTRTPS_DEFAULT_PROFILES_FILE) are read by load_profiles(); without this call
@@ -109,8 +121,14 @@ Node::Node(int domain, const std::string& name, std::function<void(const std::st
     discovery.leaseDuration_announcementperiod = duration_ms(kAnnounceMs);
   }
   qos.name(name);
+  apply_security(security_, qos);
   fdds::StatusMask mask = fdds::StatusMask::none();
   participant_ = factory->create_participant(domain, qos, this, mask);
+  if (!participant_ && security_.enabled()) {
+    throw std::runtime_error(fmt::format("cannot create a secure DDS participant on domain {} as identity {} of {}: Fast "
+                                         "DDS refused its security files (its reason is logged above)",
+                                         domain, security_.identity, security_.dir));
+  }
   if (!participant_) throw std::runtime_error(fmt::format("cannot create a DDS participant on domain {}", domain));
   publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
@@ -158,6 +176,36 @@ fdds::Subscriber* Node::subscriber(const std::string& partition) {
 }
 
 std::string Node::key() const { return participant_key(participant_->guid().guidPrefix); }
+
+std::optional<std::vector<std::string>> Node::writer_partitions(const rtps::GUID_t& writer) const {
+  std::lock_guard<std::mutex> lock(writers_mutex_);
+  auto it = writer_partitions_.find(writer);
+  if (it == writer_partitions_.end()) return std::nullopt;
+  return it->second;
+}
+
+void Node::on_writer_discovered(std::function<void()> callback) {
+  std::lock_guard<std::mutex> lock(writers_mutex_);
+  on_writer_discovered_ = std::move(callback);
+}
+
+void Node::on_publisher_discovery(fdds::DomainParticipant*, rtps::WriterDiscoveryInfo&& info) {
+  using Status = rtps::WriterDiscoveryInfo::DISCOVERY_STATUS;
+  std::function<void()> callback;
+  {
+    std::lock_guard<std::mutex> lock(writers_mutex_);
+    const rtps::GUID_t guid = info.info.guid();
+    if (info.status == Status::REMOVED_WRITER) {
+      writer_partitions_.erase(guid);
+      return;
+    }
+    std::vector<std::string> names;
+    for (const std::string& n : info.info.m_qos.m_partition.names()) names.push_back(n);
+    writer_partitions_[guid] = std::move(names);
+    callback = on_writer_discovered_;
+  }
+  if (callback) callback();
+}
 
 void Node::on_participant_discovery(fdds::DomainParticipant*, rtps::ParticipantDiscoveryInfo&& info) {
   using Status = rtps::ParticipantDiscoveryInfo::DISCOVERY_STATUS;

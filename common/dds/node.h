@@ -26,6 +26,7 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
+#include "dds/security.h"
 #include "railsanPubSubTypes.h"
 
 namespace railsan::dds {
@@ -110,10 +111,12 @@ class Reader : private fdds::DataReaderListener {
 };
 
 // The process's participant. `on_participant_lost` is called (on a Fast DDS thread) with the key
-// of a participant that left or whose lease expired.
+// of a participant that left or whose lease expired. With `security` enabled the participant
+// authenticates, is access-controlled and encrypts (dds/security.h); its files are checked first.
 class Node : private fdds::DomainParticipantListener {
  public:
-  Node(int domain, const std::string& name, std::function<void(const std::string&)> on_participant_lost = {});
+  Node(int domain, const std::string& name, std::function<void(const std::string&)> on_participant_lost = {},
+       const Security& security = {});
   ~Node() override;
   Node(const Node&) = delete;
   Node& operator=(const Node&) = delete;
@@ -124,9 +127,21 @@ class Node : private fdds::DomainParticipantListener {
   fdds::Subscriber* subscriber(const std::string& partition = {});
   fdds::Topic* topic(const std::string& name);  // creates it on first use, typed by its name
   std::string key() const;
+  const Security& security() const { return security_; }
+
+  // The partitions a remote writer was announced with (in discovery, which DDS-Security's access
+  // control checked against its permissions); nullopt while it is not (yet) discovered.
+  std::optional<std::vector<std::string>> writer_partitions(const eprosima::fastrtps::rtps::GUID_t& writer) const;
+  // Called (on a Fast DDS thread) after a remote writer was discovered.
+  void on_writer_discovered(std::function<void()> callback);
 
  private:
   void on_participant_discovery(fdds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override;
+  void on_publisher_discovery(fdds::DomainParticipant*, eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override;
+  Security security_;
+  mutable std::mutex writers_mutex_;
+  std::map<eprosima::fastrtps::rtps::GUID_t, std::vector<std::string>> writer_partitions_;
+  std::function<void()> on_writer_discovered_;
   fdds::DomainParticipant* participant_ = nullptr;
   fdds::Publisher* publisher_ = nullptr;
   fdds::Subscriber* subscriber_ = nullptr;
@@ -166,13 +181,19 @@ class EventQueue {
 fdds::DataWriterQos writer_qos(const TopicQos& q);
 fdds::DataReaderQos reader_qos(const TopicQos& q);
 
-// The partition an agent's results travel in.
+// The partition an agent's messages travel in, both ways: its results from the server, and its
+// hello, actions and telemetry to it (DDS-Security permissions grant agent k this one only).
 inline std::string agent_partition(std::uint32_t agent_id) { return "agent/" + std::to_string(agent_id); }
+// The server reads every agent's partition.
+inline constexpr const char* kAnyAgentPartition = "agent/*";
+
+// Why an entity could not be created: with DDS-Security, most likely the permissions.
+std::string refusal(const Node& node, const char* verb, const std::string& topic, const std::string& partition);
 
 template <class T>
 Writer<T>::Writer(Node& node, const std::string& topic, const std::string& partition) {
   writer_ = node.publisher(partition)->create_datawriter(node.topic(topic), writer_qos(qos_for(topic)));
-  if (!writer_) throw std::runtime_error("cannot create a DDS writer for " + topic);
+  if (!writer_) throw std::runtime_error(refusal(node, "writer", topic, partition));
 }
 
 template <class T>
@@ -186,7 +207,7 @@ template <class T>
 Reader<T>::Reader(Node& node, const std::string& topic, Callback on_sample, const std::string& partition)
     : node_(node), on_sample_(std::move(on_sample)), partition_(partition) {
   reader_ = node.subscriber(partition)->create_datareader(node.topic(topic), reader_qos(qos_for(topic)), this);
-  if (!reader_) throw std::runtime_error("cannot create a DDS reader for " + topic);
+  if (!reader_) throw std::runtime_error(refusal(node, "reader", topic, partition));
 }
 
 // A callback may be running on a Fast DDS thread when the owner shuts down (e.g. the one that

@@ -12,7 +12,7 @@
 
 namespace railsan::protocol {
 
-inline constexpr std::uint32_t kProtocolVersion = 3;  // 2: frames carry the team's cells; 3: robot bodies
+inline constexpr std::uint32_t kProtocolVersion = 4;  // 2: frames carry the team's cells; 3: robot bodies; 4: agents write in their own partitions
 
 class DecodeError : public std::runtime_error {
  public:

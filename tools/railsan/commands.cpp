@@ -137,6 +137,8 @@ void add_run_command(CLI::App& app) {
       ->check(CLI::IsMember({"shm", "udp", "discovery"}))->capture_default_str();
   cmd->add_option("--domain", launch->domain, "dds: DDS domain id (default: one at random, so runs do not mix)")
       ->check(CLI::Range(0, 232));
+  cmd->add_option("--security", launch->security_dir,
+                  "dds: run every process with DDS-Security from this folder (deploy/security/make-pki.sh; docs/security.md)");
   cmd->add_option("--mode", launch->mode, "dds: lockstep (wait for every agent) or realtime (fixed tick)")
       ->check(CLI::IsMember({"lockstep", "realtime"}))->capture_default_str();
   cmd->add_option("--action-timeout-ms", launch->action_timeout_ms, "dds lockstep: how long a step waits for a silent agent")

@@ -20,6 +20,7 @@
 #include <spdlog/spdlog.h>
 
 #include "commands.h"
+#include "dds/security.h"
 #include "dds/shm_cleanup.h"
 
 namespace railsan::cli {
@@ -142,6 +143,7 @@ std::vector<std::string> wifi_args(const fs::path& bin, const LaunchOptions& opt
                            "--update-s", fmt::format("{}", w.update_s), "--linger-s", "86400", "--report",
                            (fs::path(opt.out) / "wifi.json").string(), "--log-level", opt.log_level});
   if (!w.station.empty()) args.insert(args.end(), {"--station", w.station});
+  if (!opt.security_dir.empty()) args.insert(args.end(), {"--security", opt.security_dir});
   return args;
 }
 
@@ -166,6 +168,17 @@ int launch_distributed(const LaunchOptions& opt, const std::atomic<bool>& stop,
   fs::create_directories(logs, ec);
   if (ec) throw std::runtime_error(fmt::format("{}: cannot create folder ({})", logs.string(), ec.message()));
 
+  if (!opt.security_dir.empty()) {
+    // Every identity the run needs, checked before anything starts (a fleet larger than the PKI, a
+    // tampered file), with the file named.
+    if (opt.transport == "discovery") {
+      throw std::invalid_argument("--security runs over shm or udp; the Discovery Server (--transport discovery) has no "
+                                  "identity of its own");
+    }
+    dds::check_security_files({opt.security_dir, "server"});
+    if (opt.crowd == "wifi") dds::check_security_files({opt.security_dir, "wifi"});
+    for (int k = 0; k < opt.robots; ++k) dds::check_security_files({opt.security_dir, dds::agent_identity(static_cast<unsigned>(k))});
+  }
   std::mt19937 pick(std::random_device{}());
   const int domain = opt.domain >= 0 ? opt.domain : std::uniform_int_distribution<int>(1, 232)(pick);
   std::vector<std::string> env;
@@ -202,6 +215,7 @@ int launch_distributed(const LaunchOptions& opt, const std::atomic<bool>& stop,
                                        "--log-level", opt.log_level,
                                        "--progress"};
   if (opt.force) server_args.push_back("--force");
+  if (!opt.security_dir.empty()) server_args.insert(server_args.end(), {"--security", opt.security_dir});
   if (opt.crowd == "wifi") server_args.insert(server_args.end(), {"--crowd", "wifi"});
   if (!opt.config_path.empty()) server_args.insert(server_args.end(), {"--config", opt.config_path});
   for (const auto& s : opt.overrides) server_args.insert(server_args.end(), {"--set", s});
@@ -225,6 +239,7 @@ int launch_distributed(const LaunchOptions& opt, const std::atomic<bool>& stop,
       args.insert(args.end(), {"--save", opt.save_dir, "--checkpoint-every", std::to_string(opt.checkpoint_every)});
     }
     if (opt.save_replay) args.push_back("--save-replay");
+    if (!opt.security_dir.empty()) args.insert(args.end(), {"--security", opt.security_dir});
     if (opt.eval) args.push_back("--eval");
     if (!opt.bodies.empty()) {
       const sim::RobotBody& b = opt.bodies.at(static_cast<std::size_t>(k));

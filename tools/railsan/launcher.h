@@ -54,6 +54,9 @@ struct LaunchOptions {
   // observed clusters the server folds in; see docs/wifi.md).
   std::string crowd = "sim";
   WifiSource wifi;
+  // DDS-Security (docs/security.md): the folder of deploy/security/make-pki.sh; every process runs
+  // as its identity there (server, agent-<k>, wifi). Empty: no security.
+  std::string security_dir;
 };
 
 struct LaunchProgress {

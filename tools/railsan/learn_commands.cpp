@@ -141,6 +141,8 @@ struct LearnOptions {
         ->check(CLI::Range(0, 1'000'000))->capture_default_str();
     cmd.add_option("--domain", launch.domain, "DDS domain id (default: one at random, so runs do not mix)")
         ->check(CLI::Range(0, 232));
+    cmd.add_option("--security", launch.security_dir,
+                   "run every process with DDS-Security from this folder (deploy/security/make-pki.sh; docs/security.md)");
     cmd.add_option("--transport", launch.transport, "shm, udp or discovery")
         ->check(CLI::IsMember({"shm", "udp", "discovery"}))->capture_default_str();
     cmd.add_option("--action-timeout-ms", launch.action_timeout_ms, "how long a step waits for a silent agent")

@@ -56,6 +56,7 @@ struct UpdateOptions {
   double speed = 1.0;      // station seconds per wall second; 0: as fast as possible
   double linger_s = 5.0;   // stay this long after the last update, so that late readers still get it
   int domain = 0;
+  std::string security_dir;  // DDS-Security: deploy/security/make-pki.sh's folder (identity "wifi")
 };
 
 // Turns a time-ordered stream of positions into updates: every update_s of station time, each
@@ -65,7 +66,7 @@ class Updater {
   Updater(const UpdateOptions& o, std::string source)
       : o_(o),
         source_(std::move(source)),
-        node_(o.domain, "railsan-wifi", [](const std::string&) {}),
+        node_(o.domain, "railsan-wifi", [](const std::string&) {}, dds::Security{o.security_dir, "wifi"}),
         clusters_(node_, dds::kClustersTopic),
         people_(node_, dds::kPeopleTopic) {}
 
@@ -203,6 +204,8 @@ int wifi_main(int argc, char** argv) {
     c->add_option("--linger-s", o.linger_s, "stay this long after the last update (late readers still get it)")
         ->check(CLI::Range(0.0, 86400.0))->capture_default_str();
     c->add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
+    c->add_option("--security", o.security_dir,
+                  "run with DDS-Security as identity 'wifi' of this folder (deploy/security/make-pki.sh)");
     c->add_option("--report", report, "write the record accounting as JSON here");
   };
 
