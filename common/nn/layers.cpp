@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #if defined(__x86_64__)
+#include <cpuid.h>
 #include <immintrin.h>
 #endif
 
@@ -194,7 +195,10 @@ namespace {
 bool half_supported() {
 #if defined(__x86_64__)
   __builtin_cpu_init();
-  return __builtin_cpu_supports("f16c") && __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  // F16C from CPUID (leaf 1, ECX bit 29): clang's __builtin_cpu_supports does not know "f16c".
+  unsigned eax = 0, ebx = 0, ecx = 0, edx = 0;
+  const bool f16c = __get_cpuid(1, &eax, &ebx, &ecx, &edx) && (ecx & bit_F16C) != 0;
+  return f16c && __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
 #else
   return false;
 #endif
@@ -207,7 +211,10 @@ __attribute__((target("f16c,avx2,fma"))) void Linear::to_half(const float* w, st
   for (; i + 8 <= n; i += 8) {
     _mm_storeu_si128(reinterpret_cast<__m128i*>(h + i), _mm256_cvtps_ph(_mm256_loadu_ps(w + i), _MM_FROUND_TO_NEAREST_INT));
   }
-  for (; i < n; ++i) h[i] = _cvtss_sh(w[i], _MM_FROUND_TO_NEAREST_INT);
+  // Not _cvtss_sh: clang's is a macro with a compound literal, which -Wpedantic refuses in C++.
+  for (; i < n; ++i) {
+    h[i] = static_cast<std::uint16_t>(_mm_extract_epi16(_mm_cvtps_ph(_mm_set_ss(w[i]), _MM_FROUND_TO_NEAREST_INT), 0));
+  }
 }
 
 // y[o] += sum_i W[o][i] x[i], four rows at a time (x is read once per four rows, W once).

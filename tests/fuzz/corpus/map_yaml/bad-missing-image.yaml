@@ -1,0 +1,2 @@
+image: nowhere.png
+resolution: 1

@@ -1,0 +1,3 @@
+image: station.pgm
+resolution: 1
+origin: [1, 2]

@@ -1,0 +1,2 @@
+image: station.pgm
+resolution: .nan

@@ -1,0 +1,1 @@
+{image: station.pgm, resolution: 2, mode: raw, origin: [1, 2, 3]}

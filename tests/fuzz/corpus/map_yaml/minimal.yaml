@@ -1,0 +1,2 @@
+image: station.pgm
+resolution: 0.05

@@ -1,0 +1,2 @@
+spreading:
+  sigma_cells: -1

@@ -1,0 +1,3 @@
+crowd:
+  moving: yes
+  update_period_steps: 1.5

@@ -1,0 +1,2 @@
+wifi:
+  ref_lat_deg: 41.9

@@ -1,0 +1,35 @@
+// railsan/agent_action as the server reads it: the sample's bytes, deserialized by
+// AgentActionPubSubType, made into a server::ActionSample as the server's reader does, and offered
+// to the LockstepCoordinator of an open step (run kRunId, episode 2, step 17, team [1, 3]) whose
+// AgentRegistry knows agents 1 and 3: it is taken or rejected with a reason.
+#include "lockstep.h"
+#include "protocol/codec.h"
+#include "wire_support.h"
+
+using namespace railsan;
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  msg::AgentAction a;
+  if (!fuzz::deserialize<msg::AgentActionPubSubType>(data, size, a)) return 0;
+  server::AgentRegistry registry(protocol::kProtocolVersion, fuzz::kRunId, 6, 8, 42, 1);
+  for (std::uint32_t id : {1u, fuzz::kAgentId}) {
+    server::Hello h;
+    h.agent_id = id;
+    h.protocol = protocol::kProtocolVersion;
+    h.run_id = fuzz::kRunId;
+    h.map_rows = 6;
+    h.map_cols = 8;
+    h.map_hash = 42;
+    h.owner = id == fuzz::kAgentId ? fuzz::kOwner : "participant-of-agent-1";
+    if (registry.offer(h)) __builtin_trap();
+  }
+  server::LockstepCoordinator step;
+  step.begin(fuzz::kRunId, fuzz::kEpisode, fuzz::kStep, {1, fuzz::kAgentId});
+  const server::ActionSample sample{a.agent_id(), a.run_id(), a.episode(), a.step(), static_cast<int>(a.action()),
+                                    fuzz::kOwner};
+  const auto r = step.offer(sample, registry);
+  const auto actions = step.actions();
+  if (!r && (!actions[1] || sample.action < 0 || sample.action > 7)) __builtin_trap();
+  if (!r && !step.offer(sample, registry)) __builtin_trap();  // a second one for the step is refused
+  return 0;
+}
