@@ -45,7 +45,15 @@ class Agent {
     while (!stop_ && !run_over_ && fatal_.empty()) {
       if (server_lost_at_ && Clock::now() - *server_lost_at_ > kReconnectAfter) {
         lock.unlock();
-        reconnect();
+        reconnect(fmt::format("no server for {} s", kReconnectAfter.count()));
+        lock.lock();
+        continue;
+      }
+      // With DDS-Security, Fast DDS 2.9 sometimes leaves an authentication handshake stalled (seen:
+      // 1 of 8 agents never matched the server in a minute); a new participant handshakes afresh.
+      if (!opt_.security_dir.empty() && !map_ && Clock::now() - session_started_ > kSecureRejoinAfter) {
+        lock.unlock();
+        reconnect(fmt::format("no station map {} s after joining the secured domain", kSecureRejoinAfter.count()));
         lock.lock();
         continue;
       }
@@ -396,7 +404,7 @@ class Agent {
   // network was cut (measured: never within 15 s after a 4-10 s partition); a new participant is
   // discovered like any late joiner. Main thread only, without the mutex (the old session's
   // listeners may be waiting for it while it is torn down).
-  void reconnect() {
+  void reconnect(const std::string& why) {
     std::unique_ptr<Session> old;
     {
       std::lock_guard<std::mutex> lock(mutex_);
@@ -405,9 +413,9 @@ class Agent {
       in_episode_ = false;
       map_.reset();
     }
-    spdlog::warn("agent {}: no server for {} s; rejoining the domain with a new participant", opt_.id,
-                 std::chrono::duration_cast<std::chrono::seconds>(kReconnectAfter).count());
+    spdlog::warn("agent {}: {}; rejoining the domain with a new participant", opt_.id, why);
     old.reset();
+    session_started_ = Clock::now();
     auto fresh = std::make_unique<Session>(*this);
     Session* s = fresh.get();
     {
@@ -418,6 +426,8 @@ class Agent {
   }
 
   static constexpr std::chrono::seconds kReconnectAfter{3};
+  static constexpr std::chrono::seconds kSecureRejoinAfter{8};
+  Clock::time_point session_started_ = Clock::now();  // main thread: when the current participant joined
   std::unique_ptr<Session> session_;  // last: torn down first, before the state its callbacks touch
 };
 
@@ -425,7 +435,9 @@ class Agent {
 
 int run_agent(const AgentOptions& options, const std::atomic<bool>& stop) {
   Agent agent(options, stop);
-  return agent.run();
+  const int status = agent.run();
+  app::exit_within(std::chrono::seconds(10), status);  // the checkpoint is saved; the teardown must not hang
+  return status;
 }
 
 }  // namespace railsan::agent

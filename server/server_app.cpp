@@ -840,7 +840,9 @@ class Server {
 
 int run_server(const ServerOptions& options, const std::atomic<bool>& stop) {
   Server server(options, stop);
-  return server.run();
+  const int status = server.run();
+  app::exit_within(std::chrono::seconds(10), status);  // everything is written; the teardown must not hang
+  return status;
 }
 
 }  // namespace railsan::server

@@ -8,6 +8,8 @@
 #include <cstdlib>
 #include <fstream>
 #include <memory>
+#include <string>
+#include <thread>
 
 #include <fmt/format.h>
 
@@ -90,3 +92,18 @@ std::string heartbeat_problem(const std::filesystem::path& file, double max_age_
 
 }  // namespace railsan::app
 
+
+namespace railsan::app {
+
+void exit_within(std::chrono::seconds limit, int status) {
+  std::thread([limit, status] {
+    std::this_thread::sleep_for(limit);
+    // Logs are flushed line by line to stderr; write(2) needs no lock a hung thread may hold.
+    const std::string line = fmt::format("[warning] shutdown took over {} s (a Fast DDS teardown hang); exiting with {}\n",
+                                         limit.count(), status);
+    [[maybe_unused]] const ssize_t n = ::write(STDERR_FILENO, line.data(), line.size());
+    ::_exit(status);
+  }).detach();
+}
+
+}  // namespace railsan::app

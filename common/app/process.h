@@ -37,6 +37,12 @@ class Heartbeat {
   std::chrono::steady_clock::time_point last_{};
 };
 
+// After a process has done and saved everything, its teardown must not hang it: if the process has
+// not exited `limit` after this call, a watchdog thread ends it with `status` (and says so on
+// stderr). Fast DDS 2.9 can deadlock deleting a secure participant (SecurityManager::remove_writer
+// against a liveliness timer, seen with 9 participants).
+void exit_within(std::chrono::seconds limit, int status);
+
 // What `railsan health` checks: the heartbeat file exists, is at most max_age_s old, and its
 // process (the pid it names) is alive. Returns an empty string when healthy, else why not.
 std::string heartbeat_problem(const std::filesystem::path& file, double max_age_s);

@@ -14,7 +14,8 @@
 # Every role takes more arguments after its name; they are passed to the program.
 # Common environment: RAILSAN_DOMAIN (0), RAILSAN_FASTDDS_PROFILE (udp | shm | discovery),
 # RAILSAN_DISCOVERY_HOST / RAILSAN_DISCOVERY_PORT (discovery: where the server is; discovery, 11811),
-# RAILSAN_LOG_LEVEL (info).
+# RAILSAN_LOG_LEVEL (info), RAILSAN_SECURITY (a folder of deploy/security/make-pki.sh: server,
+# agent and wifi run with DDS-Security as their identity in it; deploy/docker-compose.secure.yml).
 set -euo pipefail
 
 share="${RAILSAN_DATA_DIR:-/opt/railsan/share}"
@@ -60,6 +61,14 @@ replica_number() {
   echo "${BASH_REMATCH[1]}"
 }
 
+# --security for railsan-server, -agent and -wifi when RAILSAN_SECURITY names the PKI folder.
+security=()
+if [[ -n "${RAILSAN_SECURITY:-}" ]]; then
+  [[ -d "$RAILSAN_SECURITY" ]] || die "RAILSAN_SECURITY=$RAILSAN_SECURITY: no such folder (mount the one deploy/security/make-pki.sh made)"
+  [[ "${RAILSAN_FASTDDS_PROFILE:-udp}" != discovery ]] || die "RAILSAN_SECURITY runs over udp or shm, not the Discovery Server"
+  security=(--security "$RAILSAN_SECURITY")
+fi
+
 role="${1:-help}"
 [[ $# -gt 0 ]] && shift
 case "$role" in
@@ -69,7 +78,7 @@ case "$role" in
     args=(--domain "$domain" --agents "${RAILSAN_AGENTS:-1}" --episodes "${RAILSAN_EPISODES:-10}"
           --seed "${RAILSAN_SEED:-1}" --out "$run" --crowd "${RAILSAN_CROWD:-sim}" --log-level "$log_level"
           --resume --heartbeat "$heartbeat")
-    args+=(--map "${RAILSAN_MAP:-$share/maps/termini/termini.yaml}")
+    args+=(--map "${RAILSAN_MAP:-$share/maps/termini/termini.yaml}" "${security[@]}")
     exec railsan-server "${args[@]}" "$@" ;;
   agent)
     fastdds_profile
@@ -80,7 +89,7 @@ case "$role" in
     fi
     [[ "$id" =~ ^[0-9]+$ ]] || die "RAILSAN_AGENT_ID=$id: expected a number"
     policy="${RAILSAN_POLICY:-greedy}"
-    args=(--id "$id" --domain "$domain" --policy "$policy" --log-level "$log_level" --heartbeat "$heartbeat")
+    args=(--id "$id" --domain "$domain" --policy "$policy" --log-level "$log_level" --heartbeat "$heartbeat" "${security[@]}")
     if [[ "$policy" == dqn ]]; then
       # Resume from this robot's own checkpoint, else start from $RAILSAN_START_TEAM (a team folder), else fresh.
       if [[ -f "/teams/agent-$id.ckpt" ]]; then
@@ -100,14 +109,14 @@ case "$role" in
       replay) args=(replay "${RAILSAN_WIFI_RECORDING:?replay needs RAILSAN_WIFI_RECORDING}") ;;
       *) die "RAILSAN_WIFI_MODE=$mode: expected simulate or replay" ;;
     esac
-    args+=(--domain "$domain" --speed "${RAILSAN_WIFI_SPEED:-15}" --linger-s 86400 --log-level "$log_level")
+    args+=(--domain "$domain" --speed "${RAILSAN_WIFI_SPEED:-15}" --linger-s 86400 --log-level "$log_level" "${security[@]}")
     exec railsan-wifi "${args[@]}" "$@" ;;
   discovery)
     exec fast-discovery-server -i 0 -l "$(own_address)" -p "${RAILSAN_DISCOVERY_PORT:-11811}" "$@" ;;
   health)
     exec railsan health "$heartbeat" "$@" ;;
   help|-h|--help)
-    sed -n '2,18p' "$0" | sed 's/^# \{0,1\}//' ;;
+    sed -n '2,20p' "$0" | sed 's/^# \{0,1\}//' ;;
   *)
     exec "$role" "$@" ;;
 esac

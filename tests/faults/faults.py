@@ -414,6 +414,36 @@ def fault_discovery(report):
         d.down()
 
 
+def fault_secure(report):
+    """DDS-Security in containers (deploy/docker-compose.secure.yml, a PKI of make-pki.sh): the
+    secured fleet completes its episodes, and a container on the same network without a
+    certificate never receives the station map nor joins."""
+    d = Deployment("secure", agents=2, episodes=2, server_args="--set episode.max_steps=40")
+    d.files = [COMPOSE_FILE, os.path.join(ROOT, "deploy", "docker-compose.secure.yml")]
+    pki = os.path.join(d.dir, "pki")
+    run([os.path.join(ROOT, "deploy", "security", "make-pki.sh"), pki, "--agents", "2"])
+    d.env["RAILSAN_PKI"] = pki
+    outsider = d.project + "_outsider"
+    try:
+        d.compose("up", "-d", "--scale", "agent=2", "server", "agent")
+        network = run(["docker", "inspect", "-f", "{{range $k, $v := .NetworkSettings.Networks}}{{$k}}{{end}}",
+                       d.container("server")]).strip()
+        run(["docker", "run", "-d", "--name", outsider, "--network", network, "-e", "RAILSAN_AGENT_ID=5",
+             "-e", "RAILSAN_POLICY=greedy", IMAGE, "agent"])
+        took = d.wait_for_end(120)
+        eps = d.episodes()
+        check(len(eps) == 2 and all(e["robots"] == 2 for e in eps), "episodes: {}".format(eps))
+        log = run(["docker", "logs", outsider], check_rc=False)
+        check("waiting for the server's map" in log, "the outsider did not start: {}".format(log[-400:]))
+        check("got station" not in log, "the outsider without a certificate received the station map")
+        check("agent 5" not in d.logs("server"), "the server heard of the outsider's agent 5")
+        report("measured: 2 secured episodes with 2 robots in {:.1f} s; the outsider container on the same network "
+               "got no map and was never heard of".format(took))
+    finally:
+        run(["docker", "rm", "-f", outsider], check_rc=False)
+        d.down()
+
+
 FAULTS = {
     "deployment": fault_deployment,
     "agent_kill": fault_agent_kill,
@@ -422,6 +452,7 @@ FAULTS = {
     "loss": fault_loss,
     "restart_storm": fault_restart_storm,
     "discovery": fault_discovery,
+    "secure": fault_secure,
 }
 
 
