@@ -531,6 +531,27 @@ TEST_F(MapioTest, ImageWithTooManyCells) {
   EXPECT_THAT(load_error(yaml), AllOf(HasSubstr(yaml.string()), HasSubstr("larger than the limit")));
 }
 
+// A header announcing a huge image is refused before OpenCV allocates it (tests/fuzz, map_image:
+// 57 bytes of PNG cost an 8 GB allocation, 20 bytes of PGM 1.8 GB and seconds of work).
+TEST_F(MapioTest, HugeImageIsRefusedFromItsHeader) {
+  const std::string ihdr = std::string("IHDR") + std::string("\x00\x00\x7d\x00\x00\x00\x7d\x00\x10\x06\x00\x00\x00", 13);
+  write_text("huge.png", std::string("\x89PNG\r\n\x1a\n\x00\x00\x00\x0d", 12) + ihdr + std::string("\0\0\0\0", 4));
+  fs::path yaml = write_yaml("huge-png.yaml", "huge.png");
+  EXPECT_THAT(load_error(yaml), AllOf(HasSubstr(yaml.string()), HasSubstr("32000 x 32000"), HasSubstr("larger than the limit")));
+  write_text("huge.pgm", "P5\n# a comment\n30000 30000\n65535\n\xff\xff");
+  yaml = write_yaml("huge-pgm.yaml", "huge.pgm");
+  EXPECT_THAT(load_error(yaml), AllOf(HasSubstr(yaml.string()), HasSubstr("30000 x 30000"), HasSubstr("larger than the limit")));
+  write_text("ascii.pgm", "P2 9000 1 255 0 0");
+  yaml = write_yaml("ascii.yaml", "ascii.pgm");
+  EXPECT_THAT(load_error(yaml), AllOf(HasSubstr("1 x 9000"), HasSubstr("larger than the limit")));
+}
+
+TEST_F(MapioTest, OnlyPgmAndPngAreRead) {
+  write_image("map.bmp", cv::Mat1b(2, 3, static_cast<unsigned char>(254)));
+  const fs::path yaml = write_yaml("bmp.yaml", "map.bmp");
+  EXPECT_THAT(load_error(yaml), AllOf(HasSubstr(yaml.string()), HasSubstr("neither a PGM nor a PNG")));
+}
+
 TEST_F(MapioTest, AllOccupiedImageHasNoFreeCell) {
   write_image("black.pgm", cv::Mat1b(3, 4, static_cast<unsigned char>(0)));
   const fs::path yaml = write_yaml("black.yaml", "black.pgm");

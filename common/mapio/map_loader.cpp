@@ -1,6 +1,10 @@
 #include "mapio/map_loader.h"
 
+#include <cctype>
 #include <cmath>
+#include <cstdint>
+#include <fstream>
+#include <optional>
 #include <set>
 
 #include <fmt/format.h>
@@ -26,6 +30,48 @@ double number(const YAML::Node& node, const fs::path& file, const char* key) {
   } catch (const YAML::Exception&) {
     fail(file, fmt::format("'{}' must be a number (line {})", key, node.Mark().line + 1));
   }
+}
+
+// The pixel size an image file announces, from its header, before anything is decoded: imread
+// allocates the whole image first, so a 60-byte PNG announcing 32000 x 32000 16-bit RGBA pixels
+// would cost 8 GB (found by tests/fuzz, map_image). Only the formats the loader documents are
+// read: PGM (and its colour sibling PPM), binary or ASCII, and PNG. nullopt: neither.
+struct PixelSize {
+  std::uint64_t cols = 0, rows = 0;
+};
+std::optional<PixelSize> announced_size(const fs::path& image) {
+  std::ifstream in(image, std::ios::binary);
+  std::string head(4096, '\0');  // a Netpbm header with long comments is refused past this
+  in.read(head.data(), static_cast<std::streamsize>(head.size()));
+  head.resize(static_cast<std::size_t>(in.gcount()));
+  if (head.size() >= 24 && head.compare(0, 8, "\x89PNG\r\n\x1a\n") == 0 && head.compare(12, 4, "IHDR") == 0) {
+    auto be32 = [&](std::size_t at) {
+      std::uint64_t v = 0;
+      for (std::size_t i = 0; i < 4; ++i) v = v << 8 | static_cast<unsigned char>(head[at + i]);
+      return v;
+    };
+    return PixelSize{be32(16), be32(20)};
+  }
+  if (head.size() < 2 || head[0] != 'P' || (head[1] != '2' && head[1] != '3' && head[1] != '5' && head[1] != '6')) {
+    return std::nullopt;
+  }
+  // P2/P5 (PGM), P3/P6 (PPM): whitespace- and comment-separated decimal width, height, maxval.
+  std::size_t i = 2;
+  std::uint64_t numbers[3] = {};
+  for (std::uint64_t& n : numbers) {
+    for (;;) {
+      while (i < head.size() && std::isspace(static_cast<unsigned char>(head[i]))) ++i;
+      if (i >= head.size() || head[i] != '#') break;
+      while (i < head.size() && head[i] != '\n' && head[i] != '\r') ++i;
+    }
+    const std::size_t first = i;
+    while (i < head.size() && std::isdigit(static_cast<unsigned char>(head[i])) && i - first < 10) {
+      n = n * 10 + static_cast<std::uint64_t>(head[i] - '0');
+      ++i;
+    }
+    if (i == first || (i < head.size() && std::isdigit(static_cast<unsigned char>(head[i])))) return std::nullopt;
+  }
+  return PixelSize{numbers[0], numbers[1]};
 }
 
 }  // namespace
@@ -125,6 +171,17 @@ sim::StationMap load_station_map(const fs::path& yaml_path) {
   std::error_code ec;
   if (!fs::is_regular_file(meta.image, ec)) {
     fail(yaml_path, fmt::format("image '{}' does not exist", meta.image.string()));
+  }
+  const auto announced = announced_size(meta.image);
+  if (!announced) {
+    fail(yaml_path, fmt::format("image '{}' cannot be read: it is neither a PGM nor a PNG file", meta.image.string()));
+  }
+  if (announced->rows > static_cast<std::uint64_t>(sim::kMaxMapSide) ||
+      announced->cols > static_cast<std::uint64_t>(sim::kMaxMapSide) ||
+      announced->rows * announced->cols > sim::kMaxMapCells) {
+    fail(yaml_path, fmt::format("image '{}' is {} x {} pixels, larger than the limit of {} a side and {} in all",
+                                meta.image.string(), announced->rows, announced->cols, sim::kMaxMapSide,
+                                sim::kMaxMapCells));
   }
   cv::Mat image;
   try {

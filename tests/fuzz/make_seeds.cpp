@@ -68,6 +68,16 @@ void state_files() {
   checkpoint::save_server_state(tmp / "in.bin", s);
   put_state("in-episode.state", tmp / "in.bin", 2);
 
+  // The seeds must be what the targets' readers accept, or they would only exercise the errors.
+  {
+    auto fresh = fuzz::make_learner(3);
+    (void)checkpoint::load(tmp / "w.ckpt", *fresh, fuzz::kFootprint);
+    dqn::ReplayBuffer replay(fuzz::learner_config().replay_capacity);
+    checkpoint::load_replay(tmp / "r.replay", replay, map->rows(), map->cols());
+    const checkpoint::ServerState back = checkpoint::load_server_state(tmp / "in.bin", *map);
+    (void)sim::Episode::restore(map, fuzz::state_config(), back.episode);
+  }
+
   // Broken frames: cut short, a flipped payload byte (checksum), another schema, another kind.
   const std::string good = read_all(tmp / "between.bin");
   put("checkpoint_file", "truncated.state", good.substr(0, good.size() - 5));
