@@ -17,7 +17,7 @@ function(railsan_fuzzer name)
 endfunction()
 
 # Files: station maps (YAML + PGM/PNG), simulation configs, --set, checkpoints, WiFi recordings,
-# the WiFi station file and its timetable.
+# the WiFi station file and its timetable, a team folder's team.json.
 railsan_fuzzer(map_yaml railsan_mapio)
 railsan_fuzzer(map_image railsan_mapio)
 railsan_fuzzer(sim_config railsan_config)
@@ -27,6 +27,7 @@ railsan_fuzzer(checkpoint_payload railsan_checkpoint railsan_server_state railsa
 railsan_fuzzer(wifi_recording railsan_wifi railsan_mapio)
 railsan_fuzzer(station_file railsan_crowd_sim railsan_wifi railsan_mapio)
 railsan_fuzzer(timetable railsan_crowd_sim)
+railsan_fuzzer(team_file railsan_team_file)
 
 # The network: the CDR bytes of one DDS sample of each type the server reads, deserialized by the
 # generated PubSubType and handled as the server handles it; and the types an agent reads.
@@ -37,10 +38,9 @@ railsan_fuzzer(wire_cluster_observation railsan_idl railsan_server_core railsan_
 railsan_fuzzer(wire_agent_side railsan_idl railsan_protocol)
 
 # Writes the hand-made seeds of the binary formats (checkpoints, DDS samples) with the project's
-# own writers: tests/fuzz/run.sh --seeds. Not a fuzz target.
+# own writers: tests/fuzz/run.sh --seeds. Not a fuzz target, so not part of railsan_fuzzers.
 add_executable(fuzz_make_seeds make_seeds.cpp)
 target_include_directories(fuzz_make_seeds PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(fuzz_make_seeds PRIVATE RAILSAN_SOURCE_DATA_DIR="${RAILSAN_DATA_DIR}")
 target_link_libraries(fuzz_make_seeds PRIVATE railsan_checkpoint railsan_server_state railsan_idl railsan_protocol
                       railsan_mapio fmt::fmt railsan_warnings)
-add_dependencies(railsan_fuzzers fuzz_make_seeds)

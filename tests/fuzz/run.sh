@@ -39,6 +39,7 @@ cmake --build "$build" --target railsan_fuzzers -j "$(nproc)"
 echo "fuzz: built in $(( $(date +%s) - start )) s"
 
 if ((seeds)); then
+  cmake --build "$build" --target fuzz_make_seeds -j "$(nproc)"
   "$build/bin/fuzz_make_seeds" "$fuzz_dir/corpus"
   echo "fuzz: seeds written to $fuzz_dir/corpus"
   exit 0
@@ -57,6 +58,7 @@ dict_of() {
     map_yaml|sim_config|station_file) echo "-dict=$fuzz_dir/dict/yaml.dict" ;;
     wifi_recording) echo "-dict=$fuzz_dir/dict/wifi.dict" ;;
     config_override) echo "-dict=$fuzz_dir/dict/config.dict" ;;
+    team_file) echo "-dict=$fuzz_dir/dict/team.dict" ;;
   esac
 }
 

@@ -18,21 +18,13 @@
 #include "commands.h"
 #include "learning_curve.h"
 #include "launcher.h"
+#include "team_file.h"
 #include "world_options.h"
 
 namespace railsan::cli {
 namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
-
-struct TeamFile {
-  std::string preset;
-  int robots = 0;
-  std::string station;
-  std::uint64_t seed = 1;
-  int episodes = 0;
-  std::vector<sim::RobotBody> bodies;  // heterogeneous teams; empty: the paper's robots
-};
 
 std::string describe(const std::vector<sim::RobotBody>& bodies) {
   if (bodies.empty()) return "the config's footprint, speed 1";
@@ -57,57 +49,12 @@ std::vector<sim::RobotBody> team_bodies(const std::vector<sim::RobotBody>& asked
   return team->bodies;
 }
 
-fs::path team_file(const fs::path& dir) { return dir / "team.json"; }
-
 // Finished episodes in a run folder (rows of episodes.csv).
 int count_episodes(const std::string& run_dir) {
   std::ifstream in(fs::path(run_dir) / "episodes.csv");
   int lines = 0;
   for (std::string line; std::getline(in, line);) lines += !line.empty();
   return lines > 0 ? lines - 1 : 0;
-}
-
-std::optional<TeamFile> read_team(const fs::path& dir) {
-  std::error_code ec;
-  if (!fs::exists(team_file(dir), ec)) return std::nullopt;
-  try {
-    std::ifstream in(team_file(dir));
-    const json j = json::parse(in);
-    TeamFile t;
-    t.preset = j.at("preset").get<std::string>();
-    t.robots = j.at("robots").get<int>();
-    t.station = j.at("station").get<std::string>();
-    t.seed = j.at("seed").get<std::uint64_t>();
-    t.episodes = j.at("episodes").get<int>();
-    if (t.robots < 1 || t.episodes < 0) throw std::invalid_argument("robots must be >= 1 and episodes >= 0");
-    if (j.contains("footprints") || j.contains("speeds")) {
-      const auto f = j.at("footprints").get<std::vector<int>>();
-      const auto v = j.at("speeds").get<std::vector<int>>();
-      if (f.size() != static_cast<std::size_t>(t.robots) || v.size() != f.size()) {
-        throw std::invalid_argument(fmt::format("footprints and speeds must list {} robots", t.robots));
-      }
-      for (std::size_t k = 0; k < f.size(); ++k) {
-        t.bodies.push_back({f[k], v[k]});
-        sim::validate_body(t.bodies.back(), static_cast<int>(k));
-      }
-    }
-    return t;
-  } catch (const std::exception& e) {
-    throw std::invalid_argument(fmt::format("{}: not a valid team file: {}", team_file(dir).string(), e.what()));
-  }
-}
-
-void write_team(const fs::path& dir, const TeamFile& t) {
-  json j{{"preset", t.preset}, {"robots", t.robots}, {"station", t.station}, {"seed", t.seed}, {"episodes", t.episodes}};
-  if (!t.bodies.empty()) {
-    std::vector<int> f, v;
-    for (const auto& b : t.bodies) f.push_back(b.footprint_radius_cells), v.push_back(b.speed_cells);
-    j["footprints"] = f;
-    j["speeds"] = v;
-  }
-  const fs::path tmp = team_file(dir).string() + ".tmp";
-  std::ofstream(tmp) << j.dump(2) << "\n";
-  fs::rename(tmp, team_file(dir));
 }
 
 std::string stamp() {
