@@ -24,6 +24,17 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
+# Sanitizers for every project target (tests/sanitize.sh sets -DRAILSAN_SANITIZE=address,undefined):
+# the list goes to -fsanitize= for compiling and linking; any undefined-behaviour report aborts.
+# GCC's instrumentation defeats its own flow analysis: it reports maybe-uninitialized inside
+# libstdc++ (std::regex's std::function states), so that warning is off in these builds only.
+set(RAILSAN_SANITIZE "" CACHE STRING "sanitizers for every target, as -fsanitize= takes them (e.g. address,undefined); empty: none")
+if(RAILSAN_SANITIZE)
+  add_compile_options(-fsanitize=${RAILSAN_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+                      -Wno-maybe-uninitialized)
+  add_link_options(-fsanitize=${RAILSAN_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+endif()
+
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
   set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
@@ -53,6 +64,12 @@ target_compile_options(railsan_warnings INTERFACE -Wall -Wextra -Wpedantic -Wsha
 # Where the shipped data lives, so binaries and tests find the default station without flags.
 set(RAILSAN_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR})
 
+# libFuzzer targets (tests/fuzz/run.sh, docs/fuzzing.md): clang only, in a build folder of their own.
+option(RAILSAN_FUZZ "Build the libFuzzer targets in tests/fuzz (clang; instruments every library)" OFF)
+if(RAILSAN_FUZZ)
+  include(tests/fuzz/instrument.cmake)
+endif()
+
 add_subdirectory(common)
 add_subdirectory(server)
 add_subdirectory(agent)
@@ -61,12 +78,6 @@ add_subdirectory(tools)
 if(RAILSAN_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
-# libFuzzer targets (tests/fuzz/run.sh, docs/fuzzing.md): clang only, in a build folder of their own.
-option(RAILSAN_FUZZ "Build the libFuzzer targets in tests/fuzz (clang; instruments every library)" OFF)
-if(RAILSAN_FUZZ)
-  include(tests/fuzz/instrument.cmake)
-endif()
-
 endif()
 if(RAILSAN_BUILD_BENCHMARKS)
   add_subdirectory(bench)
