@@ -1,5 +1,6 @@
 // tools/wifi/crowd_sim: the timetable file, the station file's `timetable:`, the choice of a
 // departing passenger's train, arrivals at their time and gate, and the fixed headway's sample.
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -385,8 +386,12 @@ TEST(CrowdWithTimetable, ATrainAtAGateTheStationLacksIsRefused) {
 }
 
 // Without a timetable the crowd is the fixed headway it always was: `railsan-wifi generate --from-h
-// 8 --to-h 8.0834 --scale 0.2 --seed 1 --timetable none`, step by step, is the shipped sample.
-TEST(CrowdWithoutTimetable, StillMakesTheShippedSampleByteForByte) {
+// 8 --to-h 8.0834 --scale 0.2 --seed 1 --timetable none`, step by step, is the shipped sample: the
+// same rows, times and devices exactly, and the same positions and accuracies to 1e-12 (relative).
+// Not byte for byte: the compiler may fuse a multiply and an add (FMA) or not, and the -O3
+// x86-64-v3 build that wrote the sample fuses differently from -O1 or an x86-64 build, which
+// move the last bit or two of some doubles (2.96e-16 relative at most, over 211 of 5670 fields).
+TEST(CrowdWithoutTimetable, StillMakesTheShippedSample) {
   const fs::path dir = fs::path(RAILSAN_SOURCE_DATA_DIR) / "maps" / "termini";
   const auto map = std::make_shared<const sim::StationMap>(mapio::load_station_map((dir / "termini.yaml").string()));
   CrowdProfile profile;
@@ -398,10 +403,21 @@ TEST(CrowdWithoutTimetable, StillMakesTheShippedSampleByteForByte) {
   std::ostringstream csv;
   write_csv_header(csv);
   crowd.run_until(to_s, [&](const Sighting& s) { write_csv_record(csv, s.time_s, s.device, s.x_m, s.y_m, s.accuracy_m); });
-  const std::string expected = test::read_file(dir / "wifi-sample.csv");
-  ASSERT_FALSE(expected.empty());
-  EXPECT_TRUE(csv.str() == expected) << "the sample differs (" << csv.str().size() << " bytes against " << expected.size()
-                                     << ")";
+  const auto expected = test::split_lines(test::read_file(dir / "wifi-sample.csv"));
+  const auto made = test::split_lines(csv.str());
+  ASSERT_GT(expected.size(), 1000u);
+  ASSERT_EQ(made.size(), expected.size());
+  int differing = 0;
+  for (std::size_t i = 0; i < made.size(); ++i) {
+    const auto m = test::split_csv(made[i]), e = test::split_csv(expected[i]);
+    bool same = m.size() == e.size() && m.size() == 5 && (i == 0 ? m == e : m[0] == e[0] && m[1] == e[1]);
+    for (std::size_t k = 2; same && i > 0 && k < m.size(); ++k) {
+      const double a = std::stod(m[k]), b = std::stod(e[k]);
+      same = std::abs(a - b) <= 1e-12 * std::max(1.0, std::abs(b));
+    }
+    if (!same && ++differing <= 5) ADD_FAILURE() << "line " << i + 1 << ": made " << made[i] << "\nshipped " << expected[i];
+  }
+  EXPECT_EQ(differing, 0) << "lines that differ from the shipped sample";
 }
 
 }  // namespace

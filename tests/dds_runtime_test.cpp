@@ -483,7 +483,8 @@ TEST_F(DdsRuntime, HostileMessagesAreRejectedCountedAndTheRunGoesOn) {
     intruder.telemetry(60, run, 9);                                 // for an episode not played
     ASSERT_TRUE(eventually([&] { return intruder.start_of(2).has_value(); }, 30s));
     bool in_team = false;
-    for (const auto& t : intruder.start_of(2)->team()) in_team = in_team || t.agent_id() == 60;
+    const auto start2 = intruder.start_of(2);  // a copy: ranging over a temporary's team() would dangle
+    for (const auto& t : start2->team()) in_team = in_team || t.agent_id() == 60;
     ASSERT_TRUE(in_team);
     intruder.act(60, run, 2, 0, 9);     // bad_action
     intruder.act(60, run, 7, 0, 1);     // wrong_episode

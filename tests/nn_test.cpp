@@ -362,7 +362,8 @@ TEST(HalfInference, ASingleStateThroughHalfWeightsStaysCloseAndFollowsEveryWeigh
   gemm::use(saved);
   // An optimiser step changes the weights: the next single state must see them.
   Adam adam(lin.params(), AdamConfig{0.05});
-  lin.forward(random_matrix(4, 1000, rng));  // batches stay in float
+  const Matrix batch = random_matrix(4, 1000, rng);  // Linear keeps a reference to it for backward
+  lin.forward(batch);  // batches stay in float
   lin.backward(random_matrix(4, 37, rng));
   adam.step();
   const Matrix after = lin.forward(x);

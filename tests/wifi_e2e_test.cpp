@@ -114,7 +114,8 @@ TEST_F(WifiE2e, AReplayIsAccountedForFoldedAtItsPeriodAndNeverShowsARawId) {
   // The last update's clusters that fall on the floor, folded at steps 0, 15, 30 and 45.
   const sim::StationMap map = mapio::load_station_map(default_map());
   std::uint64_t on_floor = 0;
-  for (const auto& c : listener.last()->clusters()) {
+  const auto last = listener.last();  // a copy: ranging over a temporary's clusters() would dangle
+  for (const auto& c : last->clusters()) {
     const auto cell = wifi::map_point_to_cell(map, {c.x_m(), c.y_m()});
     on_floor += cell && map.is_free(*cell);
   }
