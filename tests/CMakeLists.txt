@@ -43,6 +43,8 @@ add_dependencies(cli_test railsan)
 # Real railsan-server / railsan-agent processes over DDS.
 railsan_process_test(dds_runtime_test 180)
 target_link_libraries(dds_runtime_test PRIVATE railsan_protocol railsan_mapio)
+railsan_test(domain_probe_test domain_probe_test.cpp)
+target_link_libraries(domain_probe_test PRIVATE railsan_dds)
 railsan_test(protocol_test protocol_test.cpp)
 target_link_libraries(protocol_test PRIVATE railsan_protocol)
 railsan_test(wire_types_test wire_types_test.cpp)

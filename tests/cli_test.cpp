@@ -16,6 +16,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "scratch_dir.h"
+#include "time_scale.h"
 
 namespace {
 namespace fs = std::filesystem;
@@ -168,8 +169,9 @@ TEST_F(Cli, CtrlCStopsCleanlyAndKeepsFinishedEpisodes) {
           "--no-progress", "--log-level", "warn", "--out", o.c_str(), static_cast<char*>(nullptr));
     _exit(127);
   }
-  // Wait until at least one episode is on disk (a few tenths of a second), at most 60 s.
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  // Wait until at least one episode is on disk (about 9 s in the Release build: eight learning
+  // agents), at most 60 s (times RAILSAN_TEST_TIME_SCALE).
+  const auto deadline = std::chrono::steady_clock::now() + railsan::test::scaled(std::chrono::seconds(60));
   while (lines(slurp(out / "episodes.csv")).size() < 2 && std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }

@@ -16,16 +16,23 @@
 
 #include <gtest/gtest.h>
 
+#include "dds/domain_probe.h"
 #include "dds/shm_cleanup.h"
 #include "scratch_dir.h"
+#include "time_scale.h"
 
 namespace railsan::test {
 
 inline std::string bin(const std::string& name) { return std::string(RAILSAN_BIN_DIR) + "/" + name; }
 inline std::string default_map() { return std::string(RAILSAN_SOURCE_DATA_DIR) + "/maps/termini/termini.yaml"; }
 
-// A DDS domain for one test, distinct between test programs that CTest may run side by side.
-inline int test_domain(int offset) { return 100 + (static_cast<int>(getpid()) * 7 + offset) % 120; }
+// A DDS domain for one test, distinct between test programs that CTest may run side by side, and
+// not one that a process on this host (a `railsan run` of another test) is using at the moment.
+inline int test_domain(int offset) {
+  int d = 100 + (static_cast<int>(getpid()) * 7 + offset) % 120;
+  for (int tries = 0; tries < 120 && dds::domain_in_use(d); ++tries) d = 100 + (d - 100 + 1) % 120;
+  return d;
+}
 
 class Process {
  public:
@@ -56,8 +63,9 @@ class Process {
   Process& operator=(const Process&) = delete;
 
   void signal(int sig) const { kill(pid_, sig); }
+  // Waits at most `limit` (times RAILSAN_TEST_TIME_SCALE) for the process to end.
   bool wait_for(std::chrono::milliseconds limit) {
-    const auto deadline = std::chrono::steady_clock::now() + limit;
+    const auto deadline = std::chrono::steady_clock::now() + scaled(limit);
     while (!done_) {
       int status = 0;
       if (waitpid(pid_, &status, WNOHANG) == pid_) {
@@ -79,9 +87,9 @@ class Process {
   int status_ = -1;
 };
 
-// Polls until `ready()` or the limit; returns ready().
+// Polls until `ready()` or the limit (times RAILSAN_TEST_TIME_SCALE); returns ready().
 inline bool eventually(const std::function<bool()>& ready, std::chrono::milliseconds limit) {
-  const auto deadline = std::chrono::steady_clock::now() + limit;
+  const auto deadline = std::chrono::steady_clock::now() + scaled(limit);
   while (!ready()) {
     if (std::chrono::steady_clock::now() >= deadline) return ready();
     std::this_thread::sleep_for(std::chrono::milliseconds(5));

@@ -156,7 +156,7 @@ TEST_F(WifiE2e, HostileClusterSamplesAreDroppedAndCounted) {
                                  (dir_ / "run").string(), "--agents", "1", "--episodes", "1", "--crowd", "wifi",
                                  "--frame-every", "0", "--set", "episode.max_steps=30", "--set", "episode.goal_clean_fraction=1",
                                  "--join-timeout", "30"});
-  auto agent = start("agent", {bin("railsan-agent"), "--id", "0", "--domain", d, "--policy", "greedy"});
+  std::unique_ptr<Process> agent;
   {
     dds::Node node(domain_ + 1, "wifi-test-intruder", [](const std::string&) {});
     dds::Writer<msg::ClusterObservation> w(node, dds::kClustersTopic);
@@ -172,13 +172,17 @@ TEST_F(WifiE2e, HostileClusterSamplesAreDroppedAndCounted) {
     o.seq(5);
     o.clusters({cluster(50.5, 50.5, 4), cluster(std::nan(""), 50.5, 4), cluster(60.5, 50.5, 0),
                 cluster(-10.0, 50.5, 3), cluster(4.5, 60.5, 2)});  // good, NaN, nobody, off the map, on the ticket offices
-    ASSERT_TRUE(eventually([&] { return contains(dir_ / "server.log", "waiting for railsan-wifi"); }, 20s));
+    // Both samples go in while the server still waits for its agent: the episode, and with it the
+    // summary's accounting, cannot end before the stale one is counted (a greedy episode of 30
+    // steps takes a few tenths of a second, less than a second sample's round trip under load).
     ASSERT_TRUE(eventually([&] { return w.matched() >= 1; }, 10s));
     w.write(o);
     ASSERT_TRUE(w.flush(5000));  // delivered before the next one replaces it (writer depth 1)
     o.seq(3);                    // stale: older than the one the server holds
     w.write(o);
     ASSERT_TRUE(w.flush(5000));
+    EXPECT_FALSE(contains(dir_ / "server.log", "starts with agents")) << "the episode began before its agent was started";
+    agent = start("agent", {bin("railsan-agent"), "--id", "0", "--domain", d, "--policy", "greedy"});
     ASSERT_TRUE(server->wait_for(60s));
     ASSERT_TRUE(agent->wait_for(10s));
   }

@@ -20,6 +20,7 @@
 #include <spdlog/spdlog.h>
 
 #include "commands.h"
+#include "dds/domain_probe.h"
 #include "dds/security.h"
 #include "dds/shm_cleanup.h"
 
@@ -179,8 +180,14 @@ int launch_distributed(const LaunchOptions& opt, const std::atomic<bool>& stop,
     if (opt.crowd == "wifi") dds::check_security_files({opt.security_dir, "wifi"});
     for (int k = 0; k < opt.robots; ++k) dds::check_security_files({opt.security_dir, dds::agent_identity(static_cast<unsigned>(k))});
   }
+  // Unless told, a domain nobody on this host is using: two runs on one domain would mix.
   std::mt19937 pick(std::random_device{}());
-  const int domain = opt.domain >= 0 ? opt.domain : std::uniform_int_distribution<int>(1, 232)(pick);
+  const int domain = opt.domain >= 0 ? opt.domain : dds::pick_free_domain(pick);
+  if (opt.domain >= 0 && dds::domain_in_use(opt.domain)) {
+    spdlog::warn("run: DDS domain {} is already in use on this host; if another railsan run is on it, the two will mix "
+                 "(leave --domain out to get a free one)",
+                 opt.domain);
+  }
   std::vector<std::string> env;
   std::optional<Child> discovery;
   if (opt.transport == "shm" || opt.transport == "udp") {
