@@ -33,6 +33,11 @@ if(RAILSAN_SANITIZE)
   add_compile_options(-fsanitize=${RAILSAN_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=undefined
                       -Wno-maybe-uninitialized)
   add_link_options(-fsanitize=${RAILSAN_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # With GCC's shared runtimes (libasan.so and libubsan.so side by side) UBSan's reports go to stderr
+  # whatever its log_path says (GCC 12); linked statically, both write where their log_path says.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    add_link_options(-static-libasan -static-libubsan)
+  endif()
 endif()
 
 find_program(CCACHE_PROGRAM ccache)

@@ -84,3 +84,8 @@ target_link_libraries(wifi_e2e_test PRIVATE railsan_wifi railsan_mapio)
 # DDS-Security over real processes: a PKI from deploy/security/make-pki.sh, outsiders, an agent
 # passing for another, tampered files.
 railsan_process_test(security_test 300)
+
+# Sanitizer builds only: the deliberate faults tests/sanitize.sh checks its reports with.
+if(RAILSAN_SANITIZE)
+  add_executable(sanitize_canary sanitize_canary.cpp)
+endif()

@@ -4,7 +4,7 @@
 # builds it and runs every CTest test. Needs what deploy/build.sh installs (gcc's libasan/libubsan).
 #
 #   tests/sanitize.sh                 build, then run every test
-#   tests/sanitize.sh -R dds_runtime  extra arguments go to ctest
+#   tests/sanitize.sh -R DdsRuntime   extra arguments go to ctest (one run, complete leak stacks)
 #
 # Every process the tests start (railsan, railsan-server, railsan-agent, railsan-wifi, and what
 # `railsan run` starts in turn) is a sanitized binary from build-sanitize/bin and inherits the
@@ -29,13 +29,55 @@ echo "sanitize: built in $((built - start)) s"
 
 rm -rf "$reports"
 mkdir -p "$reports"
+# Any report ends its process with status 86 and goes to its own file (<exe>.<pid>).
 common="halt_on_error=1:exitcode=86:log_path=$reports/report:log_exe_name=1"
-export ASAN_OPTIONS="$common:detect_leaks=1:check_initialization_order=1:strict_init_order=1:detect_stack_use_after_return=0"
+# new_delete_type_mismatch=0: Fast DDS 2.9.1 itself deletes every DataReader's statistics part with
+# the wrong size (allocated as 64 bytes in StatisticsReaderImpl::StatisticsReaderImpl, freed as 56
+# in RTPSReader::~RTPSReader, both inside libfastrtps), so every DDS process would abort at exit.
+# ASan cannot suppress this check per library; for the project's own code, -Wall -Werror's
+# -Wdelete-non-virtual-dtor catches the usual cause (delete through a base without a virtual
+# destructor) at compile time.
+export ASAN_OPTIONS="$common:detect_leaks=1:check_initialization_order=1:strict_init_order=1:new_delete_type_mismatch=0"
 export UBSAN_OPTIONS="$common:print_stacktrace=1"
 export LSAN_OPTIONS="suppressions=$root/tests/sanitize.supp:print_suppressions=0"
+# These binaries run about 5x slower than the Release build's (one default `railsan run` episode,
+# eight learning agents over DDS: 40 s against 8.5 s on a 2-core host): the tests' limits for
+# waiting on a process or a log line scale by this (tests/time_scale.h); their bounds on measured
+# times do not.
+export RAILSAN_TEST_TIME_SCALE="${RAILSAN_TEST_TIME_SCALE:-5}"
+
+# First the sanitizers themselves: each deliberate fault of tests/sanitize_canary.cpp must end its
+# process with status 86 and leave its report in a file, or an empty report folder proves nothing.
+canary_check() {
+  local mode=$1 expect=$2 rc=0
+  "$build/bin/sanitize_canary" "$mode" >/dev/null 2>&1 || rc=$?
+  local files=("$reports"/report.sanitize_canary.*)
+  if ((rc != 86)) || ((${#files[@]} != 1)) || ! grep -q "$expect" "${files[0]}"; then
+    echo "sanitize: FAILED: the '$mode' canary exited $rc and left ${#files[@]} report file(s) without '$expect';" \
+      "the sanitizers would not report a fault in the tests either" >&2
+    exit 1
+  fi
+  rm -f "${files[@]}"
+}
+shopt -s nullglob
+canary_check heap-overflow "heap-buffer-overflow"
+canary_check undefined "signed integer overflow"
+canary_check leak "detected memory leaks"
+shopt -u nullglob
+echo "sanitize: the canaries' heap overflow, signed overflow and leak were each reported to a file"
 
 status=0
-ctest --test-dir "$build" --output-on-failure -j2 "$@" || status=$?
+if (($# > 0)); then
+  # Tests chosen by hand: one ctest run, with complete allocation stacks for every process.
+  ASAN_OPTIONS="$ASAN_OPTIONS:fast_unwind_on_malloc=0" ctest --test-dir "$build" --output-on-failure -j2 "$@" || status=$?
+else
+  # Every test. The Security.* tests run apart with complete allocation stacks (about twice as
+  # slow): tests/sanitize.supp recognises Fast DDS's leaked certificates by a frame that the fast
+  # frame-pointer unwinder cannot reach through libcrypto.
+  ctest --test-dir "$build" --output-on-failure -j2 -E '^Security\.' || status=$?
+  ASAN_OPTIONS="$ASAN_OPTIONS:fast_unwind_on_malloc=0" ctest --test-dir "$build" --output-on-failure -j2 -R '^Security\.' ||
+    status=$?
+fi
 echo "sanitize: tests ran in $(($(date +%s) - built)) s"
 
 shopt -s nullglob
