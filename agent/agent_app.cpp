@@ -148,6 +148,10 @@ class Agent {
       if (c.episode() == episode_) in_episode_ = false;
       return;
     }
+    if (c.event() != msg::EPISODE_START) {
+      // Decoded from a value outside the enum (a hostile or newer writer): not a start.
+      return spdlog::warn("agent {}: ignored an episode control of unknown event {}", opt_.id, static_cast<int>(c.event()));
+    }
     for (const msg::TeamMember& m : c.team()) {
       if (m.agent_id() != opt_.id) continue;
       if (in_episode_ && c.episode() == episode_) return;  // a repeat (transient-local catch-up)

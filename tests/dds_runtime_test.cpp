@@ -343,6 +343,7 @@ class Intruder {
   explicit Intruder(int domain)
       : node_(domain, "intruder"),
         frame_(node_, dds::kHeatmapTopic),
+        control_(node_, dds::kEpisodeControlTopic),
         map_reader_(node_, dds::kStationMapTopic,
                     [this](msg::StationMap&& m, const auto&) {
                       std::lock_guard<std::mutex> lock(mutex_);
@@ -418,6 +419,29 @@ class Intruder {
     frame_.write(f);
     std::this_thread::sleep_for(50ms);
   }
+  // An episode control whose event is none of the enum's (the wire carries it as a 32-bit number),
+  // naming both real agents: not a start.
+  void bad_control(std::uint32_t run_id, std::uint32_t episode) {
+    msg::EpisodeControl c;
+    c.run_id(run_id);
+    c.event(static_cast<msg::EpisodeEvent>(7));
+    c.episode(episode);
+    c.seed(1);
+    c.max_steps(10);
+    c.footprint_radius_cells(1);
+    for (std::uint32_t id : {0u, 1u}) {
+      msg::TeamMember m;
+      m.agent_id(id);
+      m.robot_index(id);
+      m.row(1);
+      m.col(1);
+      m.footprint_radius_cells(1);
+      m.speed_cells(1);
+      c.team().push_back(m);
+    }
+    control_.write(c);
+    std::this_thread::sleep_for(50ms);
+  }
   // The map's size, but the team's cells off the map (and one robot short).
   void frame_with_bad_team(const msg::StationMap& m, std::uint32_t episode) {
     msg::HeatmapFrame f;
@@ -441,6 +465,7 @@ class Intruder {
   std::vector<msg::EpisodeControl> starts_;
   dds::Node node_;
   dds::Writer<msg::HeatmapFrame> frame_;
+  dds::Writer<msg::EpisodeControl> control_;
   dds::Reader<msg::StationMap> map_reader_;
   dds::Reader<msg::EpisodeControl> control_reader_;
   std::map<std::uint32_t, std::unique_ptr<dds::Writer<msg::AgentHello>>> hello_;
@@ -477,6 +502,7 @@ TEST_F(DdsRuntime, HostileMessagesAreRejectedCountedAndTheRunGoesOn) {
     intruder.act(60, run, 1, 0, 2);                                 // ...acting before its episode: not_in_team
     intruder.bad_frame(run, 1);                                     // a 3 x 3 heatmap: the agents drop it
     intruder.frame_with_bad_team(m, 1);                             // robots off the map: dropped too
+    intruder.bad_control(run, 9);                                   // event 7: the agents ignore it
     intruder.telemetry(0, run, 1);                                  // telemetry under agent 0's id
     intruder.telemetry(77, run, 1);                                 // from an agent that never said hello
     intruder.telemetry(60, run + 1, 1);                             // of another run
@@ -510,6 +536,9 @@ TEST_F(DdsRuntime, HostileMessagesAreRejectedCountedAndTheRunGoesOn) {
   EXPECT_EQ(summary()["agents_lost"], 1);
   EXPECT_TRUE(contains(dir_ / "agent0.log", "ignored a heatmap of 3 x 3"));
   EXPECT_TRUE(contains(dir_ / "agent1.log", "ignored a heatmap whose 1 robot cells do not match the team of 2"));
+  for (const char* log : {"agent0.log", "agent1.log"}) {
+    EXPECT_TRUE(contains(dir_ / log, "ignored an episode control of unknown event 7")) << log;
+  }
   // Telemetry: the four forged rows rejected; the real agents' rows, one per agent and episode.
   EXPECT_EQ(summary()["telemetry_rejected"], 4);
   EXPECT_EQ(summary()["telemetry_rows"], 6);
