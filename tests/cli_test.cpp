@@ -1,5 +1,7 @@
 // `railsan` as a user runs it: the real binary, its run folder, its errors and Ctrl-C.
+#include <netinet/in.h>
 #include <signal.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -185,6 +187,36 @@ TEST_F(Cli, CtrlCStopsCleanlyAndKeepsFinishedEpisodes) {
   const auto rows = lines(slurp(out / "episodes.csv")).size() - 1;
   EXPECT_GE(rows, 1u);
   EXPECT_EQ(summary["episodes_completed"], rows);
+}
+
+// --domain naming a domain something on this host already uses: the run goes on (it may be meant),
+// with a warning that two runs on one domain mix. "In use" is made here by holding the domain's
+// first UDP metatraffic port, 7400 + 250 d + 10.
+TEST_F(Cli, ABusyDomainGivenByHandIsWarnedAbout) {
+  const int fd = socket(AF_INET, SOCK_DGRAM, 0);
+  ASSERT_GE(fd, 0);
+  int domain = -1;
+  for (int d = 150; d < 232 && domain < 0; ++d) {
+    sockaddr_in addr{};
+    addr.sin_family = AF_INET;
+    addr.sin_addr.s_addr = htonl(INADDR_ANY);
+    addr.sin_port = htons(static_cast<std::uint16_t>(7400 + 250 * d + 10));
+    if (bind(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) == 0) domain = d;
+  }
+  ASSERT_GE(domain, 0);
+  const Result r = run("run --robots 1 --policy greedy --episodes 1 --set episode.max_steps=5 --frame-every 0 "
+                       "--no-progress --domain " + std::to_string(domain) + " --out " + (dir_ / "run").string());
+  close(fd);
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("DDS domain " + std::to_string(domain) + " is already in use"), std::string::npos) << r.err;
+  const auto summary = nlohmann::json::parse(slurp(dir_ / "run" / "summary.json"));
+  EXPECT_EQ(summary["domain"], domain);
+  EXPECT_EQ(summary["episodes_completed"], 1);
+  // Without --domain, nothing to warn about: a free one is picked.
+  const Result free_run = run("run --robots 1 --policy greedy --episodes 1 --set episode.max_steps=5 --frame-every 0 "
+                              "--no-progress --out " + (dir_ / "run2").string());
+  EXPECT_EQ(free_run.code, 0) << free_run.err;
+  EXPECT_EQ(free_run.err.find("already in use"), std::string::npos) << free_run.err;
 }
 
 TEST_F(Cli, WhenEveryAgentFailsTheRunStopsAtOnceAndSaysSo) {
