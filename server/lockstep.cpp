@@ -22,6 +22,7 @@ const char* name_of(Rejection r) {
     case Rejection::kDuplicateAction: return "duplicate_action";
     case Rejection::kBadBody: return "bad_body";
     case Rejection::kWrongPartition: return "wrong_partition";
+    case Rejection::kFleetFull: return "fleet_full";
     case Rejection::kCount: break;
   }
   return "?";
@@ -34,9 +35,9 @@ std::uint64_t RejectionCounts::total() const {
 }
 
 AgentRegistry::AgentRegistry(std::uint32_t protocol, std::uint32_t run_id, std::uint32_t rows, std::uint32_t cols,
-                             std::uint64_t map_hash, int default_footprint)
+                             std::uint64_t map_hash, int default_footprint, std::size_t max_live)
     : protocol_(protocol), run_id_(run_id), rows_(rows), cols_(cols), map_hash_(map_hash),
-      default_footprint_(default_footprint) {}
+      default_footprint_(default_footprint), max_live_(max_live) {}
 
 std::optional<Rejection> AgentRegistry::offer(const Hello& h) {
   if (h.protocol != protocol_) return Rejection::kWrongProtocol;
@@ -46,6 +47,8 @@ std::optional<Rejection> AgentRegistry::offer(const Hello& h) {
   const sim::RobotBody body{h.footprint_radius_cells == -1 ? default_footprint_ : h.footprint_radius_cells, h.speed_cells};
   if (!sim::valid_body(body)) return Rejection::kBadBody;
   if (it != agents_.end() && it->second.alive && it->second.owner != h.owner) return Rejection::kDuplicateAgent;
+  const bool alive_already = it != agents_.end() && it->second.alive;  // a repeat of its own hello
+  if (!alive_already && max_live_ > 0 && live_agents().size() >= max_live_) return Rejection::kFleetFull;
   agents_[h.agent_id] = AgentInfo{h.agent_id, h.owner, h.incarnation, h.policy, true, body};
   return std::nullopt;
 }

@@ -29,6 +29,7 @@ enum class Rejection : int {
   kDuplicateAction,  // a second action for the same step (the first one counts)
   kBadBody,          // a hello whose footprint or speed is out of range
   kWrongPartition,   // a hello for agent k not written in partition agent/<k> (another robot's identity)
+  kFleetFull,        // a hello from a new agent while the server's --max-agents are all alive
   kCount
 };
 inline constexpr int kRejectionKinds = static_cast<int>(Rejection::kCount);
@@ -72,8 +73,9 @@ struct AgentInfo {
 class AgentRegistry {
  public:
   // default_footprint: the body of an agent that leaves its footprint to the server (-1).
+  // max_live: how many agents may be alive at once (0: no limit); a dead agent's place is free again.
   AgentRegistry(std::uint32_t protocol, std::uint32_t run_id, std::uint32_t rows, std::uint32_t cols,
-                std::uint64_t map_hash, int default_footprint = 1);
+                std::uint64_t map_hash, int default_footprint = 1, std::size_t max_live = 0);
 
   // Accepts a hello (a new agent, a repeat, or a restart of a dead one) or says why not.
   std::optional<Rejection> offer(const Hello& hello);
@@ -87,6 +89,7 @@ class AgentRegistry {
   std::uint32_t protocol_, run_id_, rows_, cols_;
   std::uint64_t map_hash_;
   int default_footprint_;
+  std::size_t max_live_;
   std::map<std::uint32_t, AgentInfo> agents_;
 };
 

@@ -36,6 +36,9 @@ int main(int argc, char** argv) {
                  "folded in at step 0 and every crowd.update_period_steps")
       ->check(CLI::IsMember({"sim", "wifi"}))->capture_default_str();
   app.add_option("--tick-ms", o.tick_ms, "realtime: step period")->check(CLI::Range(1, 3'600'000))->capture_default_str();
+  app.add_option("--max-agents", o.max_agents,
+                 "refuse the hello of a new agent while this many are alive (fleet_full; 0: no limit)")
+      ->check(CLI::Range(0, 512))->capture_default_str();
   app.add_option("--join-timeout", o.join_timeout_s, "seconds to wait for the agents")->check(CLI::Range(1, 86'400))
       ->capture_default_str();
   app.add_flag("--resume", o.resume,
@@ -49,6 +52,10 @@ int main(int argc, char** argv) {
                  "run with DDS-Security from this folder (deploy/security/make-pki.sh), as identity 'server'");
   railsan::app::add_log_level_option(app);
   CLI11_PARSE(app, argc, argv);
+  if (o.max_agents > 0 && o.max_agents < o.min_agents) {
+    spdlog::error("--max-agents {} is below --agents {}: the first episode could never start", o.max_agents, o.min_agents);
+    return 1;
+  }
   try {
     return railsan::server::run_server(o, railsan::app::stop_requested());
   } catch (const std::exception& e) {

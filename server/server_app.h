@@ -23,6 +23,7 @@ struct ServerOptions {
   int action_timeout_ms = 2000;   // lockstep: how long a step waits for a silent agent
   int tick_ms = 100;              // realtime: the fixed step period
   int join_timeout_s = 60;        // how long to wait for min_agents
+  int max_agents = 0;             // agents alive at once; a hello beyond is refused (0: no limit)
   bool progress = false;          // machine-readable progress lines on stdout (for `railsan run`)
   // sim: the crowd is the config's (clusters.*, crowd.*); wifi: it is what railsan-wifi observes
   // (railsan/clusters), folded into the heatmap at step 0 and every crowd.update_period_steps.

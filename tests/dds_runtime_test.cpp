@@ -335,6 +335,41 @@ TEST_F(DdsRuntime, RealTimeModeStepsOnAFixedTickWithoutWaiting) {
   }
 }
 
+// --max-agents: a second robot that says hello while the one allowed is alive is refused
+// (fleet_full) and never plays; it still ends with the run. A limit below --agents is refused.
+TEST_F(DdsRuntime, AFullFleetRefusesAnotherRobot) {
+  ShmGuard shm;
+  const int domain = test_domain(10);
+  // One paced episode of 10 s (200 steps of 50 ms): the server is still there when robot 1 comes.
+  auto s = server(domain, {"--agents", "1", "--max-agents", "1", "--episodes", "1", "--mode", "realtime", "--tick-ms", "50",
+                           "--set", "episode.max_steps=200", "--set", "episode.goal_clean_fraction=1"});
+  auto a0 = agent(domain, 0);
+  ASSERT_TRUE(eventually([&] { return contains(dir_ / "server.log", "agent 0 joined"); }, 30s)) << read_file(dir_ / "server.log");
+  auto a1 = agent(domain, 1);
+  EXPECT_TRUE(eventually([&] { return contains(dir_ / "server.log", "(fleet_full; 1 so far)"); }, 10s))
+      << read_file(dir_ / "server.log");
+  ASSERT_TRUE(s->wait_for(60s));
+  EXPECT_EQ(s->status(), 0) << read_file(dir_ / "server.log");
+  EXPECT_GE(summary()["rejected"]["fleet_full"], 1);
+  EXPECT_FALSE(contains(dir_ / "server.log", "agent 1 joined"));
+  const auto rows = episodes();
+  ASSERT_EQ(rows.size(), 1u);
+  EXPECT_EQ(rows[0][2], "1");
+  for (auto* a : {a0.get(), a1.get()}) {
+    ASSERT_TRUE(a->wait_for(10s));
+    EXPECT_EQ(a->status(), 0);
+  }
+
+  const fs::path out = dir_ / "never";
+  Process bad({bin("railsan-server"), "--domain", std::to_string(domain), "--map", default_map(), "--out", out.string(),
+               "--agents", "3", "--max-agents", "2"},
+              dir_ / "bad.out", dir_ / "bad.log", {kProfile});
+  ASSERT_TRUE(bad.wait_for(10s));
+  EXPECT_EQ(bad.status(), 1);
+  EXPECT_TRUE(contains(dir_ / "bad.log", "--max-agents 2 is below --agents 3")) << read_file(dir_ / "bad.log");
+  EXPECT_FALSE(fs::exists(out));
+}
+
 // A participant of the test's own plays the intruder on the server's domain. Agents write in their
 // own partitions (agent/<id>), so the intruder has writers in the partition of every id it uses.
 class Intruder {

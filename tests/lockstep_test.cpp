@@ -64,6 +64,24 @@ TEST(AgentRegistry, AcceptsAValidHello) {
   EXPECT_EQ(reg.find(4), nullptr);
 }
 
+TEST(AgentRegistry, AFullFleetRefusesNewcomersButNotItsOwnAgentsAndFreesTheDeadOnesPlaces) {
+  AgentRegistry reg(kProtocol, kRun, kRows, kCols, kHash, 1, 2);  // at most 2 alive
+  EXPECT_EQ(reg.offer(hello(0, "p0")), std::nullopt);
+  EXPECT_EQ(reg.offer(hello(1, "p1")), std::nullopt);
+  EXPECT_EQ(reg.offer(hello(2, "p2")), Rejection::kFleetFull);
+  EXPECT_EQ(reg.find(2), nullptr);                                // refused: not even remembered
+  EXPECT_EQ(reg.offer(hello(0, "p0", 2)), std::nullopt);          // agent 0 says hello again: no newcomer
+  EXPECT_EQ(reg.offer(hello(1, "px")), Rejection::kDuplicateAgent);  // its id from another process: as before
+  EXPECT_EQ(reg.lose("p1"), (Ids{1}));
+  EXPECT_EQ(reg.offer(hello(2, "p2")), std::nullopt);  // agent 1's place is free
+  EXPECT_EQ(reg.offer(hello(1, "p1")), Rejection::kFleetFull);  // and now taken: 1 cannot come back
+  EXPECT_EQ(reg.live_agents(), (Ids{0, 2}));
+
+  AgentRegistry unlimited = make_registry();  // 0: no limit
+  for (std::uint32_t id = 0; id < 300; ++id) EXPECT_EQ(unlimited.offer(hello(id, owner_of(id))), std::nullopt);
+  EXPECT_EQ(unlimited.live_agents().size(), 300u);
+}
+
 TEST(AgentRegistry, ABodyIsTheAgentsOwnOrTheServersDefaultAndMustBeInRange) {
   AgentRegistry reg(kProtocol, kRun, kRows, kCols, kHash, 2);  // the server's footprint radius: 2
   Hello h = hello(1, "p1", 1, "greedy");  // footprint -1: the server's
@@ -442,7 +460,7 @@ TEST(RejectionNames, EveryKindHasADistinctNonEmptyName) {
     names.insert(name);
   }
   EXPECT_EQ(names.size(), static_cast<std::size_t>(kRejectionKinds));
-  EXPECT_EQ(kRejectionKinds, 13);  // the enum as documented in lockstep.h
+  EXPECT_EQ(kRejectionKinds, 14);  // the enum as documented in lockstep.h
 }
 
 TEST_F(Lockstep, AClosedStepRefusesLateActionsAfterCheckingWhoSentThem) {

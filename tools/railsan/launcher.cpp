@@ -210,6 +210,8 @@ int launch_distributed(const LaunchOptions& opt, const std::atomic<bool>& stop,
                                        "--domain", std::to_string(domain),
                                        "--map", opt.map_path,
                                        "--agents", std::to_string(opt.robots),
+                                       // its own robots only: a stray agent on the domain is refused
+                                       "--max-agents", std::to_string(opt.robots),
                                        "--episodes", std::to_string(opt.episodes),
                                        "--first-episode", std::to_string(opt.first_episode),
                                        "--seed", std::to_string(opt.seed),
