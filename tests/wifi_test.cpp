@@ -422,22 +422,22 @@ TEST(ReadRecording, CountsEveryBadCsvRecordUnderItsReason) {
                         "15.000,id-09,1.5,1.5,3,4\n"      // malformed: too many fields
                         "abc,id-10,1.5,1.5,3\n"           // malformed: the time is not a number
                         "15.000,,1.5,1.5,3\n"             // malformed: no id
-                        "15.000,id-11,1.5,1.5,-1\n"       // malformed: a negative accuracy
+                        "15.000,id-11,1.5,1.5,-1\n"       // accuracy_out_of_range: negative
                         "   \n"                           // blank: not a record
                         "16.000,id-12,4.5,0.5,3\n"        // used
                         "17.000,id-13,1.5,2",             // truncated: the file ends mid-line
                         StationFrame{}, *map);
-  EXPECT_EQ(r.accounting.rejected, (Counts{{"duplicate", 1}, {"in_obstacle", 1}, {"malformed", 6},
-                                           {"not_a_number", 2}, {"out_of_order", 1}, {"outside_station", 1},
-                                           {"truncated", 1}}));
+  EXPECT_EQ(r.accounting.rejected, (Counts{{"accuracy_out_of_range", 1}, {"duplicate", 1}, {"in_obstacle", 1},
+                                           {"malformed", 5}, {"not_a_number", 2}, {"out_of_order", 1},
+                                           {"outside_station", 1}, {"truncated", 1}}));
   EXPECT_EQ(r.accounting.used, 3u);
   EXPECT_EQ(r.accounting.read, 16u);
   EXPECT_EQ(r.accounting.read, r.accounting.used + r.accounting.rejected_total());
   ASSERT_EQ(r.positions.size(), 3u);
   EXPECT_EQ(r.positions[1].cell, (sim::Cell{3, 1}));
   EXPECT_EQ(r.positions[2].cell, (sim::Cell{4, 4}));
-  EXPECT_EQ(describe(r.accounting), "read 16, used 3, rejected 13 (duplicate 1, in_obstacle 1, malformed 6, "
-                                    "not_a_number 2, out_of_order 1, outside_station 1, truncated 1)");
+  EXPECT_EQ(describe(r.accounting), "read 16, used 3, rejected 13 (accuracy_out_of_range 1, duplicate 1, in_obstacle 1, "
+                                    "malformed 5, not_a_number 2, out_of_order 1, outside_station 1, truncated 1)");
 }
 
 TEST(ReadRecording, CountsEveryBadJsonObservationUnderItsReason) {
@@ -545,14 +545,14 @@ TEST(ReadRecording, EveryCutAndEveryGarbleIsAccountedFor) {
   }
 }
 
-TEST(ReadRecording, AnOverlongLineIsOneMalformedRecord) {
+TEST(ReadRecording, AnOverlongLineIsOneRecordTooLarge) {
   // Records padded beyond the 16 MiB a line may hold: they would be valid if read whole, but a
   // line that long is not a record of either format and is not held in memory.
   const auto map = open_map(5, 5);
   const std::string padding(17u << 20, ' ');
   const auto csv = replay("timestamp,id,x,y,accuracy\n1,a,1,1,3\n2,b,2,2,3" + padding + "\n3,c,2,2,3\n", StationFrame{}, *map);
   EXPECT_EQ(csv.accounting.used, 2u);
-  EXPECT_EQ(csv.accounting.rejected, (Counts{{"malformed", 1}}));
+  EXPECT_EQ(csv.accounting.rejected, (Counts{{"too_large", 1}}));
   auto line = [](const std::string& mac, int epoch) {
     return R"({"data":{"observations":[{"clientMac":")" + mac + R"(","seenEpoch":)" + std::to_string(epoch) +
            R"(,"location":{"x":1,"y":1,"unc":3}}]}})";
@@ -560,14 +560,193 @@ TEST(ReadRecording, AnOverlongLineIsOneMalformedRecord) {
   const auto json = replay(line("m1", 1) + "\n" + line("m2", 2) + padding + "\n" + line("m3", 3) + "\n", StationFrame{}, *map);
   EXPECT_EQ(json.accounting.read, 3u);
   EXPECT_EQ(json.accounting.used, 2u);
-  EXPECT_EQ(json.accounting.rejected, (Counts{{"malformed", 1}}));
+  EXPECT_EQ(json.accounting.rejected, (Counts{{"too_large", 1}}));
+}
+
+// Issue 16 item 6: a timestamp a replay cannot pace (before 1970, after 2100, 1e18 s at which
+// adding an update period no longer changes the double) is refused and counted, never used.
+TEST(ReadRecording, TimestampsOutsideTheirRangeAreRefusedAndCounted) {
+  const auto map = open_map(5, 5);
+  const auto csv = replay("timestamp,id,x,y,accuracy\n"
+                          "10,a,0.5,0.5,3\n"            // used
+                          "1e18,b,0.5,0.5,3\n"          // time_out_of_range: after 2100
+                          "-5,c,0.5,0.5,3\n"            // time_out_of_range: before 1970
+                          "5e9,d,0.5,0.5,3\n"           // time_out_of_range: 2128
+                          "9999-01-01T00:00:00Z,e,0.5,0.5,3\n"  // time_out_of_range
+                          "4102444800,f,0.5,0.5,3\n",   // used: 2100-01-01, the last second allowed
+                          StationFrame{}, *map);
+  EXPECT_EQ(csv.accounting.read, 6u);
+  EXPECT_EQ(csv.accounting.used, 2u);
+  EXPECT_EQ(csv.accounting.rejected, (Counts{{"time_out_of_range", 4}}));
+  ASSERT_EQ(csv.positions.size(), 2u);
+  EXPECT_EQ(csv.positions[1].time_s, 4102444800.0);
+  const auto json = replay(R"({"data":{"observations":[)"
+                           R"({"clientMac":"m1","seenEpoch":1e18,"location":{"x":1,"y":1,"unc":3}},)"
+                           R"({"clientMac":"m2","seenEpoch":1700000000,"location":{"x":1,"y":1,"unc":3}}]}})" "\n",
+                           StationFrame{}, *map);
+  EXPECT_EQ(json.accounting.used, 1u);
+  EXPECT_EQ(json.accounting.rejected, (Counts{{"time_out_of_range", 1}}));
+}
+
+// Issue 16 item 10: two people with accuracy 1e308 made a cluster's radius infinite, and the server
+// then dropped the whole cluster with the real people in it. Accuracy is 0 to 1000 m.
+TEST(ReadRecording, AccuracyOutsideItsRangeIsRefusedAndCounted) {
+  const auto map = open_map(5, 5);
+  const auto r = replay("timestamp,id,x,y,accuracy\n"
+                        "10,a,1.5,1.5,3\n"        // used
+                        "10,b,1.6,1.5,1e308\n"    // accuracy_out_of_range
+                        "10,c,1.7,1.5,1e308\n"    // accuracy_out_of_range
+                        "11,d,1.5,1.6,1000\n"     // used: the largest allowed
+                        "11,e,1.5,1.7,1000.5\n"   // accuracy_out_of_range
+                        "11,f,1.5,1.8,-1\n"       // accuracy_out_of_range
+                        "12,g,1.5,1.9,0\n",       // used
+                        StationFrame{}, *map);
+  EXPECT_EQ(r.accounting.read, 7u);
+  EXPECT_EQ(r.accounting.used, 3u);
+  EXPECT_EQ(r.accounting.rejected, (Counts{{"accuracy_out_of_range", 4}}));
+  const auto clusters = cluster_positions(r.positions, 3.0);
+  ASSERT_EQ(clusters.size(), 1u);
+  EXPECT_EQ(clusters[0].people, 3u);
+  EXPECT_TRUE(std::isfinite(clusters[0].radius_m));
+  const auto json = replay(R"({"data":{"observations":[)"
+                           R"({"clientMac":"m1","seenEpoch":1,"location":{"x":1,"y":1,"unc":1e308}},)"
+                           R"({"clientMac":"m2","seenEpoch":1,"location":{"x":1,"y":1,"unc":2}}]}})" "\n",
+                           StationFrame{}, *map);
+  EXPECT_EQ(json.accounting.used, 1u);
+  EXPECT_EQ(json.accounting.rejected, (Counts{{"accuracy_out_of_range", 1}}));
+}
+
+// Issue 16 item 9: JSON Lines whose first two lines were broken were read as one pretty document,
+// and every good line after them was lost in one malformed record.
+TEST(ReadRecording, JsonLinesWhoseFirstTwoLinesAreBrokenKeepTheirGoodLines) {
+  const auto map = open_map(10, 10);
+  auto post = [](const std::string& mac, int epoch) {
+    return R"({"data":{"observations":[{"clientMac":")" + mac + R"(","seenEpoch":)" + std::to_string(epoch) +
+           R"(,"location":{"x":1.5,"y":1.5,"unc":3}}]}})";
+  };
+  const auto r = replay(R"({"data":{"observations":[{"clientMac":"m0","seenEp)" "\n"
+                        "{\"data\": garbage\n" +
+                            post("m1", 1) + "\n" + post("m2", 2) + "\n" + post("m3", 3) + "\n",
+                        StationFrame{}, *map);
+  EXPECT_EQ(r.accounting.read, 5u);
+  EXPECT_EQ(r.accounting.used, 3u);
+  EXPECT_EQ(r.accounting.rejected, (Counts{{"malformed", 2}}));
+}
+
+// Issue 16 item 9: one invalid byte in a single (pretty) document lost the whole recording. The
+// document is read as a stream: the observations before the bad byte are used, the rest is one
+// malformed record.
+TEST(ReadRecording, APrettyDocumentWithAnInvalidByteKeepsTheObservationsBeforeIt) {
+  const auto map = open_map(10, 10);
+  auto obs = [](const std::string& mac, int epoch) {
+    return "      {\"clientMac\": \"" + mac + "\", \"seenEpoch\": " + std::to_string(epoch) +
+           ", \"location\": {\"x\": 1.5, \"y\": 1.5, \"unc\": 3}}";
+  };
+  const auto r = replay("{\n  \"data\": {\n    \"observations\": [\n" + obs("m1", 1) + ",\n" + obs("m2", 2) + ",\n" +
+                            obs("m\xff", 3) + ",\n" + obs("m4", 4) + "\n    ]\n  }\n}\n",
+                        StationFrame{}, *map);
+  EXPECT_EQ(r.accounting.used, 2u);
+  EXPECT_EQ(r.accounting.read, 3u);
+  EXPECT_EQ(r.accounting.rejected, (Counts{{"malformed", 1}}));
+}
+
+// Issue 16 item 12: every rejected record is reported with its line, the field and the allowed
+// range or form, and never with the input's text (which could hold a device id).
+TEST(ReadRecording, EveryRejectionNamesItsLineAndField) {
+  const auto map = drawn_map({".....",
+                              ".....",
+                              "..#..",
+                              ".....",
+                              "....."});
+  std::vector<RecordError> errors;
+  ReadOptions options;
+  options.on_reject = [&](const RecordError& e) { errors.push_back(e); };
+  auto read = [&](const std::string& text) {
+    errors.clear();
+    std::istringstream in(text);
+    return read_recording(in, StationFrame{}, *map, kSalt, [](const Position&) {}, options);
+  };
+  const Accounting a = read("timestamp,id,x,y,accuracy\n"
+                            "10,aa:01,0.5,0.5,3\n"      // 2: used
+                            "\n"                         // 3: blank
+                            "11,aa:02,0.5,0.5,1e308\n"  // 4
+                            "12,aa:03,abc,0.5,3\n"      // 5
+                            "1e18,aa:04,0.5,0.5,3\n"    // 6
+                            "13,aa:05,2.5,2.5,3\n"      // 7
+                            "14,aa:06,0.5\n");          // 8
+  EXPECT_EQ(a.read, 6u);
+  ASSERT_EQ(errors.size(), 5u);
+  EXPECT_EQ(describe(errors[0], "day.csv"), "day.csv:4: accuracy 1e+308 m is out of range: 0 to 1000 (accuracy_out_of_range)");
+  EXPECT_EQ(describe(errors[1], "day.csv"), "day.csv:5: x is not a number (metres) (malformed)");
+  EXPECT_EQ(describe(errors[2], "day.csv"),
+            "day.csv:6: timestamp 1e+18 s is out of range: 0 to 4102444800 (1970 to 2100 in Unix seconds) (time_out_of_range)");
+  EXPECT_EQ(describe(errors[3]), "line 7: position x 2.5, y 2.5 (m, WiFi frame) is on an obstacle (row 2, column 2) (in_obstacle)");
+  EXPECT_EQ(describe(errors[4]), "line 8: 3 field(s) where the header has 5 (malformed)");
+
+  // A header missing a column says which; the line is not echoed.
+  read("timestamp,id,x,y\n1,aa:07,1,1\n");
+  ASSERT_EQ(errors.size(), 1u);
+  EXPECT_EQ(describe(errors[0], "h.csv"), "h.csv:1: the CSV header has no column 'accuracy' (it needs timestamp, id, x, y "
+                                          "and accuracy, in any order) (unknown_format)");
+  read("10,aa:08,0.5,0.5,3\n");  // no header at all: the first record, with its id, is not repeated
+  ASSERT_EQ(errors.size(), 1u);
+  EXPECT_EQ(errors[0].reason, Reject::unknown_format);
+  EXPECT_EQ(errors[0].message.find("aa:08"), std::string::npos) << errors[0].message;
+
+  // JSON: the line of the observation, the field, and for broken JSON the column, without the input.
+  read(R"({"data":{"observations":[{"clientMac":"aa:09","seenEpoch":1,"location":{"x":1,"y":1}}]}})" "\n"
+       R"({"data":{"observations":[{"clientMac":"aa:10","seenEpoch":"x"}]}})" "\n"
+       R"({"data":{"observations":[{"clientMac":"aa:11",)" "\n");
+  ASSERT_EQ(errors.size(), 3u);
+  EXPECT_EQ(describe(errors[0]), "line 1: location: no uncertainty (unc or variance) (no_location)");
+  EXPECT_EQ(describe(errors[1]), "line 2: no location, locations or latestRecord (no_location)");
+  EXPECT_EQ(errors[2].line, 3u);
+  EXPECT_EQ(errors[2].reason, Reject::malformed);
+  EXPECT_EQ(errors[2].message, "column 47: not valid JSON: unexpected end of input");
+  read("{\n \"data\": {\"observations\": [\n  {\"clientMac\": \"aa:\xff\", \"seenEpoch\": 1}\n ]}\n}\n");
+  ASSERT_EQ(errors.size(), 1u);
+  EXPECT_EQ(errors[0].line, 3u);
+  EXPECT_NE(errors[0].message.find("ill-formed UTF-8"), std::string::npos) << errors[0].message;
+  for (const RecordError& e : errors) EXPECT_EQ(e.message.find("aa:"), std::string::npos) << e.message;
+}
+
+// Issue 16 item 7: a stop request ends the reading at the next line (or block of a document),
+// instead of reading a large file to its end.
+TEST(ReadRecording, AStopRequestEndsTheReadingThere) {
+  const auto map = open_map(5, 5);
+  std::string csv = "timestamp,id,x,y,accuracy\n";
+  for (int i = 0; i < 1000; ++i) csv += std::to_string(10 + i) + ",id-" + std::to_string(i) + ",1.5,1.5,3\n";
+  std::uint64_t seen = 0;
+  ReadOptions options;
+  options.stop = [&] { return seen >= 3; };
+  std::istringstream in(csv);
+  const Accounting a = read_recording(in, StationFrame{}, *map, kSalt, [&](const Position&) { ++seen; }, options);
+  EXPECT_TRUE(a.stopped);
+  EXPECT_EQ(a.read, 3u);
+  EXPECT_EQ(a.used, 3u);
+  // A document: the reading ends at the next block of 64 KiB, with what was read accounted for.
+  std::string doc = "{\n\"data\": {\"observations\": [\n";
+  for (int i = 0; i < 20000; ++i) {
+    doc += (i ? ",\n" : "") + std::string(R"({"clientMac": "m)") + std::to_string(i) + R"(", "seenEpoch": )" +
+           std::to_string(10 + i) + R"(, "location": {"x": 1.5, "y": 1.5, "unc": 3}})";
+  }
+  doc += "\n]}\n}\n";
+  seen = 0;
+  std::istringstream din(doc);
+  const Accounting d = read_recording(din, StationFrame{}, *map, kSalt, [&](const Position&) { ++seen; }, options);
+  EXPECT_TRUE(d.stopped);
+  EXPECT_GE(d.read, 3u);
+  EXPECT_LT(d.read, 20000u);
+  EXPECT_EQ(d.read, d.used + d.rejected_total());
+  EXPECT_EQ(d.rejected_total(), 0u);
 }
 
 TEST(ReadRecording, EveryReasonHasAStableName) {
   std::set<std::string> names;
   for (const Reject reason : kAllRejects) names.insert(name_of(reason));
   EXPECT_EQ(names, (std::set<std::string>{"malformed", "not_a_number", "outside_station", "in_obstacle", "out_of_order",
-                                          "duplicate", "truncated", "unknown_format", "no_location"}));
+                                          "duplicate", "truncated", "unknown_format", "no_location", "time_out_of_range",
+                                          "accuracy_out_of_range", "too_large", "not_published"}));
   Accounting a;
   a.reject(Reject::in_obstacle);
   a.reject(Reject::in_obstacle);

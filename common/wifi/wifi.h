@@ -102,18 +102,54 @@ enum class Reject {
   truncated,        // the input ends in the middle of a record
   unknown_format,   // the input is neither CSV nor Meraki-style JSON
   no_location,      // an observation without a usable position (no x/y, no lat/lng or no reference, no uncertainty)
+  time_out_of_range,      // a timestamp outside kMinTime_s..kMaxTime_s
+  accuracy_out_of_range,  // an accuracy outside 0..kMaxAccuracy_m
+  too_large,        // a line, an observation or a JSON token longer than kMaxRecordBytes
+  not_published,    // read and accepted, but the replay was stopped before an update carried it
 };
-inline constexpr std::array kAllRejects{Reject::malformed,   Reject::not_a_number, Reject::outside_station,
-                                        Reject::in_obstacle, Reject::out_of_order, Reject::duplicate,
-                                        Reject::truncated,   Reject::unknown_format, Reject::no_location};
+inline constexpr std::array kAllRejects{Reject::malformed,         Reject::not_a_number,          Reject::outside_station,
+                                        Reject::in_obstacle,       Reject::out_of_order,          Reject::duplicate,
+                                        Reject::truncated,         Reject::unknown_format,        Reject::no_location,
+                                        Reject::time_out_of_range, Reject::accuracy_out_of_range, Reject::too_large,
+                                        Reject::not_published};
 const char* name_of(Reject reason);
+
+// The ranges a record's values must fall in. Times are seconds (Unix seconds for JSON; CSV
+// timestamps may count from any origin at or after 0): from 1970 to 2100, so that a replay can pace
+// and step through them (at 1e18 s adding an update period no longer changes the double).
+// Accuracy: a station is under 2 km across; beyond 1 km a position says nothing about where on it.
+inline constexpr double kMinTime_s = 0.0;
+inline constexpr double kMaxTime_s = 4102444800.0;  // 2100-01-01T00:00:00Z
+inline constexpr double kMaxAccuracy_m = 1000.0;
+// A line (CSV, JSON Lines), one observation of a JSON document, or a single JSON token longer than
+// this is not a record: it is counted too_large without being held in memory. Meraki posts carry
+// up to a few thousand observations (~1 MB a post).
+inline constexpr std::size_t kMaxRecordBytes = std::size_t{16} << 20;
 
 // What a replay did with its input: read == used + rejected_total(), always.
 struct Accounting {
   std::uint64_t read = 0, used = 0;
   std::map<std::string, std::uint64_t> rejected;  // name_of(reason) -> count; reasons never seen are absent
+  bool stopped = false;  // the reading ended at a stop request, before the end of the input
   std::uint64_t rejected_total() const;
   void reject(Reject reason);
+};
+
+// One rejected record, for the log: where it is and what is wrong with it. The message names the
+// field and the allowed range or form ("accuracy 1e+308 m is out of range: 0 to 1000"), never a
+// raw device id (nor any text of the input, which could hold one).
+struct RecordError {
+  std::uint64_t line = 0;  // 1-based line of the input the record ends on
+  Reject reason = Reject::malformed;
+  std::string message;
+};
+// "line 12: accuracy 1e+308 m is out of range: 0 to 1000 (accuracy_out_of_range)", prefixed by
+// "<source>:" as "<source>:12: ..." when a source is given.
+std::string describe(const RecordError& error, std::string_view source = {});
+
+struct ReadOptions {
+  std::function<bool()> stop;                          // polled before each line (or block of a document): true ends the reading
+  std::function<void(const RecordError&)> on_reject;  // called for every rejected record
 };
 
 // One line for logs: "read 12, used 9, rejected 3 (duplicate 1, malformed 2)".
@@ -153,7 +189,8 @@ inline constexpr double kMaxBackstep_s = 0.0;
 // its anonymous id was not already used at that timestamp (duplicate). An empty input reads
 // nothing; an input in neither format is read as one record, unknown_format.
 Accounting read_recording(std::istream& in, const StationFrame& frame, const sim::StationMap& map,
-                          std::string_view salt, const std::function<void(const Position&)>& on_position);
+                          std::string_view salt, const std::function<void(const Position&)>& on_position,
+                          const ReadOptions& options = {});
 
 // The CSV format both the reader and the synthetic-recording generator use:
 //   timestamp,id,x,y,accuracy
