@@ -45,6 +45,8 @@ railsan_process_test(dds_runtime_test 180)
 target_link_libraries(dds_runtime_test PRIVATE railsan_protocol railsan_mapio)
 railsan_test(domain_probe_test domain_probe_test.cpp)
 target_link_libraries(domain_probe_test PRIVATE railsan_dds)
+# Whose files in /dev/shm are whose, beside processes that are not the test's.
+railsan_process_test(shm_ownership_test 120)
 railsan_test(protocol_test protocol_test.cpp)
 target_link_libraries(protocol_test PRIVATE railsan_protocol)
 railsan_test(wire_types_test wire_types_test.cpp)

@@ -176,7 +176,7 @@ TEST_F(DdsRuntime, AnAgentKilledMidEpisodeIsDroppedWithinTwoSecondsAndTheEpisode
   EXPECT_EQ(a0->status(), 0);
   // The killed agent could not remove its shared-memory segments: once every process has ended,
   // clean them as `railsan run` does after a kill (the ShmGuard then checks nothing is left).
-  dds::clean_shared_memory();
+  shm.remove_leftovers();
 }
 
 // Every (episode, step[, agent]) key of a CSV file of the run folder, counted.
@@ -253,7 +253,7 @@ TEST_F(DdsRuntime, AKilledServerResumesItsRunFromThePersistedStateWithNothingLos
   EXPECT_EQ(episodes().size(), 3u);
   ASSERT_TRUE(a0->wait_for(10s));
   ASSERT_TRUE(a1->wait_for(10s));
-  dds::clean_shared_memory();  // the killed server's segments
+  shm.remove_leftovers();  // the killed server's segments
 }
 
 TEST_F(DdsRuntime, AStateOfAnotherRunOrABrokenOneIsRefusedByName) {

@@ -1,14 +1,19 @@
 #pragma once
 // Real railsan processes for the cross-process tests: start, signal, wait, read their logs, and
-// check that nothing is left in /dev/shm afterwards.
+// check that nothing of theirs is left in /dev/shm afterwards.
 #include <fcntl.h>
+#include <poll.h>
 #include <signal.h>
+#include <sys/inotify.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <filesystem>
 #include <functional>
+#include <map>
+#include <mutex>
 #include <set>
 #include <string>
 #include <thread>
@@ -111,23 +116,121 @@ inline std::set<std::string> shm_entries() {
   return names;
 }
 
-// Records /dev/shm at construction; at destruction, fails the test for every new Fast DDS segment
-// and removes what no live process holds (so one failure does not break later runs).
+// Every process this test program starts carries this variable (children and their children inherit
+// it), so the Fast DDS files they hold can be told from those of other DDS software on the host.
+inline constexpr const char* kOwnerVariable = "RAILSAN_TEST_OWNER";
+inline std::string owner_mark() { return std::string(kOwnerVariable) + "=" + std::to_string(getpid()); }
+// Set before main(): every process the program starts, guarded or not, carries the mark.
+inline const bool kOwnerMarked = setenv(kOwnerVariable, std::to_string(getpid()).c_str(), 1) == 0;
+
+// Whether process `pid` was started by this test program (or is it): its environment has our mark.
+inline bool started_by_this_test(pid_t pid) {
+  if (pid == getpid()) return true;
+  const std::string env = read_file("/proc/" + std::to_string(pid) + "/environ");
+  const std::string mark = owner_mark();
+  for (std::size_t at = 0; at < env.size();) {
+    const std::size_t end = env.find('\0', at);
+    if (env.compare(at, (end == std::string::npos ? env.size() : end) - at, mark) == 0) return true;
+    if (end == std::string::npos) break;
+    at = end + 1;
+  }
+  return false;
+}
+
+// Checks that the processes of one test leave nothing in /dev/shm, and only theirs: while the test
+// runs, a thread looks at what every process of ours holds there (lock files open, segments mapped;
+// dds::ShmOwnership) whenever a file appears in /dev/shm and every 50 ms. At destruction it fails
+// the test for each new Fast DDS file of ours that is left, and removes those no live process holds
+// (so one failure does not break later runs). Another railsan run or a ROS 2 node beside the test
+// makes its own files meanwhile: those are neither reported nor touched.
 class ShmGuard {
  public:
-  ShmGuard() : before_(shm_entries()) {}
+  ShmGuard() : before_(shm_entries()) {
+    if (!kOwnerMarked) ADD_FAILURE() << "could not set " << kOwnerVariable;
+    watcher_ = std::thread([this] { watch(); });
+  }
   ~ShmGuard() {
-    std::set<std::string> left;
-    for (const auto& n : shm_entries())
-      if (!before_.count(n)) left.insert(n);
+    stop_watching();
+    const std::set<std::string> left = leftovers();
     for (const auto& n : left) ADD_FAILURE() << "left in /dev/shm: " << n;
-    if (!left.empty()) dds::clean_shared_memory();
+    if (!left.empty()) remove_leftovers();
   }
   ShmGuard(const ShmGuard&) = delete;
   ShmGuard& operator=(const ShmGuard&) = delete;
 
+  // The files of our processes in /dev/shm now that were not there when the guard was made.
+  std::set<std::string> leftovers() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    look();
+    std::set<std::string> left;
+    for (const auto& n : shm_entries()) {
+      if (!before_.count(n) && owned_.families().count(dds::shm_family(n))) left.insert(n);
+    }
+    return left;
+  }
+  // What `railsan run` does after a kill: removes the files of ours that no live process holds.
+  std::vector<std::filesystem::path> remove_leftovers() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    look();
+    return dds::clean_shared_memory(owned_.families());
+  }
+  // The families (dds::shm_family) our processes have held so far.
+  std::set<std::string> owned() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return owned_.families();
+  }
+
  private:
+  void look() {  // with mutex_ held
+    std::error_code ec;
+    std::set<pid_t> alive;
+    for (const auto& e : std::filesystem::directory_iterator("/proc", ec)) {
+      const std::string name = e.path().filename().string();
+      if (name.empty() || name.find_first_not_of("0123456789") != std::string::npos) continue;
+      const pid_t pid = static_cast<pid_t>(std::stol(name));
+      alive.insert(pid);
+      // /proc/<pid>/environ is the environment the process was exec'd with: a child between fork
+      // and exec shows this program's initial one, without the mark. So decide again after an exec.
+      std::error_code link_ec;
+      const std::string exe = std::filesystem::read_symlink(e.path() / "exe", link_ec).string();
+      auto known = ours_.find(pid);
+      if (known == ours_.end() || known->second.first != exe) {
+        known = ours_.insert_or_assign(pid, std::make_pair(exe, started_by_this_test(pid))).first;
+      }
+      if (known->second.second) owned_.observe(pid);
+    }
+    for (auto it = ours_.begin(); it != ours_.end();) it = alive.count(it->first) ? std::next(it) : ours_.erase(it);
+  }
+  void watch() {
+    const int events = inotify_init1(IN_NONBLOCK | IN_CLOEXEC);
+    if (events >= 0) inotify_add_watch(events, "/dev/shm", IN_CREATE);
+    while (!stop_) {
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        look();
+      }
+      pollfd p{events, POLLIN, 0};
+      if (events >= 0 && ::poll(&p, 1, 50) > 0) {
+        char buf[4096];
+        while (read(events, buf, sizeof buf) > 0) {
+        }
+      } else if (events < 0) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      }
+    }
+    if (events >= 0) close(events);
+  }
+  void stop_watching() {
+    stop_ = true;
+    if (watcher_.joinable()) watcher_.join();
+  }
+
   std::set<std::string> before_;
+  std::mutex mutex_;            // ours_ and owned_: the watcher and the test both look
+  std::map<pid_t, std::pair<std::string, bool>> ours_;  // the pids in /proc: their program, started by this test or not
+  dds::ShmOwnership owned_;
+  std::atomic<bool> stop_{false};
+  std::thread watcher_;
 };
 
 }  // namespace railsan::test

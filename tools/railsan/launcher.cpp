@@ -263,7 +263,17 @@ int launch_distributed(const LaunchOptions& opt, const std::atomic<bool>& stop,
   bool all_agents_failed = false;
   std::vector<bool> reported(agents.size(), false);
   pollfd pfd{pipe_fds[0], POLLIN, 0};
+  // What the children hold in /dev/shm, looked at while they live: after a kill only that is removed,
+  // never the segments of another run or of other DDS software on the host.
+  dds::ShmOwnership shm_owned;
+  const auto observe_shm = [&shm_owned](Child& c) {
+    if (!c.poll()) shm_owned.observe(c.pid());  // not reaped yet: the pid is still this child's
+  };
   while (!server.poll()) {
+    observe_shm(server);
+    for (auto& a : agents) observe_shm(a);
+    if (wifi) observe_shm(*wifi);
+    if (discovery) observe_shm(*discovery);
     if (stop && !forwarded) {
       spdlog::warn("run: stopping: asking the server to finish the current step");
       server.signal(SIGINT);
@@ -326,7 +336,7 @@ int launch_distributed(const LaunchOptions& opt, const std::atomic<bool>& stop,
   }
   if (any_killed) {
     // A process killed before it could remove its shared-memory segments leaves them in /dev/shm.
-    for (const auto& p : dds::clean_shared_memory()) spdlog::debug("run: removed {}", p.string());
+    for (const auto& p : dds::clean_shared_memory(shm_owned.families())) spdlog::debug("run: removed {}", p.string());
   }
   if (all_agents_failed) return 1;
   if (server.status() != 0 && server.status() != 130) {
