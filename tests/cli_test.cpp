@@ -239,6 +239,28 @@ TEST_F(Cli, WhenEveryAgentFailsTheRunStopsAtOnceAndSaysSo) {
   EXPECT_NE(err.find("agent: cannot start"), std::string::npos) << err;
 }
 
+// --policy auto is the shipped team, --policy dqn fresh learners unless --team names one (README,
+// docs/learning.md); what each agent starts from is in its log.
+TEST_F(Cli, PolicyAutoStartsFromTheShippedTeamAndDqnFromFreshLearners) {
+  const std::string shipped = std::string(RAILSAN_SOURCE_DATA_DIR) + "/teams/termini-fast-2r";
+  const std::string common = " --robots 2 --episodes 1 --set episode.max_steps=3 --no-progress --force --out ";
+  const auto loaded = [&](const std::string& run_dir, int k) {
+    const std::string log = slurp(dir_ / run_dir / "logs" / ("agent-" + std::to_string(k) + ".log"));
+    const std::string line = "agent " + std::to_string(k) + ": loaded " + shipped + "/agent-" + std::to_string(k) + ".ckpt";
+    return std::make_pair(log.find(line) != std::string::npos, log.find(": loaded ") != std::string::npos);
+  };
+  ASSERT_EQ(run("run --policy auto" + common + (dir_ / "auto").string()).code, 0);
+  ASSERT_EQ(run("run --policy dqn" + common + (dir_ / "dqn").string()).code, 0);
+  ASSERT_EQ(run("run --policy dqn --team " + shipped + common + (dir_ / "team").string()).code, 0);
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_EQ(loaded("auto", k), std::make_pair(true, true)) << "auto: robot " << k << " from the shipped team";
+    EXPECT_EQ(loaded("dqn", k), std::make_pair(false, false)) << "dqn: robot " << k << " a fresh learner";
+    EXPECT_EQ(loaded("team", k), std::make_pair(true, true)) << "dqn --team: robot " << k << " from that team";
+  }
+  const std::string help = run("run --help").out;
+  EXPECT_NE(help.find("fresh, untrained learners (--policy dqn)"), std::string::npos) << help;
+}
+
 TEST_F(Cli, PanelPutsTeamsSideBySide) {
   const fs::path png = dir_ / "panel.png";
   const Result r = run("panel --robots 0,2,8 --steps 20 --cell-px 2 --out " + png.string());

@@ -117,7 +117,8 @@ void add_run_command(CLI::App& app) {
                   "greedy), or " + policy_help())
       ->check(CLI::IsMember(policy_choices))->capture_default_str();
   auto team = std::make_shared<std::string>();
-  cmd->add_option("--team", *team, "dqn: start from this team folder (railsan train); default: the shipped team, if any");
+  cmd->add_option("--team", *team, "start the learners from this team folder (railsan train) instead of the shipped team "
+                                   "(--policy auto) or fresh, untrained learners (--policy dqn)");
   cmd->add_option("--dqn-preset", opt->dqn_preset, "dqn: hyperparameter preset")
       ->check(CLI::IsMember({"fast", "paper", "small"}))->capture_default_str();
   cmd->add_option("--episodes", opt->episodes, "episodes to run")->check(CLI::Range(1, 1'000'000))->capture_default_str();
