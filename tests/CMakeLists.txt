@@ -82,6 +82,16 @@ target_link_libraries(crowd_sim_test PRIVATE railsan_crowd_sim railsan_mapio)
 # railsan-wifi into a real railsan-server over DDS.
 railsan_process_test(wifi_e2e_test 300)
 target_link_libraries(wifi_e2e_test PRIVATE railsan_wifi railsan_mapio)
+# Hostile recordings against the real railsan-wifi: the reduced set here, the full set with
+# RAILSAN_HOSTILE_FULL=1 (tests/hostile_wifi/run.sh). RAILSAN_WIFI_BIN may name another
+# railsan-wifi to check (the one before a fix, say).
+# It starts railsan-wifi only, so it waits for that binary alone.
+add_executable(wifi_hostile_test wifi_hostile_test.cpp)
+target_link_libraries(wifi_hostile_test PRIVATE GTest::gtest_main railsan_dds nlohmann_json::nlohmann_json railsan_warnings)
+target_compile_definitions(wifi_hostile_test PRIVATE RAILSAN_SOURCE_DATA_DIR="${RAILSAN_DATA_DIR}"
+                           RAILSAN_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+add_dependencies(wifi_hostile_test railsan-wifi)
+gtest_discover_tests(wifi_hostile_test DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE TIMEOUT 600)
 
 # DDS-Security over real processes: a PKI from deploy/security/make-pki.sh, outsiders, an agent
 # passing for another, tampered files.

@@ -7,7 +7,9 @@
 #include <chrono>
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <memory>
+#include <optional>
 #include <random>
 #include <string>
 #include <thread>
@@ -22,6 +24,7 @@
 #include "crowd_sim.h"
 #include "dds/node.h"
 #include "mapio/map_loader.h"
+#include "wifi/updates.h"
 #include "wifi/wifi.h"
 
 namespace railsan {
@@ -59,8 +62,9 @@ struct UpdateOptions {
   std::string security_dir;  // DDS-Security: deploy/security/make-pki.sh's folder (identity "wifi")
 };
 
-// Turns a time-ordered stream of positions into updates: every update_s of station time, each
-// person's latest position in the window, their clusters, published and paced.
+// Publishes a wifi::UpdateStream's updates over DDS, paced: update k goes out (time_k - first -
+// skipped) / speed wall seconds after the first, so an empty stretch the stream skips is not waited
+// for either. A stop request ends the wait (the update is then not published).
 class Updater {
  public:
   Updater(const UpdateOptions& o, std::string source)
@@ -68,19 +72,12 @@ class Updater {
         source_(std::move(source)),
         node_(o.domain, "railsan-wifi", [](const std::string&) {}, dds::Security{o.security_dir, "wifi"}),
         clusters_(node_, dds::kClustersTopic),
-        people_(node_, dds::kPeopleTopic) {}
+        people_(node_, dds::kPeopleTopic),
+        stream_(o.update_s, o.window_s, o.link_m, [this](const wifi::Update& u) { return publish(u); }) {}
 
-  void add(const wifi::Position& p) {
-    if (std::isnan(next_update_s_)) {
-      next_update_s_ = p.time_s;
-      first_s_ = p.time_s;
-      wall_start_ = std::chrono::steady_clock::now();
-    }
-    while (p.time_s > next_update_s_ && !app::stop_requested()) emit();
-    recent_.push_back(p);
-  }
+  void add(const wifi::Position& p) { stream_.add(p); }
   void finish() {
-    if (!std::isnan(next_update_s_) && !app::stop_requested()) emit();
+    if (!app::stop_requested()) stream_.finish();
   }
   // The last update is kept for readers that match late (TRANSIENT_LOCAL) only while we live.
   void linger() const {
@@ -90,24 +87,35 @@ class Updater {
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
   }
-  std::uint64_t updates() const { return seq_; }
+  const wifi::UpdateStream& stream() const { return stream_; }
+  std::uint64_t updates() const { return stream_.updates(); }
 
  private:
-  void emit() {
-    const double now = next_update_s_;
-    next_update_s_ += o_.update_s;
-    std::erase_if(recent_, [&](const wifi::Position& p) { return p.time_s <= now - o_.window_s; });
-    const std::vector<wifi::Position> people = wifi::latest_per_person(recent_, o_.window_s, now);
-    const std::vector<wifi::Cluster> clusters = wifi::cluster_positions(people, o_.link_m);
+  // Sleeps until `until` in short steps; false if a stop request came first.
+  static bool sleep_until(std::chrono::steady_clock::time_point until) {
+    while (!app::stop_requested()) {
+      const auto now = std::chrono::steady_clock::now();
+      if (now >= until) return true;
+      std::this_thread::sleep_for(std::min<std::chrono::steady_clock::duration>(until - now, std::chrono::milliseconds(50)));
+    }
+    return false;
+  }
+
+  bool publish(const wifi::Update& u) {
+    if (app::stop_requested()) return false;
+    if (u.seq == 1) wall_start_ = std::chrono::steady_clock::now();
     if (o_.speed > 0.0) {
-      std::this_thread::sleep_until(wall_start_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                                      std::chrono::duration<double>((now - first_s_) / o_.speed)));
+      const double station_s = u.time_s - stream_.first_s() - stream_.skipped_s();
+      if (!sleep_until(wall_start_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                         std::chrono::duration<double>(station_s / o_.speed)))) {
+        return false;
+      }
     }
     msg::ClusterObservation c;
-    c.seq(++seq_);
-    c.time_s(now);
+    c.seq(u.seq);
+    c.time_s(u.time_s);
     c.source(source_);
-    for (const wifi::Cluster& k : clusters) {
+    for (const wifi::Cluster& k : u.clusters) {
       msg::ObservedCluster m;
       m.x_m(k.x_m);
       m.y_m(k.y_m);
@@ -116,9 +124,9 @@ class Updater {
       c.clusters().push_back(m);
     }
     msg::PeopleObservation po;
-    po.seq(seq_);
-    po.time_s(now);
-    for (const wifi::Position& p : people) {
+    po.seq(u.seq);
+    po.time_s(u.time_s);
+    for (const wifi::Position& p : u.people) {
       msg::PersonPosition m;
       m.anon_id(p.anon_id);
       m.x_m(p.x_m);
@@ -128,29 +136,93 @@ class Updater {
     }
     people_.write(po);
     clusters_.write(c);
-    spdlog::info("wifi: update {} at {:.0f} s: {} people in {} clusters", seq_, now, people.size(), clusters.size());
+    spdlog::info("wifi: update {} at {:.0f} s: {} people in {} clusters", u.seq, u.time_s, u.people.size(), u.clusters.size());
+    if (const auto skipped = stream_.periods_skipped(); skipped > reported_skipped_) {
+      spdlog::info("wifi: {} empty update period(s) skipped so far (nobody in the window)", skipped);
+      reported_skipped_ = skipped;
+    }
+    return true;
   }
 
   UpdateOptions o_;
   std::string source_;
-  double next_update_s_ = std::nan("");
-  double first_s_ = 0.0;
   std::chrono::steady_clock::time_point wall_start_;
-  std::vector<wifi::Position> recent_;
-  std::uint64_t seq_ = 0;
+  std::uint64_t reported_skipped_ = 0;
   dds::Node node_;
   dds::Writer<msg::ClusterObservation> clusters_;
   dds::Writer<msg::PeopleObservation> people_;
+  wifi::UpdateStream stream_;
 };
 
-void write_report(const std::string& path, const wifi::Accounting& a, std::uint64_t updates) {
-  if (path.empty()) return;
-  const nlohmann::json j{{"read", a.read}, {"used", a.used}, {"rejected_total", a.rejected_total()},
-                         {"rejected", a.rejected}, {"updates", updates}};
-  const std::string tmp = path + ".tmp";  // whole or not at all: a watcher may be waiting for it
-  std::ofstream(tmp) << j.dump(2) << "\n";
-  fs::rename(tmp, path);
+// What was read but never published (the process stopped before an update carried it) is not
+// used: read = used + rejected stays exact.
+void count_unpublished(wifi::Accounting& a, const wifi::UpdateStream& stream) {
+  const std::uint64_t n = std::min(stream.unpublished(), a.used);
+  if (n == 0) return;
+  a.used -= n;
+  a.rejected[wifi::name_of(wifi::Reject::not_published)] += n;
 }
+
+// The report path is checked before anything runs: a missing folder is news at the start, not
+// after a whole replay.
+void check_report_path(const std::string& path) {
+  if (path.empty()) return;
+  const fs::path parent = fs::absolute(fs::path(path)).parent_path();
+  std::error_code ec;
+  if (!fs::is_directory(parent, ec)) {
+    throw std::runtime_error(fmt::format("--report {}: the folder {} does not exist", path, parent.string()));
+  }
+  if (fs::is_directory(path, ec)) throw std::runtime_error(fmt::format("--report {}: is a folder, not a file", path));
+}
+
+// Written whole or not at all (a watcher may be waiting for it). Keys beyond the original five
+// appear only when they say something, so that a plain replay's report is what it always was.
+void write_report(const std::string& path, const wifi::Accounting& a, const wifi::UpdateStream* stream, std::uint64_t updates) {
+  if (path.empty()) return;
+  nlohmann::json j{{"read", a.read}, {"used", a.used}, {"rejected_total", a.rejected_total()},
+                   {"rejected", a.rejected}, {"updates", updates}};
+  if (stream && stream->periods_skipped() > 0) j["periods_skipped"] = stream->periods_skipped();
+  if (a.stopped) j["stopped"] = true;
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp);
+    out << j.dump(2) << "\n";
+    if (!out.flush()) throw std::runtime_error(fmt::format("--report {}: cannot write {}", path, tmp));
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) throw std::runtime_error(fmt::format("--report {}: cannot write it ({})", path, ec.message()));
+}
+
+// A recording is a file (or a pipe): a folder or a device such as /dev/zero is not one.
+void check_recording(const std::string& path) {
+  std::error_code ec;
+  const auto status = fs::status(path, ec);
+  if (ec || !fs::exists(status)) throw std::runtime_error(fmt::format("{}: no such recording", path));
+  if (fs::is_directory(status)) throw std::runtime_error(fmt::format("{}: not a recording: it is a folder", path));
+  if (!fs::is_regular_file(status) && !fs::is_fifo(status)) {
+    throw std::runtime_error(fmt::format("{}: not a recording: not a regular file or a pipe", path));
+  }
+}
+
+// Rejections in the log: each reason's first few with their line and field, then how many more.
+class RejectLog {
+ public:
+  explicit RejectLog(std::string source) : source_(std::move(source)) {}
+  void operator()(const wifi::RecordError& e) {
+    if (!first_) first_ = e;
+    const std::uint64_t n = ++count_[e.reason];
+    if (n <= kPerReason) spdlog::warn("wifi: {}", wifi::describe(e, source_));
+    else if (n == kPerReason + 1) spdlog::warn("wifi: {}: more records rejected as {}; the report counts them", source_, wifi::name_of(e.reason));
+  }
+  const std::optional<wifi::RecordError>& first() const { return first_; }
+
+ private:
+  static constexpr std::uint64_t kPerReason = 5;
+  std::string source_;
+  std::map<wifi::Reject, std::uint64_t> count_;
+  std::optional<wifi::RecordError> first_;
+};
 
 wifi::CrowdProfile profile_from(double scale) {
   wifi::CrowdProfile p;
@@ -246,16 +318,31 @@ int wifi_main(int argc, char** argv) {
     const auto map = std::make_shared<const sim::StationMap>(mapio::load_station_map(map_path));
     const wifi::StationFrame frame = wifi::load_station_frame(station);
     if (replay->parsed()) {
+      check_recording(recording);
+      check_report_path(report);
       std::ifstream in(recording, std::ios::binary);
       if (!in) throw std::runtime_error(fmt::format("{}: cannot open the recording", recording));
       Updater updater(o, "replay " + fs::path(recording).filename().string());
-      const wifi::Accounting a = wifi::read_recording(in, frame, *map, load_salt(salt_file),
-                                                      [&](const wifi::Position& p) { updater.add(p); });
+      RejectLog rejections(recording);
+      wifi::ReadOptions read_options;
+      read_options.stop = [] { return app::stop_requested().load(); };
+      read_options.on_reject = [&](const wifi::RecordError& e) { rejections(e); };
+      wifi::Accounting a = wifi::read_recording(in, frame, *map, load_salt(salt_file),
+                                                [&](const wifi::Position& p) { updater.add(p); }, read_options);
       updater.finish();
-      write_report(report, a, updater.updates());
+      a.stopped = a.stopped || app::stop_requested();
+      count_unpublished(a, updater.stream());
+      write_report(report, a, &updater.stream(), updater.updates());
       spdlog::info("wifi: {}: {}; {} update(s) published", recording, wifi::describe(a), updater.updates());
       std::printf("%s\n", wifi::describe(a).c_str());
       std::fflush(stdout);
+      if (a.used == 0 && !a.stopped) {
+        // Nothing to publish: say so now (the launcher shows this line and stops the run).
+        std::string first;
+        if (rejections.first()) first = "; the first: " + wifi::describe(*rejections.first(), recording);
+        spdlog::error("wifi: {}: no usable record ({}){}", recording, wifi::describe(a), first);
+        return 1;
+      }
       updater.linger();
       return app::stop_requested() ? 130 : 0;
     }
@@ -282,6 +369,7 @@ int wifi_main(int argc, char** argv) {
       return 0;
     }
     // simulate: the crowd's sightings go through the same anonymisation, mapping and checks.
+    check_report_path(report);
     const std::string salt = load_salt(salt_file);
     Updater updater(o, "simulated");
     wifi::Accounting a;
@@ -300,7 +388,9 @@ int wifi_main(int argc, char** argv) {
       crowd.run_until(t, on_sighting);
     }
     updater.finish();
-    write_report(report, a, updater.updates());
+    a.stopped = app::stop_requested();
+    count_unpublished(a, updater.stream());
+    write_report(report, a, &updater.stream(), updater.updates());
     std::printf("%s\n", wifi::describe(a).c_str());
     std::fflush(stdout);
     updater.linger();
