@@ -376,10 +376,10 @@ std::vector<Case> cases() {
   all.push_back({"csv_of_200k_records", "big.csv", [](std::ostream& o, Ids& ids) { big_csv(o, ids, 200000); },
                  {200000, 200000, {}}});
   // 192 MB: the document that took 1.1 GB; 300 MB: beyond the 256 MiB a document could have.
-  all.push_back({"document_of_192_MB", "big.json", [](std::ostream& o, Ids& ids) { big_document(o, ids, 1760000); },
-                 {1760000, 1760000, {}}, true, {}, 300s, 200});
-  all.push_back({"document_of_300_MB", "big.json", [](std::ostream& o, Ids& ids) { big_document(o, ids, 2750000); },
-                 {2750000, 2750000, {}}, true, {}, 400s, 200});
+  all.push_back({"document_of_192_MB", "big.json", [](std::ostream& o, Ids& ids) { big_document(o, ids, 1575000); },
+                 {1575000, 1575000, {}}, true, {}, 300s, 200});
+  all.push_back({"document_of_300_MB", "big.json", [](std::ostream& o, Ids& ids) { big_document(o, ids, 2460000); },
+                 {2460000, 2460000, {}}, true, {}, 400s, 200});
   all.push_back({"csv_of_60_MB", "big.csv", [](std::ostream& o, Ids& ids) { big_csv(o, ids, 1500000); },
                  {1500000, 1500000, {}}, true, {}, 300s, 200});
   all.push_back({"csv_line_of_17_MiB", "long.csv",

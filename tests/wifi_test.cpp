@@ -11,6 +11,7 @@
 
 #include "scratch_dir.h"
 #include "sim_test_support.h"
+#include "wifi/updates.h"
 #include "wifi/wifi.h"
 
 namespace railsan::wifi {
@@ -753,6 +754,59 @@ TEST(ReadRecording, EveryReasonHasAStableName) {
   a.reject(Reject::no_location);
   EXPECT_EQ(a.rejected, (Counts{{"in_obstacle", 2}, {"no_location", 1}}));
   EXPECT_EQ(a.rejected_total(), 3u);
+}
+
+// ---------------------------------------------------------------- updates
+
+Position at(double time_s, const std::string& id, double x_m = 1.5) { return {time_s, id, x_m, 1.5, 3.0, {3, 1}}; }
+
+// Issue 16 item 6: a record at 0 before Unix-time records made the updater emit one update per
+// 15 s across 54 years (113 million of them); at 1e18 s it never ended.
+TEST(UpdateStream, AStretchWithNobodyInTheWindowIsSkippedAfterOneEmptyUpdate) {
+  std::vector<std::pair<double, std::size_t>> seen;  // time, people
+  UpdateStream stream(15.0, 60.0, 3.0, [&](const Update& u) {
+    EXPECT_EQ(u.seq, seen.size() + 1);
+    seen.emplace_back(u.time_s, u.people.size());
+    return true;
+  });
+  stream.add(at(0.0, "a"));
+  stream.add(at(1.7e9, "b"));
+  stream.finish();
+  // 0, 15, 30, 45 hold a; at 60 a is out of the window: one empty update, then the periods from 75
+  // to 1699999995 are skipped: (1699999995 - 75) / 15 + 1 = 113 333 329 of them.
+  EXPECT_EQ(seen, (std::vector<std::pair<double, std::size_t>>{{0, 1}, {15, 1}, {30, 1}, {45, 1}, {60, 0}, {1700000010, 1}}));
+  EXPECT_EQ(stream.updates(), 6u);
+  EXPECT_EQ(stream.periods_skipped(), 113333329u);
+  EXPECT_EQ(stream.skipped_s(), 113333329.0 * 15.0);
+  EXPECT_EQ(stream.unpublished(), 0u);
+}
+
+TEST(UpdateStream, WithoutAGapEveryPeriodHasItsUpdate) {
+  std::vector<double> times;
+  UpdateStream stream(15.0, 60.0, 3.0, [&](const Update& u) {
+    times.push_back(u.time_s);
+    return true;
+  });
+  for (double t : {100.0, 110.0, 130.0, 131.0, 170.0}) stream.add(at(t, "a"));
+  stream.finish();
+  EXPECT_EQ(times, (std::vector<double>{100, 115, 130, 145, 160, 175}));
+  EXPECT_EQ(stream.periods_skipped(), 0u);
+}
+
+// Issue 16 item 7: an update that a stop request keeps from going out leaves what it would have
+// carried unpublished, and no update follows.
+TEST(UpdateStream, AStopEndsTheUpdatesAndCountsWhatWasNotPublished) {
+  UpdateStream stream(15.0, 60.0, 3.0, [&](const Update& u) { return u.seq < 2; });
+  for (const char* id : {"a", "b", "c"}) stream.add(at(0.0, id));
+  EXPECT_EQ(stream.unpublished(), 3u);
+  stream.add(at(20.0, "d"));  // the update at 0 goes out; the one at 15 is refused
+  EXPECT_EQ(stream.updates(), 1u);
+  EXPECT_TRUE(stream.stopped());
+  EXPECT_EQ(stream.unpublished(), 1u);
+  stream.add(at(40.0, "e"));
+  stream.finish();
+  EXPECT_EQ(stream.updates(), 1u);
+  EXPECT_EQ(stream.unpublished(), 2u);
 }
 
 // ---------------------------------------------------------------- clustering
