@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
+#include <fstream>
 #include <mutex>
 #include <optional>
 #include <regex>
@@ -235,6 +236,40 @@ TEST_F(WifiE2e, TheLauncherRunsAReplayBesideTheTeam) {
     std::replace(cmdline.begin(), cmdline.end(), '\0', ' ');
     EXPECT_EQ(cmdline.find(run_dir.string()), std::string::npos) << "still running: " << cmdline;
     EXPECT_EQ(cmdline.find(" --domain " + std::to_string(domain_ + 2) + " "), std::string::npos) << "still running: " << cmdline;
+  }
+}
+
+// Issue 16 item 8: a recording with nothing usable in it (empty, an unknown header, every record
+// rejected) made `railsan run` wait for its join timeout (60 s) and exit 0, with the reason only in
+// logs/server.log. Now railsan-wifi fails at once, and the run stops with its reason on the console.
+TEST_F(WifiE2e, AnUnusableRecordingFailsTheRunAtOnceWithItsReason) {
+  ShmGuard shm;
+  struct Bad {
+    std::string file, text, reason;
+  };
+  const std::vector<Bad> bad{
+      {"empty.csv", "", "no usable record (read 0, used 0, rejected 0)"},
+      {"header.csv", "time,id,x,y\n1,02:00:00:00:00:01,1,1\n", "header.csv:1: the CSV header has no column 'timestamp', 'accuracy'"},
+      {"outside.csv", "timestamp,id,x,y,accuracy\n1,02:00:00:00:00:01,-500,1,3\n2,02:00:00:00:00:02,-500,1,3\n",
+       "rejected 2 (outside_station 2)"}};
+  int k = 0;
+  for (const Bad& b : bad) {
+    const fs::path recording = dir_ / b.file;
+    std::ofstream(recording) << b.text;
+    const fs::path run_dir = dir_ / ("run-" + std::to_string(k));
+    auto run = start("run-" + std::to_string(k),
+                     {bin("railsan"), "run", "--crowd", "wifi", "--wifi", recording.string(), "--robots", "1", "--policy", "greedy",
+                      "--episodes", "1", "--frame-every", "0", "--no-progress", "--domain", std::to_string(domain_ + 3 + k),
+                      "--out", run_dir.string()});
+    // Well under the server's 60 s wait for a first update, which the run used to sit through.
+    ASSERT_TRUE(run->wait_for(40s)) << b.file << ": the run did not end";
+    const std::string console = read_file(dir_ / ("run-" + std::to_string(k) + ".log"));
+    EXPECT_NE(run->status(), 0) << b.file << "\n" << console;
+    EXPECT_NE(console.find("railsan-wifi ended"), std::string::npos) << console;
+    EXPECT_NE(console.find(recording.string()), std::string::npos) << console;
+    EXPECT_NE(console.find(b.reason), std::string::npos) << b.reason << " not in\n" << console;
+    EXPECT_EQ(console.find("02:00:00:00:00:0"), std::string::npos) << "a raw id on the console";
+    ++k;
   }
 }
 

@@ -148,6 +148,16 @@ std::vector<std::string> wifi_args(const fs::path& bin, const LaunchOptions& opt
   return args;
 }
 
+// The last line railsan-wifi logged as an error, without its level, for the console: why it ended.
+std::string last_wifi_error(const fs::path& log) {
+  std::ifstream in(log);
+  std::string last, line;
+  while (std::getline(in, line)) {
+    if (line.rfind("[error] ", 0) == 0) last = line.substr(8);
+  }
+  return last.empty() ? "see " + log.string() : last;
+}
+
 }  // namespace
 
 bool parse_progress_line(const std::string& line, LaunchProgress& p) {
@@ -261,6 +271,7 @@ int launch_distributed(const LaunchOptions& opt, const std::atomic<bool>& stop,
   std::string pending;
   bool forwarded = false;
   bool all_agents_failed = false;
+  bool wifi_failed = false;
   std::vector<bool> reported(agents.size(), false);
   pollfd pfd{pipe_fds[0], POLLIN, 0};
   // What the children hold in /dev/shm, looked at while they live: after a kill only that is removed,
@@ -278,6 +289,16 @@ int launch_distributed(const LaunchOptions& opt, const std::atomic<bool>& stop,
       spdlog::warn("run: stopping: asking the server to finish the current step");
       server.signal(SIGINT);
       forwarded = true;
+    }
+    // railsan-wifi stays on the domain until the run ends: ending before means its recording (or
+    // crowd) gave nothing to fold, and the server would wait for a first update in vain.
+    if (wifi && !wifi_failed && wifi->poll()) {
+      wifi_failed = true;
+      spdlog::error("run: railsan-wifi ended (status {}) before the run: {}", wifi->status(), last_wifi_error(logs / "wifi.log"));
+      if (!forwarded) {
+        server.signal(SIGINT);
+        forwarded = true;
+      }
     }
     if (::poll(&pfd, 1, 100) > 0) {
       char buf[4096];
@@ -324,9 +345,14 @@ int launch_distributed(const LaunchOptions& opt, const std::atomic<bool>& stop,
     wifi->signal(SIGINT);
     if (!wifi->wait_for(std::chrono::milliseconds(5000))) wifi->stop(std::chrono::milliseconds(3000));
     any_killed = any_killed || wifi->signalled();
-    if (wifi->status() != 0 && wifi->status() != 130) {
+    if (!wifi_failed && wifi->status() != 0 && wifi->status() != 130) {
       spdlog::warn("run: railsan-wifi ended with status {}; see {}:\n{}", wifi->status(), (logs / "wifi.log").string(),
                    tail_of(logs / "wifi.log", 5));
+    }
+    if (!wifi_failed && !fs::exists(out / "wifi.json")) {
+      spdlog::error("run: railsan-wifi left no {} (its record accounting); see {}", (out / "wifi.json").string(),
+                    (logs / "wifi.log").string());
+      wifi_failed = true;
     }
   }
   if (discovery) {
@@ -343,6 +369,7 @@ int launch_distributed(const LaunchOptions& opt, const std::atomic<bool>& stop,
     spdlog::error("run: railsan-server failed (status {}); the end of {}:\n{}", server.status(),
                   (logs / "server.log").string(), tail_of(logs / "server.log", 12));
   }
+  if (wifi_failed && (server.status() == 0 || server.status() == 130)) return 1;
   return server.status();
 }
 
