@@ -4,6 +4,7 @@
 // logs or the run folder, and hostile cluster samples are dropped and counted.
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <mutex>
@@ -237,6 +238,47 @@ TEST_F(WifiE2e, TheLauncherRunsAReplayBesideTheTeam) {
     EXPECT_EQ(cmdline.find(run_dir.string()), std::string::npos) << "still running: " << cmdline;
     EXPECT_EQ(cmdline.find(" --domain " + std::to_string(domain_ + 2) + " "), std::string::npos) << "still running: " << cmdline;
   }
+}
+
+// Issue 16 item 7: at the end of a run railsan-wifi, still replaying, read on to the end of its
+// input after the launcher's SIGINT (5 s on 50 MB), was killed, and the run folder lost wifi.json.
+// Now it stops at once, and wifi.json says how far it got.
+TEST_F(WifiE2e, TheRunEndingMidReplayStopsTheReplayAndKeepsItsAccounting) {
+  ShmGuard shm;
+  // The shipped sample (5 minutes from 8:00), then a million more sightings at 8:06 from its own
+  // positions: 15x, the replay would take 20 s and more; the run is over in a few.
+  const fs::path sample = fs::path(RAILSAN_SOURCE_DATA_DIR) / "maps" / "termini" / "wifi-sample.csv";
+  const auto lines = split_lines(read_file(sample));
+  const fs::path recording = dir_ / "long.csv";
+  std::uint64_t records = 0;
+  {
+    std::ofstream o(recording);
+    for (const auto& l : lines) o << l << "\n";
+    records = lines.size() - 1;
+    for (std::uint64_t k = 0; k < 1000000; ++k, ++records) {
+      const auto f = split_csv(lines[1 + k % (lines.size() - 1)]);
+      char time[16];
+      std::snprintf(time, sizeof time, "29160.%03u", static_cast<unsigned>(k % 1000));
+      o << time << ",late-" << k << "," << f.at(2) << "," << f.at(3) << "," << f.at(4) << "\n";
+    }
+  }
+  const fs::path run_dir = dir_ / "run";
+  auto run = start("run", {bin("railsan"), "run", "--crowd", "wifi", "--wifi", recording.string(), "--wifi-speed", "15",
+                           "--robots", "1", "--policy", "greedy", "--episodes", "1", "--set", "episode.max_steps=20",
+                           "--frame-every", "0", "--no-progress", "--domain", std::to_string(domain_ + 7), "--out",
+                           run_dir.string()});
+  ASSERT_TRUE(run->wait_for(60s));
+  const std::string console = read_file(dir_ / "run.log");
+  EXPECT_EQ(run->status(), 0) << console;
+  EXPECT_EQ(console.find("did not stop"), std::string::npos) << console;
+  ASSERT_TRUE(fs::exists(run_dir / "wifi.json")) << console;
+  const auto report = nlohmann::json::parse(read_file(run_dir / "wifi.json"));
+  EXPECT_EQ(report.value("stopped", false), true) << report.dump();
+  EXPECT_LT(report["read"].get<std::uint64_t>(), records);
+  EXPECT_GT(report["updates"].get<std::uint64_t>(), 0u);
+  std::uint64_t by_reason = 0;
+  for (const auto& [why, n] : report["rejected"].items()) by_reason += n.get<std::uint64_t>();
+  EXPECT_EQ(report["read"].get<std::uint64_t>(), report["used"].get<std::uint64_t>() + by_reason);
 }
 
 // Issue 16 item 8: a recording with nothing usable in it (empty, an unknown header, every record
