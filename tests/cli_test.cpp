@@ -125,6 +125,19 @@ TEST_F(Cli, ABadMapIsOneErrorLineNamingTheFile) {
   EXPECT_FALSE(fs::exists(dir_ / "x"));  // nothing created for a run that could not start
 }
 
+// Issue 16 item 13: "--robots 2: the map has only 1 free cells".
+TEST_F(Cli, MoreRobotsThanFreeCellsSaysHowManyThereAre) {
+  {
+    std::ofstream pgm(dir_ / "one.pgm", std::ios::binary);
+    pgm << "P5\n3 1\n255\n" << std::string("\x00\xfe\x00", 3);
+  }
+  std::ofstream(dir_ / "one.yaml") << "image: one.pgm\nresolution: 1.0\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n"
+                                      "occupied_thresh: 0.65\nfree_thresh: 0.196\n";
+  const Result r = run("run --runtime in-process --robots 2 --map " + (dir_ / "one.yaml").string() + " --out " + (dir_ / "x").string());
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("--robots 2: the map has only 1 free cell\n"), std::string::npos) << r.err;
+}
+
 TEST_F(Cli, ABadConfigValueIsNamed) {
   const Result r = run("run --set spreading.sigma_cells=-1 --out " + (dir_ / "x").string());
   EXPECT_EQ(r.code, 1);

@@ -396,6 +396,13 @@ TEST_F(MapioTest, ImageFileDoesNotExist) {
               AllOf(HasSubstr(yaml.string()), HasSubstr("absent.pgm"), HasSubstr("does not exist")));
 }
 
+// Issue 16 item 13: an image path that is a folder or a device was reported as "does not exist".
+TEST_F(MapioTest, AnImagePathThatIsAFolderOrADeviceSaysSo) {
+  EXPECT_THAT(load_error(write_yaml("dot.yaml", ".")), AllOf(HasSubstr("image '"), HasSubstr("is a folder, not an image")));
+  EXPECT_THAT(load_error(write_yaml("zero.yaml", "/dev/zero")),
+              AllOf(HasSubstr("image '/dev/zero'"), HasSubstr("is not a regular file")));
+}
+
 TEST_F(MapioTest, ImageFileHoldsGarbage) {
   write_text("garbage.pgm", std::string("this is not an image\x01\x02\x03\xff\xfe", 25));
   const fs::path yaml = write_yaml("map.yaml", "garbage.pgm");

@@ -21,6 +21,21 @@ SimConfig still_world() {
   return c;
 }
 
+// Issue 16 item 13: "2 robots do not fit on 1 free cells".
+TEST(StartCells, TooManyRobotsAreRefusedWithTheNumberOfFreeCells) {
+  const auto one = drawn_map({"#.#"});
+  const auto two = drawn_map({"..#"});
+  Rng rng(1);
+  for (const auto& [map, text] : {std::pair{one, "2 robots do not fit on 1 free cell"}, std::pair{two, "3 robots do not fit on 2 free cells"}}) {
+    try {
+      random_start_cells(*map, static_cast<int>(map->free_cells()) + 1, rng);
+      ADD_FAILURE() << "accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_STREQ(e.what(), text);
+    }
+  }
+}
+
 TEST(OverlapRule, ACellUnderTwoFootprintsCountsOnceForTheLowerId) {
   const auto map = open_map(3, 7);
   Episode ep(map, still_world(), std::vector<Cell>{{1, 1}, {1, 3}}, 1);

@@ -170,6 +170,9 @@ sim::StationMap load_station_map(const fs::path& yaml_path) {
   const MapMetadata meta = load_map_metadata(yaml_path);
   std::error_code ec;
   if (!fs::is_regular_file(meta.image, ec)) {
+    const auto status = fs::status(meta.image, ec);
+    if (fs::is_directory(status)) fail(yaml_path, fmt::format("image '{}' is a folder, not an image", meta.image.string()));
+    if (fs::exists(status)) fail(yaml_path, fmt::format("image '{}' is not a regular file (a PGM or PNG file)", meta.image.string()));
     fail(yaml_path, fmt::format("image '{}' does not exist", meta.image.string()));
   }
   const auto announced = announced_size(meta.image);

@@ -21,7 +21,7 @@ std::vector<Cell> random_start_cells(const StationMap& map, int robots, Rng& rng
   if (robots < 0) throw std::invalid_argument("the number of robots must be >= 0");
   if (static_cast<std::size_t>(robots) > map.free_cells()) {
     throw std::invalid_argument(
-        fmt::format("{} robots do not fit on {} free cells", robots, map.free_cells()));
+        fmt::format("{} robots do not fit on {} free cell{}", robots, map.free_cells(), map.free_cells() == 1 ? "" : "s"));
   }
   std::vector<Cell> cells;
   while (static_cast<int>(cells.size()) < robots) {

@@ -192,8 +192,8 @@ void add_run_command(CLI::App& app) {
     }
     opt->bodies = body_options->bodies(opt->robots, opt->config);
     if (opt->robots > 0 && static_cast<std::size_t>(opt->robots) > opt->map->free_cells()) {
-      throw std::invalid_argument(fmt::format("--robots {}: the map has only {} free cells", opt->robots,
-                                              opt->map->free_cells()));
+      throw std::invalid_argument(fmt::format("--robots {}: the map has only {} free cell{}", opt->robots,
+                                              opt->map->free_cells(), opt->map->free_cells() == 1 ? "" : "s"));
     }
     // A trained team to start from: the one asked for, or the shipped one for this station and size.
     std::string load_dir = *team;

@@ -531,7 +531,8 @@ void add_experiment_command(CLI::App& app) {
       max_steps = std::max(max_steps, config.episode.max_steps);
       config_yaml.try_emplace(std::to_string(c.clusters), config::to_yaml(config));
       if (static_cast<std::size_t>(c.robots) > map->free_cells()) {
-        throw std::invalid_argument(fmt::format("{} robots do not fit on the map's {} free cells", c.robots, map->free_cells()));
+        throw std::invalid_argument(fmt::format("{} robots do not fit on the map's {} free cell{}", c.robots, map->free_cells(),
+                                                map->free_cells() == 1 ? "" : "s"));
       }
       bodies[c.name()] = body->bodies(c.robots, config);
       if (c.policy == "dqn") {

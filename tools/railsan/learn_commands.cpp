@@ -102,7 +102,8 @@ struct LearnOptions {
     (void)world.config();  // validates the config before anything starts
     const auto map = world.map();
     if (static_cast<std::size_t>(launch.robots) > map->free_cells()) {
-      throw std::invalid_argument(fmt::format("--robots {}: the map has only {} free cells", launch.robots, map->free_cells()));
+      throw std::invalid_argument(fmt::format("--robots {}: the map has only {} free cell{}", launch.robots, map->free_cells(),
+                                              map->free_cells() == 1 ? "" : "s"));
     }
     launch.map_path = fs::absolute(world.map_path).string();
     launch.config_path = world.config_path.empty() ? "" : fs::absolute(world.config_path).string();
