@@ -48,6 +48,14 @@ std::string wifi_bin() {
   return env != nullptr && *env ? std::string(env) : bin("railsan-wifi");
 }
 
+// Under AddressSanitizer (tests/sanitize.sh) every process carries its shadow memory and
+// quarantine: the bounds on peak RSS are 4 times as large there.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr long kRssScale = 4;
+#else
+constexpr long kRssScale = 1;
+#endif
+
 bool full_set() {
   const char* env = std::getenv("RAILSAN_HOSTILE_FULL");
   return env != nullptr && std::string(env) == "1";
@@ -451,7 +459,7 @@ TEST_P(HostileRecording, EndsInBoundedTimeAndMemoryAccountsExactlyAndLeaksNoId) 
   ASSERT_TRUE(o.finished) << c.name << ": still running after " << o.seconds << " s (a hang); the end of its log:\n"
                           << o.log.substr(o.log.size() > 2000 ? o.log.size() - 2000 : 0);
   EXPECT_EQ(o.status, c.expect.status) << o.log.substr(0, 4000);
-  EXPECT_LT(o.max_rss_kb, c.max_rss_mb * 1024) << c.name << ": peak RSS " << o.max_rss_kb / 1024 << " MB";
+  EXPECT_LT(o.max_rss_kb, c.max_rss_mb * 1024 * kRssScale) << c.name << ": peak RSS " << o.max_rss_kb / 1024 << " MB";
 
   ASSERT_TRUE(fs::exists(report)) << o.log.substr(0, 4000);
   const std::string report_text = read_file(report);
