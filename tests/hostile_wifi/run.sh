@@ -4,8 +4,8 @@
 # the real railsan-wifi. Each case must end within its bound, stay under its peak RSS, account for
 # every record exactly and write no raw device id. The reduced set runs in the normal ctest suite.
 #   tests/hostile_wifi/run.sh [build-dir]      (default: build; it builds what it needs)
-# Needs about 1 GB of free space in $TMPDIR (the biggest file is written, replayed, then removed)
-# and takes 2-4 minutes on two cores.
+# Needs about 400 MB free in $TMPDIR (each file is written, replayed, then removed) and takes
+# about 1.5 minutes on two cores.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
