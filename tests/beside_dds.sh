@@ -40,6 +40,7 @@ remove_orphans() {
   done
 }
 
+: >"$tmp/run.restarts"
 # 1. Another railsan run on a domain of its own (railsan run picks a free one), restarted if it ends.
 ( while [[ ! -e "$tmp/stop" ]]; do
     "$bin/railsan" run --robots 2 --policy greedy --episodes 1000 --frame-every 0 --no-progress --log-level warn \
@@ -73,14 +74,13 @@ trap 'stop_foreign; rm -rf "$tmp"' EXIT
 # The looping run is up once its first episode is on disk.
 for _ in $(seq 300); do [[ -s "$tmp/run/episodes.csv" ]] && break; sleep 0.1; done
 [[ -s "$tmp/run/episodes.csv" ]] || { echo "beside_dds: the looping railsan run did not start:" >&2; cat "$tmp/run.err" >&2; exit 1; }
-echo "beside_dds: beside a railsan run ($(grep -o 'domain [0-9]*' "$tmp/run/logs/server.log" | head -1)) and a" \
-     "fast-discovery-server killed every 3 s; ctest -R '$filter' -j$jobs"
+echo "beside_dds: beside a looping railsan run and a fast-discovery-server killed every 3 s; ctest -R '$filter' -j$jobs"
 
 status=0
 ctest --test-dir "$build" -R "$filter" --output-on-failure -j"$jobs" || status=$?
 
 episodes=$(( $(wc -l <"$tmp/run/episodes.csv") - 1 ))
-restarts=$(wc -l <"$tmp/run.restarts" 2>/dev/null || echo 0)
+restarts=$(wc -l <"$tmp/run.restarts")
 echo "beside_dds: the looping run played $episodes episode(s) meanwhile, restarted $restarts time(s);" \
      "$(date +%s | awk -v s="$start" '{print $1 - s}') s in all"
 if grep -q '\[error\]' "$tmp/run.err"; then
