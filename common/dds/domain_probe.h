@@ -16,7 +16,7 @@ inline constexpr int kMaxDomain = 232;  // the largest domain whose ports fit in
 
 // True if a participant of the first `participants` ids is on `domain` on this host: its shared-
 // memory port segment exists in `shm_dir`, or its UDP metatraffic port is taken. A segment left by a
-// killed process counts as in use too (clean_shared_memory removes those).
+// killed process counts as in use too (`railsan run` removes its own children's: clean_shared_memory).
 bool domain_in_use(int domain, const std::filesystem::path& shm_dir = "/dev/shm", int participants = 16);
 
 // A domain in [first, last] not in use on this host, tried in random order. Throws
