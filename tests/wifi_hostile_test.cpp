@@ -614,15 +614,25 @@ TEST_F(RailsanWifi, TheShippedSampleGivesTheSameClustersAsBefore) {
   EXPECT_EQ(read_file(dir_ / "report.json"),
             "{\n  \"read\": 1890,\n  \"rejected\": {\n    \"in_obstacle\": 377,\n    \"outside_station\": 6\n  },\n"
             "  \"rejected_total\": 383,\n  \"updates\": 21,\n  \"used\": 1507\n}\n");
-  std::string all;
-  {
-    std::lock_guard<std::mutex> lock(mutex);
-    ASSERT_EQ(updates.size(), 21u);
-    for (const auto& [seq, text] : updates) all += text;
-  }
   const fs::path golden = fs::path(RAILSAN_SOURCE_DATA_DIR) / "tests" / "hostile_wifi" / "sample-clusters.txt";
-  if (const char* env = std::getenv("RAILSAN_WRITE_GOLDEN"); env && std::string(env) == "1") std::ofstream(golden) << all;
-  EXPECT_EQ(all, read_file(golden));
+  std::lock_guard<std::mutex> lock(mutex);
+  if (const char* env = std::getenv("RAILSAN_WRITE_GOLDEN"); env && std::string(env) == "1") {
+    ASSERT_EQ(updates.size(), 21u);
+    std::ofstream out(golden);
+    for (const auto& [seq, text] : updates) out << text;
+  }
+  // The golden updates by seq. The first update goes out as soon as the replay starts, possibly
+  // before the listener has matched (the writer keeps the latest only): from the third on, every
+  // one must have arrived; every one that arrived must be the golden one, byte for byte.
+  std::map<std::uint64_t, std::string> expected;
+  for (const auto& line : split_lines(read_file(golden))) {
+    if (line.rfind("update ", 0) == 0) expected[std::stoull(line.substr(7))] = "";
+    ASSERT_FALSE(expected.empty());
+    expected.rbegin()->second += line + "\n";
+  }
+  ASSERT_EQ(expected.size(), 21u);
+  for (std::uint64_t seq = 3; seq <= 21; ++seq) EXPECT_TRUE(updates.count(seq)) << "update " << seq << " did not arrive";
+  for (const auto& [seq, text] : updates) EXPECT_EQ(text, expected[seq]) << "update " << seq;
 }
 
 }  // namespace
