@@ -1,5 +1,6 @@
 #include "agent_app.h"
 
+#include <atomic>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -131,8 +132,8 @@ class Agent {
     h.speed_cells(opt_.speed_cells);
     server_lost_at_.reset();
     if (session_) session_->hello.write(h);
-    spdlog::info("agent {}: got station '{}' ({} x {}) of run {:08x}; said hello", opt_.id, m.name(), m.rows(), m.cols(),
-                 run_id_);
+    spdlog::info("agent {}: got station '{}' ({} x {}) of run {:08x}; said hello", opt_.id, protocol::printable(m.name()),
+                 m.rows(), m.cols(), run_id_);
   }
 
   void on_control(const msg::EpisodeControl& c) {
@@ -379,13 +380,18 @@ class Agent {
       frame = std::make_unique<dds::Reader<msg::HeatmapFrame>>(
           node, dds::kHeatmapTopic, [&a](msg::HeatmapFrame&& f, const auto&) { a.handle(Event(std::move(f))); });
       // Only this robot's results: they travel in its own partition, so it never receives (or sees)
-      // the other robots'.
+      // the other robots'. The guard admits its own id only, so that a writer naming other ids in
+      // this partition cannot fill the reader's instances (issue 16).
+      const std::uint32_t id = a.opt_.id;
       result = std::make_unique<dds::Reader<msg::AgentResult>>(
-          node, dds::kAgentResultTopic,
-          [&a](msg::AgentResult&& r, const auto&) {
-            if (r.agent_id() == a.opt_.id) a.handle(Event(std::move(r)));
-          },
-          dds::agent_partition(a.opt_.id));
+          node, dds::kAgentResultTopic, [&a](msg::AgentResult&& r, const auto&) { a.handle(Event(std::move(r))); },
+          dds::agent_partition(id), dds::Guarded{id, [id](dds::GuardDrop d, std::uint32_t other) {
+            static std::atomic<std::uint64_t> refused{0};
+            const std::uint64_t n = ++refused;
+            if (n <= 5 || n % 1000 == 0) {
+              spdlog::warn("agent {}: refused a result naming agent {} ({}; {} so far)", id, other, dds::name_of(d), n);
+            }
+          }});
     }
     ~Session() {  // readers first: their callbacks use the writers
       result.reset();

@@ -1,5 +1,7 @@
 #include "lockstep.h"
 
+#include "protocol/codec.h"
+
 #include <algorithm>
 #include <cmath>
 
@@ -23,6 +25,10 @@ const char* name_of(Rejection r) {
     case Rejection::kBadBody: return "bad_body";
     case Rejection::kWrongPartition: return "wrong_partition";
     case Rejection::kFleetFull: return "fleet_full";
+    case Rejection::kParticipantLimit: return "participant_limit";
+    case Rejection::kReaderLimit: return "reader_limit";
+    case Rejection::kMalformed: return "malformed";
+    case Rejection::kBadText: return "bad_text";
     case Rejection::kCount: break;
   }
   return "?";
@@ -43,6 +49,7 @@ std::optional<Rejection> AgentRegistry::offer(const Hello& h) {
   if (h.protocol != protocol_) return Rejection::kWrongProtocol;
   if (h.run_id != run_id_) return Rejection::kWrongRun;
   if (h.map_rows != rows_ || h.map_cols != cols_ || h.map_hash != map_hash_) return Rejection::kWrongMap;
+  if (!protocol::valid_name(h.policy)) return Rejection::kBadText;  // it goes into episodes.csv and the logs
   auto it = agents_.find(h.agent_id);
   const sim::RobotBody body{h.footprint_radius_cells == -1 ? default_footprint_ : h.footprint_radius_cells, h.speed_cells};
   if (!sim::valid_body(body)) return Rejection::kBadBody;

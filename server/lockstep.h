@@ -30,6 +30,10 @@ enum class Rejection : int {
   kBadBody,          // a hello whose footprint or speed is out of range
   kWrongPartition,   // a hello for agent k not written in partition agent/<k> (another robot's identity)
   kFleetFull,        // a hello from a new agent while the server's --max-agents are all alive
+  kParticipantLimit, // a writer in a further agent partition of a participant that writes in 16 (agent_readers.h)
+  kReaderLimit,      // a writer in a further agent partition while 512 agents' readers are open
+  kMalformed,        // a sample from which no agent id can be read (not plain CDR, too short)
+  kBadText,          // a hello whose policy name is too long or has characters outside [A-Za-z0-9_.:+-]
   kCount
 };
 inline constexpr int kRejectionKinds = static_cast<int>(Rejection::kCount);
@@ -84,6 +88,7 @@ class AgentRegistry {
 
   std::vector<std::uint32_t> live_agents() const;  // ascending
   const AgentInfo* find(std::uint32_t id) const;
+  const std::map<std::uint32_t, AgentInfo>& agents() const { return agents_; }
 
  private:
   std::uint32_t protocol_, run_id_, rows_, cols_;

@@ -35,6 +35,14 @@ int main(int argc, char** argv) {
                  "sim: the config's simulated clusters; wifi: the clusters railsan-wifi publishes (railsan/clusters), "
                  "folded in at step 0 and every crowd.update_period_steps")
       ->check(CLI::IsMember({"sim", "wifi"}))->capture_default_str();
+  app.add_option("--max-missing-fraction", o.max_missing_fraction,
+                 "lockstep: fail the run (exit status 3) when more than this fraction of its steps went without "
+                 "every robot's action")
+      ->check(CLI::Range(0.0, 1.0))->capture_default_str();
+  app.add_option("--keep-samples", o.keep_samples,
+                 "heatmap frames and results per agent the writers keep for a lagging reader (0: 2 and 1); an "
+                 "observer that must see every step sets this to its reader's depth (docs/dds.md)")
+      ->check(CLI::Range(0, 100'000))->capture_default_str();
   app.add_option("--tick-ms", o.tick_ms, "realtime: step period")->check(CLI::Range(1, 3'600'000))->capture_default_str();
   app.add_option("--max-agents", o.max_agents,
                  "refuse the hello of a new agent while this many are alive (fleet_full; 0: no limit)")

@@ -24,6 +24,7 @@
 #include "checkpoint/server_state.h"
 #include "config/config_io.h"
 #include "dds/node.h"
+#include "agent_readers.h"
 #include "lockstep.h"
 #include "mapio/map_loader.h"
 #include "protocol/codec.h"
@@ -41,7 +42,9 @@ struct HelloEvent {
   Hello hello;
   eprosima::fastrtps::rtps::GUID_t writer;  // the DataWriter it came from
 };
-struct WriterSeen {};  // discovery announced a remote writer: pending hellos may be decided now
+struct WriterSeen {  // discovery announced a remote writer: its agent readers open, pending hellos are decided
+  dds::Node::DiscoveredWriter writer;
+};
 struct LostEvent {
   std::string owner;
 };
@@ -80,31 +83,30 @@ class Server {
         node_(opt.domain, "railsan-server", [this](const std::string& owner) { events_.push(LostEvent{owner}); },
               dds::Security{opt.security_dir, "server"}),
         map_writer_(node_, dds::kStationMapTopic),
-        frame_writer_(node_, dds::kHeatmapTopic),
+        frame_writer_(node_, dds::kHeatmapTopic, {}, opt.keep_samples),
         control_writer_(node_, dds::kEpisodeControlTopic),
-        // The agents write in their own partitions (agent/<id>); the server reads them all.
-        hello_reader_(node_, dds::kAgentHelloTopic,
-                      [this](msg::AgentHello&& h, const dds::fdds::SampleInfo& info) {
-                        events_.push(HelloEvent{Hello{h.agent_id(), h.protocol(), h.incarnation(), h.policy(), h.run_id(),
-                                                      h.map_rows(), h.map_cols(), h.map_hash(), dds::participant_key(info),
-                                                      h.footprint_radius_cells(), h.speed_cells()},
-                                                info.sample_identity.writer_guid()});
-                      },
-                      dds::kAnyAgentPartition),
-        // Actions are offered right on the listener thread (under the state lock, which the main
-        // thread gives up only while it waits), and the main thread is woken once per step, when the
-        // last one arrives: one wake-up instead of one per agent.
-        telemetry_reader_(node_, dds::kAgentTelemetryTopic,
-                          [this](msg::AgentTelemetry&& t, const dds::fdds::SampleInfo& info) {
-                            events_.push(TelemetryEvent{std::move(t), dds::participant_key(info)});
-                          },
-                          dds::kAnyAgentPartition),
-        action_reader_(node_, dds::kAgentActionTopic, [this](msg::AgentAction&& a, const dds::fdds::SampleInfo& info) {
-          std::lock_guard<std::mutex> lock(state_mutex_);
-          on_action(ActionSample{a.agent_id(), a.run_id(), a.episode(), a.step(), static_cast<int>(a.action()),
-                                 dds::participant_key(info)});
-        }, dds::kAnyAgentPartition) {
-    node_.on_writer_discovered([this] { events_.push(WriterSeen{}); });
+        // The agents write in their own partitions (agent/<id>); the server reads each agent's
+        // with readers of its own (agent_readers.h). Actions are offered right on the listener
+        // thread (under the state lock, which the main thread gives up only while it waits), and
+        // the main thread is woken once per step, when the last one arrives: one wake-up instead
+        // of one per agent.
+        agent_readers_(node_, AgentReaders::Callbacks{
+            [this](msg::AgentHello&& h, const dds::fdds::SampleInfo& info) {
+              events_.push(HelloEvent{Hello{h.agent_id(), h.protocol(), h.incarnation(), h.policy(), h.run_id(),
+                                            h.map_rows(), h.map_cols(), h.map_hash(), dds::participant_key(info),
+                                            h.footprint_radius_cells(), h.speed_cells()},
+                                      info.sample_identity.writer_guid()});
+            },
+            [this](msg::AgentAction&& a, const dds::fdds::SampleInfo& info) {
+              std::lock_guard<std::mutex> lock(state_mutex_);
+              on_action(ActionSample{a.agent_id(), a.run_id(), a.episode(), a.step(), static_cast<int>(a.action()),
+                                     dds::participant_key(info)});
+            },
+            [this](msg::AgentTelemetry&& t, const dds::fdds::SampleInfo& info) {
+              events_.push(TelemetryEvent{std::move(t), dds::participant_key(info)});
+            },
+            [this](const char* topic, dds::GuardDrop d, std::uint32_t id) { on_guard_drop(topic, d, id); }}) {
+    node_.on_writer_discovered([this](dds::Node::DiscoveredWriter w) { events_.push(WriterSeen{std::move(w)}); });
     if (opt_.crowd != "sim" && opt_.crowd != "wifi") {
       throw std::invalid_argument(fmt::format("--crowd {}: expected sim or wifi", opt_.crowd));
     }
@@ -168,6 +170,12 @@ class Server {
     if (!result.interrupted && status == 0) persist_between(last + 1, true);
     finish(result);
     if (result.interrupted) return 130;
+    if (status == 0 && fleet_did_not_play()) {
+      spdlog::error("server: {} of {} steps went without an action from every robot of the team (more than {:g}%): the "
+                    "fleet did not play; the rejected and dds counts of {}/summary.json say what was dropped",
+                    steps_with_missing_actions_, steps_played_, 100.0 * opt_.max_missing_fraction, opt_.out);
+      return kStatusMissingActions;
+    }
     return status;
   }
 
@@ -239,11 +247,9 @@ class Server {
     std::string line;
     std::getline(in, line);  // the header
     while (std::getline(in, line)) {
-      std::vector<std::string> f;
-      std::stringstream ss(line);
-      for (std::string field; std::getline(ss, field, ',');) f.push_back(field);
-      if (f.size() != 9) continue;
       try {
+        const std::vector<std::string> f = runlog::parse_csv_line(line);
+        if (f.size() != 9) throw std::invalid_argument("not 9 fields");
         rows.push_back({std::stoi(f[0]), std::stoull(f[1]), std::stoi(f[2]), f[3], std::stoi(f[4]), f[5] == "1",
                         std::stod(f[6]), std::stod(f[7]), std::stod(f[8])});
       } catch (const std::exception&) {
@@ -261,6 +267,7 @@ class Server {
     agents_lost_ = counters_["agents_lost"];
     steps_with_missing_actions_ = counters_["steps_with_missing_actions"];
     telemetry_rejected_ = counters_["telemetry_rejected"];
+    steps_played_ = counters_["steps_played"];
     for (int k = 0; k < kRejectionKinds; ++k) {
       const auto r = static_cast<Rejection>(k);
       rejections_.set(r, counters_[std::string("rejected.") + name_of(r)]);
@@ -278,7 +285,8 @@ class Server {
     st.timeline_csv_bytes = sizes.timeline;
     counter("agents_lost") = agents_lost_;
     counter("steps_with_missing_actions") = steps_with_missing_actions_;
-    counter("telemetry_rejected") = telemetry_rejected_;
+    counter("telemetry_rejected") = telemetry_rejected_ + telemetry_refused_;
+    counter("steps_played") = steps_played_;
     {
       std::lock_guard<std::mutex> lock(state_mutex_);
       for (int k = 0; k < kRejectionKinds; ++k) {
@@ -330,6 +338,18 @@ class Server {
     map_writer_.write(m);
   }
 
+  // A Fast DDS thread: a sample that an agent's reader refused (dds/agent_guard.h) never took an
+  // instance; it is counted with the other rejections (telemetry with its own).
+  void on_guard_drop(const char* topic, dds::GuardDrop d, std::uint32_t id) {
+    if (std::string_view(topic) == dds::kAgentTelemetryTopic) {
+      ++telemetry_refused_;
+      return;
+    }
+    const std::string what = fmt::format("{} sample naming agent {} in another agent's partition", topic, id);
+    std::lock_guard<std::mutex> lock(state_mutex_);
+    reject(d == dds::GuardDrop::kNotThisAgent ? Rejection::kWrongPartition : Rejection::kMalformed, what);
+  }
+
   void reject(Rejection r, const std::string& what) {
     const std::uint64_t n = rejections_.add(r);
     if (n <= 5 || n % 1000 == 0) spdlog::warn("server: rejected {} ({}; {} so far)", what, name_of(r), n);
@@ -345,19 +365,31 @@ class Server {
   void handle(const Event& event) {
     if (const auto* h = std::get_if<HelloEvent>(&event)) {
       on_hello(*h);
-    } else if (std::holds_alternative<WriterSeen>(event)) {
+    } else if (const auto* w = std::get_if<WriterSeen>(&event)) {
+      if (auto refused = agent_readers_.writer_seen(w->writer)) {
+        std::lock_guard<std::mutex> lock(state_mutex_);
+        reject(*refused == AgentReaders::Refusal::kParticipantLimit ? Rejection::kParticipantLimit : Rejection::kReaderLimit,
+               fmt::format("a {} writer of participant {} in partitions [{}]", w->writer.topic, w->writer.owner,
+                           protocol::printable(fmt::format("{}", fmt::join(w->writer.partitions, ",")))));
+      }
       std::deque<HelloEvent> pending;
       pending.swap(pending_hellos_);
       for (const HelloEvent& p : pending) on_hello(p);
     } else if (const auto* t = std::get_if<TelemetryEvent>(&event)) {
       on_telemetry(*t);
     } else if (const auto* l = std::get_if<LostEvent>(&event)) {
-      std::lock_guard<std::mutex> lock(state_mutex_);
-      for (std::uint32_t id : registry_.lose(l->owner)) {
-        spdlog::warn("server: agent {} lost (its participant left or its lease expired); the run goes on without it", id);
-        coordinator_.drop(id);
-        ++agents_lost_;
+      std::set<std::uint32_t> fleet;
+      {
+        std::lock_guard<std::mutex> lock(state_mutex_);
+        for (std::uint32_t id : registry_.lose(l->owner)) {
+          spdlog::warn("server: agent {} lost (its participant left or its lease expired); the run goes on without it", id);
+          coordinator_.drop(id);
+          ++agents_lost_;
+        }
+        for (const auto& [id, info] : registry_.agents()) fleet.insert(id);
       }
+      // Not under the state lock: closing a reader waits for its callbacks, which may wait for it.
+      agent_readers_.participant_lost(l->owner, [&](std::uint32_t id) { return fleet.count(id) > 0; });
     }
   }
 
@@ -519,7 +551,10 @@ class Server {
   // Each agent's results go to its own partition (created when it first joins).
   dds::Writer<msg::AgentResult>& result_writer(std::uint32_t agent_id) {
     auto& w = result_writers_[agent_id];
-    if (!w) w = std::make_unique<dds::Writer<msg::AgentResult>>(node_, dds::kAgentResultTopic, dds::agent_partition(agent_id));
+    if (!w) {
+      w = std::make_unique<dds::Writer<msg::AgentResult>>(node_, dds::kAgentResultTopic, dds::agent_partition(agent_id),
+                                                          opt_.keep_samples);
+    }
     return *w;
   }
 
@@ -658,6 +693,7 @@ class Server {
                        episode.steps_taken(), fmt::join(missing, ","), opt_.action_timeout_ms);
         }
       }
+      ++steps_played_;
       sim::StepOutcome out = episode.step(actions);
       if (opt_.crowd == "wifi" && out.step % config_.crowd.update_period_steps == 0) {
         // The WiFi update period, as for the simulated moving crowd (case study 2).
@@ -736,6 +772,24 @@ class Server {
     });
   }
 
+  // Every sample a reader saw, and what became of it (docs/run-folder.md).
+  static nlohmann::json counts_json(const dds::ReaderCounts& c) {
+    nlohmann::json dropped = nlohmann::json::object();
+    for (int k = 0; k < dds::kGuardDropKinds; ++k) {
+      dropped[dds::name_of(static_cast<dds::GuardDrop>(k))] = c.dropped[static_cast<std::size_t>(k)];
+    }
+    return {{"evaluated", c.evaluated}, {"refused", dropped}, {"taken", c.taken}, {"lost", c.lost},
+            {"rejected_by_limits", c.rejected}};
+  }
+
+  // Lockstep: a run whose steps went without actions (robots standing still while they live) is a
+  // failure, not a result: it is reported and the server exits with kStatusMissingActions.
+  bool fleet_did_not_play() const {
+    if (opt_.mode != "lockstep" || steps_played_ == 0) return false;
+    return static_cast<double>(steps_with_missing_actions_) >
+           opt_.max_missing_fraction * static_cast<double>(steps_played_);
+  }
+
   void finish(const runner::RunResult& result) {
     if (!stop_) collect_last_telemetry();
     publish_control(msg::RUN_END, static_cast<int>(result.episodes.size()), nullptr, {});
@@ -763,7 +817,7 @@ class Server {
     summary["first_episode"] = opt_.first_episode;
     summary["resumes"] = counters_.count("resumes") ? counters_.at("resumes") : 0;
     summary["telemetry_rows"] = telemetry_seen_.size();
-    summary["telemetry_rejected"] = telemetry_rejected_;
+    summary["telemetry_rejected"] = telemetry_rejected_ + telemetry_refused_;
     summary["crowd"] = opt_.crowd;
     if (opt_.crowd == "wifi") {
       std::lock_guard<std::mutex> lock(wifi_mutex_);
@@ -775,6 +829,11 @@ class Server {
                          {"rejected", wifi_.rejected}};
     }
     summary["steps_with_missing_actions"] = steps_with_missing_actions_;
+    summary["steps_played"] = steps_played_;
+    summary["dds"] = {{"agent_hello", counts_json(agent_readers_.counts(dds::kAgentHelloTopic))},
+                      {"agent_action", counts_json(agent_readers_.counts(dds::kAgentActionTopic))},
+                      {"agent_telemetry", counts_json(agent_readers_.counts(dds::kAgentTelemetryTopic))},
+                      {"agent_reader_sets", agent_readers_.open_sets()}};
     summary["lockstep_round_trip_us"] = {{"p50", percentile(round_trip_us_, 0.5)},
                                          {"p90", percentile(round_trip_us_, 0.9)},
                                          {"p99", percentile(round_trip_us_, 0.99)},
@@ -803,12 +862,14 @@ class Server {
   std::vector<double> round_trip_us_;
   std::uint64_t agents_lost_ = 0;
   std::uint64_t steps_with_missing_actions_ = 0;
+  std::uint64_t steps_played_ = 0;
   std::string policy_label_ = "none";
   std::set<std::uint32_t> played_;                                  // episodes played (main thread)
   std::set<std::pair<std::uint32_t, std::uint32_t>> telemetry_seen_;  // (episode, agent)
   std::vector<std::uint32_t> last_team_;
   std::uint32_t last_episode_ = 0;
   std::uint64_t telemetry_rejected_ = 0;
+  std::atomic<std::uint64_t> telemetry_refused_{0};  // by the telemetry reader's guard (a Fast DDS thread)
   int episodes_done_ = 0;
   std::map<std::string, std::uint64_t> counters_;  // persisted with the state
   app::Heartbeat heartbeat_{opt_.heartbeat};
@@ -831,10 +892,8 @@ class Server {
   dds::Writer<msg::HeatmapFrame> frame_writer_;
   std::map<std::uint32_t, std::unique_ptr<dds::Writer<msg::AgentResult>>> result_writers_;  // one per agent partition
   dds::Writer<msg::EpisodeControl> control_writer_;
-  dds::Reader<msg::AgentHello> hello_reader_;
   std::unique_ptr<dds::Reader<msg::ClusterObservation>> clusters_reader_;  // --crowd wifi
-  dds::Reader<msg::AgentTelemetry> telemetry_reader_;
-  dds::Reader<msg::AgentAction> action_reader_;
+  AgentReaders agent_readers_;
 };
 
 }  // namespace

@@ -23,6 +23,12 @@ struct ServerOptions {
   int action_timeout_ms = 2000;   // lockstep: how long a step waits for a silent agent
   int tick_ms = 100;              // realtime: the fixed step period
   int join_timeout_s = 60;        // how long to wait for min_agents
+  // Lockstep: more than this fraction of the steps without every robot's action fails the run
+  // (exit status kStatusMissingActions), even though its episodes are written.
+  double max_missing_fraction = 0.05;
+  // Heatmap frames and each agent's results the writers keep for a reader that lags (0: the QoS
+  // table's 2 and 1). An observer that must get every sample asks for more (docs/dds.md).
+  int keep_samples = 0;
   int max_agents = 0;             // agents alive at once; a hello beyond is refused (0: no limit)
   bool progress = false;          // machine-readable progress lines on stdout (for `railsan run`)
   // sim: the crowd is the config's (clusters.*, crowd.*); wifi: it is what railsan-wifi observes
@@ -38,6 +44,9 @@ struct ServerOptions {
   // its identity "server". Empty: no security.
   std::string security_dir;
 };
+
+// The exit status of a run whose robots did not play (ServerOptions::max_missing_fraction).
+inline constexpr int kStatusMissingActions = 3;
 
 // Runs the server until the episodes are done or `stop` is set. Returns the process exit status.
 int run_server(const ServerOptions& options, const std::atomic<bool>& stop);

@@ -43,6 +43,9 @@ add_dependencies(cli_test railsan)
 # Real railsan-server / railsan-agent processes over DDS.
 railsan_process_test(dds_runtime_test 180)
 target_link_libraries(dds_runtime_test PRIVATE railsan_protocol railsan_mapio)
+railsan_test(agent_guard_test agent_guard_test.cpp ${PROJECT_SOURCE_DIR}/server/agent_readers.cpp)
+target_link_libraries(agent_guard_test PRIVATE railsan_dds)
+target_include_directories(agent_guard_test PRIVATE ${PROJECT_SOURCE_DIR}/server)
 railsan_test(domain_probe_test domain_probe_test.cpp)
 target_link_libraries(domain_probe_test PRIVATE railsan_dds)
 # Whose files in /dev/shm are whose, beside processes that are not the test's.
@@ -101,3 +104,8 @@ railsan_process_test(security_test 300)
 if(RAILSAN_SANITIZE)
   add_executable(sanitize_canary sanitize_canary.cpp)
 endif()
+# The rogue suite: a hostile participant built only from idl/ and Fast DDS (tests/rogue/rogue.cpp).
+add_executable(railsan-rogue rogue/rogue.cpp)
+target_link_libraries(railsan-rogue PRIVATE railsan_idl CLI11::CLI11)
+railsan_process_test(rogue_test 600)
+add_dependencies(rogue_test railsan-rogue)

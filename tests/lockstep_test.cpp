@@ -150,6 +150,19 @@ TEST(AgentRegistry, RejectsAnotherMap) {
   EXPECT_TRUE(reg.live_agents().empty());
 }
 
+// Issue 16: a policy name forged with commas and newlines became whole rows of episodes.csv.
+TEST(AgentRegistry, RejectsAPolicyNameThatIsNotAPlainName) {
+  AgentRegistry reg = make_registry();
+  for (const std::string& bad : {std::string("greedy,1,1,2,999,1,0.99,0,0\n2"), std::string("a\nb"), std::string(""),
+                                std::string(65, 'x'), std::string("gr\"eedy"), std::string("dqn policy"),
+                                std::string("\xc3\xa9t\xc3\xa9"), std::string("a\0b", 3)}) {
+    EXPECT_EQ(reg.offer(hello(1, "p1", 1, bad)), Rejection::kBadText) << bad;
+  }
+  EXPECT_TRUE(reg.live_agents().empty());
+  EXPECT_EQ(reg.offer(hello(1, "p1", 1, std::string(64, 'x'))), std::nullopt);  // 64 characters: the limit
+  EXPECT_EQ(reg.offer(hello(2, "p2", 1, "dqn:fast+v1.2_a-b")), std::nullopt);   // every allowed kind of character
+}
+
 TEST(AgentRegistry, RejectsALiveIdClaimedByAnotherOwner) {
   AgentRegistry reg = make_registry();
   ASSERT_EQ(reg.offer(hello(3, "p3", 1, "greedy")), std::nullopt);
@@ -460,7 +473,7 @@ TEST(RejectionNames, EveryKindHasADistinctNonEmptyName) {
     names.insert(name);
   }
   EXPECT_EQ(names.size(), static_cast<std::size_t>(kRejectionKinds));
-  EXPECT_EQ(kRejectionKinds, 14);  // the enum as documented in lockstep.h
+  EXPECT_EQ(kRejectionKinds, 18);  // the enum as documented in lockstep.h
 }
 
 TEST_F(Lockstep, AClosedStepRefusesLateActionsAfterCheckingWhoSentThem) {

@@ -302,3 +302,31 @@ TEST_F(RunFolderTest, FolderInsideARegularFileCannotBeCreated) {
 
 }  // namespace
 }  // namespace railsan::runlog
+
+namespace railsan::runlog {
+namespace {
+// Issue 16: a policy name with commas and a newline forged whole rows of episodes.csv.
+TEST(CsvField, QuotesWhatWouldSplitARowAndParsesBackToTheSameText) {
+  EXPECT_EQ(csv_field("greedy"), "greedy");
+  EXPECT_EQ(csv_field(""), "");
+  EXPECT_EQ(csv_field("a,b"), "\"a,b\"");
+  EXPECT_EQ(csv_field("say \"hi\""), "\"say \"\"hi\"\"\"");
+  EXPECT_EQ(csv_field("x\ny"), "\"x\ny\"");
+  EXPECT_EQ(csv_field(" pad"), "\" pad\"");
+  const std::string forged = "greedy,1,1,2,999,1,0.99,0,0\n2,3,4";
+  EpisodeRow r;
+  r.episode = 1;
+  r.seed = 2;
+  r.robots = 3;
+  r.policy = forged;
+  r.steps = 40;
+  const std::string line = to_csv(r);
+  const auto f = parse_csv_line(line);
+  ASSERT_EQ(f.size(), 9u);
+  EXPECT_EQ(f[3], forged);
+  EXPECT_EQ(f[4], "40");
+  EXPECT_EQ(parse_csv_line("1,,\"\"\"\",x"), (std::vector<std::string>{"1", "", "\"", "x"}));
+  EXPECT_THROW(parse_csv_line("1,\"open"), RunFolderError);
+}
+}  // namespace
+}  // namespace railsan::runlog

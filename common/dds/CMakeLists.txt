@@ -24,6 +24,6 @@ set_target_properties(railsan_idl PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # OpenSSL (libssl-dev, Fast DDS's own crypto library): security.cpp checks certificates and
 # signatures itself before Fast DDS does, so that a broken or tampered file is named in the error.
 find_package(OpenSSL REQUIRED)
-add_library(railsan_dds node.cpp security.cpp shm_cleanup.cpp domain_probe.cpp)
+add_library(railsan_dds node.cpp agent_guard.cpp security.cpp shm_cleanup.cpp domain_probe.cpp)
 target_include_directories(railsan_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(railsan_dds PUBLIC railsan_idl railsan_protocol spdlog::spdlog PRIVATE fmt::fmt OpenSSL::Crypto railsan_warnings)

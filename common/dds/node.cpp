@@ -2,7 +2,10 @@
 
 #include "dds/checked_type.h"
 
+#include <algorithm>
+
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/topic/IContentFilterFactory.hpp>
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
@@ -67,6 +70,19 @@ fdds::DataReaderQos reader_qos(const TopicQos& q) {
   return qos;
 }
 
+std::string incompatible_policy(fdds::QosPolicyId_t id) {
+  switch (id) {
+    case fdds::LIVELINESS_QOS_POLICY_ID:
+      return fmt::format("liveliness: a writer must offer AUTOMATIC liveliness with a lease of at most {} ms", kLeaseMs);
+    case fdds::RELIABILITY_QOS_POLICY_ID: return "reliability: a writer must be RELIABLE";
+    case fdds::DURABILITY_QOS_POLICY_ID: return "durability: a writer must be TRANSIENT_LOCAL on this topic";
+    case fdds::DEADLINE_QOS_POLICY_ID: return "deadline";
+    case fdds::OWNERSHIP_QOS_POLICY_ID: return "ownership";
+    case fdds::DATAREPRESENTATION_QOS_POLICY_ID: return "data representation";
+    default: return fmt::format("policy id {}", static_cast<int>(id));
+  }
+}
+
 std::string participant_key(const rtps::GuidPrefix_t& prefix) {
   std::string s;
   for (auto b : prefix.value) s += fmt::format("{:02x}", static_cast<unsigned>(b));
@@ -93,6 +109,59 @@ fdds::TypeSupport type_for(const std::string& topic) {
   throw std::invalid_argument("unknown topic " + topic);
 }
 }  // namespace
+
+// Hands each guarded topic its AgentGuard: the filter expression is the guard's number. The class
+// name carries this participant's key, so that no remote participant has a factory of that name:
+// the guard always runs here, on the reader's side, never in a writer that someone else built.
+class Node::GuardFactory : public fdds::IContentFilterFactory {
+ public:
+  explicit GuardFactory(Node& node) : node_(node) {}
+  ReturnCode_t create_content_filter(const char*, const char*, const fdds::TopicDataType*, const char* expression,
+                                     const ParameterSeq&, fdds::IContentFilter*& filter) override {
+    std::lock_guard<std::mutex> lock(node_.writers_mutex_);
+    auto it = pending_.find(expression ? expression : "");
+    if (it == pending_.end()) return ReturnCode_t::RETCODE_BAD_PARAMETER;
+    filter = it->second;
+    return ReturnCode_t::RETCODE_OK;
+  }
+  ReturnCode_t delete_content_filter(const char*, fdds::IContentFilter*) override {
+    return ReturnCode_t::RETCODE_OK;  // the guards belong to their readers
+  }
+  std::map<std::string, AgentGuard*> pending_;  // under node_.writers_mutex_
+
+ private:
+  using ReturnCode_t = eprosima::fastrtps::types::ReturnCode_t;
+  Node& node_;
+};
+
+fdds::ContentFilteredTopic* Node::guarded_topic(const std::string& topic_name, AgentGuard* guard) {
+  fdds::Topic* related = topic(topic_name);
+  if (!guard_factory_) {
+    guard_factory_ = std::make_unique<GuardFactory>(*this);
+    guard_class_ = "RAILSAN_AGENT_GUARD_" + key();
+    if (participant_->register_content_filter_factory(guard_class_.c_str(), guard_factory_.get()) !=
+        eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      throw std::runtime_error("cannot register the agent guard's content filter factory");
+    }
+  }
+  const std::string expression = fmt::format("guard {}", guarded_topics_++);
+  {
+    std::lock_guard<std::mutex> lock(writers_mutex_);
+    guard_factory_->pending_[expression] = guard;
+  }
+  fdds::ContentFilteredTopic* t = participant_->create_contentfilteredtopic(
+      fmt::format("{}/{}", topic_name, expression), related, expression, {}, guard_class_.c_str());
+  if (!t) throw std::runtime_error("cannot create the guarded view of DDS topic " + topic_name);
+  return t;
+}
+
+void Node::release_guarded_topic(fdds::ContentFilteredTopic* t, AgentGuard* guard) {
+  participant_->delete_contentfilteredtopic(t);
+  std::lock_guard<std::mutex> lock(writers_mutex_);
+  for (auto it = guard_factory_->pending_.begin(); it != guard_factory_->pending_.end();) {
+    it = it->second == guard ? guard_factory_->pending_.erase(it) : std::next(it);
+  }
+}
 
 std::string refusal(const Node& node, const char* verb, const std::string& topic, const std::string& partition) {
   const std::string where = partition.empty() ? "" : fmt::format(" in partition {}", partition);
@@ -139,6 +208,7 @@ Node::~Node() {
   if (!participant_) return;
   participant_->set_listener(nullptr);
   participant_->delete_contained_entities();
+  if (guard_factory_) participant_->unregister_content_filter_factory(guard_class_.c_str());
   fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
 }
 
@@ -184,14 +254,15 @@ std::optional<std::vector<std::string>> Node::writer_partitions(const rtps::GUID
   return it->second;
 }
 
-void Node::on_writer_discovered(std::function<void()> callback) {
+void Node::on_writer_discovered(std::function<void(DiscoveredWriter)> callback) {
   std::lock_guard<std::mutex> lock(writers_mutex_);
   on_writer_discovered_ = std::move(callback);
 }
 
 void Node::on_publisher_discovery(fdds::DomainParticipant*, rtps::WriterDiscoveryInfo&& info) {
   using Status = rtps::WriterDiscoveryInfo::DISCOVERY_STATUS;
-  std::function<void()> callback;
+  std::function<void(DiscoveredWriter)> callback;
+  DiscoveredWriter seen;
   {
     std::lock_guard<std::mutex> lock(writers_mutex_);
     const rtps::GUID_t guid = info.info.guid();
@@ -201,10 +272,11 @@ void Node::on_publisher_discovery(fdds::DomainParticipant*, rtps::WriterDiscover
     }
     std::vector<std::string> names;
     for (const std::string& n : info.info.m_qos.m_partition.names()) names.push_back(n);
+    seen = {info.info.topicName().to_string(), names, participant_key(guid.guidPrefix)};
     writer_partitions_[guid] = std::move(names);
     callback = on_writer_discovered_;
   }
-  if (callback) callback();
+  if (callback) callback(std::move(seen));
 }
 
 void Node::on_participant_discovery(fdds::DomainParticipant*, rtps::ParticipantDiscoveryInfo&& info) {

@@ -23,9 +23,13 @@
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/ContentFilteredTopic.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
+#include <spdlog/spdlog.h>
+
+#include "dds/agent_guard.h"
 #include "dds/security.h"
 #include "railsanPubSubTypes.h"
 
@@ -58,7 +62,8 @@ TopicQos qos_for(const std::string& topic);
 // before it is taken for dead (a 1e-8 chance at 30% packet loss; with 1 s and 250 ms, 4 in a row,
 // which 30% loss did within a few minutes). The profiles in deploy/fastdds/ say the same.
 inline constexpr int kLeaseMs = 1500;
-// Instances (agents) a keyed reader or writer holds at once.
+// Instances (agents) a keyed reader or writer holds at once. An agent's own readers (the server's
+// per-agent readers, an agent's results) are guarded and hold one (dds/agent_guard.h).
 inline constexpr int kMaxInstances = 512;
 inline constexpr int kAnnounceMs = 100;  // participant announcements (and writer liveliness)
 
@@ -66,6 +71,9 @@ inline constexpr int kAnnounceMs = 100;  // participant announcements (and write
 inline eprosima::fastrtps::Duration_t duration_ms(int ms) {
   return eprosima::fastrtps::Duration_t(ms / 1000, static_cast<std::uint32_t>(ms % 1000) * 1'000'000u);
 }
+
+// The name of a QoS policy id, for the log line of an incompatible writer or reader.
+std::string incompatible_policy(fdds::QosPolicyId_t id);
 
 // The id of a participant (its GUID prefix) as text, for logs and ownership checks.
 std::string participant_key(const fdds::SampleInfo& info);
@@ -77,7 +85,8 @@ template <class T>
 class Writer {
  public:
   // `partition`: publish only to readers of that partition (agent results: "agent/<id>").
-  Writer(Node& node, const std::string& topic, const std::string& partition = {});
+  // `depth` > 0: keep that many samples (per instance) instead of the QoS table's.
+  Writer(Node& node, const std::string& topic, const std::string& partition = {}, int depth = 0);
   bool write(T& sample) { return writer_->write(&sample); }
   // Waits until every matched reliable reader acknowledged what was written (bounded).
   bool flush(int timeout_ms) {
@@ -91,23 +100,51 @@ class Writer {
   fdds::DataWriter* writer_ = nullptr;
 };
 
+// The guard of a reader of one agent's samples (dds/agent_guard.h): only that agent's id enters,
+// and the reader holds one instance.
+struct Guarded {
+  std::uint32_t agent_id;
+  AgentGuard::OnDrop on_drop;  // called on a Fast DDS thread for every refused sample
+};
+
 template <class T>
 class Reader : private fdds::DataReaderListener {
  public:
   using Callback = std::function<void(T&&, const fdds::SampleInfo&)>;
-  Reader(Node& node, const std::string& topic, Callback on_sample, const std::string& partition = {});
+  Reader(Node& node, const std::string& topic, Callback on_sample, const std::string& partition = {},
+         std::optional<Guarded> guarded = std::nullopt);
   ~Reader() override;
   Reader(const Reader&) = delete;
   Reader& operator=(const Reader&) = delete;
 
+  // What the reader took, and what DDS dropped (guarded readers count their decisions too).
+  ReaderCounts counts() const;
+
  private:
   void on_data_available(fdds::DataReader* reader) override;
+  void on_sample_lost(fdds::DataReader*, const fdds::SampleLostStatus& status) override {
+    lost_.store(static_cast<std::uint64_t>(status.total_count));
+  }
+  void on_sample_rejected(fdds::DataReader*, const fdds::SampleRejectedStatus& status) override {
+    rejected_.store(status.total_count);
+  }
+  // A writer that DDS will never match (e.g. a third-party client with the default, infinite
+  // liveliness lease) would otherwise be ignored silently.
+  void on_requested_incompatible_qos(fdds::DataReader* r, const fdds::RequestedIncompatibleQosStatus& status) override {
+    if (status.total_count <= 5) {
+      spdlog::warn("DDS: a writer of {} was not matched: its QoS is incompatible with this reader's ({}; docs/dds.md, "
+                   "\"Writing a client\")", r->get_topicdescription()->get_name(), incompatible_policy(status.last_policy_id));
+    }
+  }
   Node& node_;
+  std::unique_ptr<AgentGuard> guard_;
+  fdds::ContentFilteredTopic* filtered_ = nullptr;
   fdds::DataReader* reader_ = nullptr;
   Callback on_sample_;
   std::string partition_;
   std::atomic<int> active_{0};  // callbacks running now
   std::atomic<bool> closing_{false};
+  std::atomic<std::uint64_t> taken_{0}, lost_{0}, rejected_{0};
 };
 
 // The process's participant. `on_participant_lost` is called (on a Fast DDS thread) with the key
@@ -133,7 +170,17 @@ class Node : private fdds::DomainParticipantListener {
   // control checked against its permissions); nullopt while it is not (yet) discovered.
   std::optional<std::vector<std::string>> writer_partitions(const eprosima::fastrtps::rtps::GUID_t& writer) const;
   // Called (on a Fast DDS thread) after a remote writer was discovered.
-  void on_writer_discovered(std::function<void()> callback);
+  struct DiscoveredWriter {
+    std::string topic;
+    std::vector<std::string> partitions;
+    std::string owner;  // its participant (participant_key)
+  };
+  void on_writer_discovered(std::function<void(DiscoveredWriter)> callback);
+
+  // A content-filtered view of `topic` that admits what `guard` admits (one per guarded reader),
+  // and its removal once the reader is gone.
+  fdds::ContentFilteredTopic* guarded_topic(const std::string& topic, AgentGuard* guard);
+  void release_guarded_topic(fdds::ContentFilteredTopic* topic, AgentGuard* guard);
 
  private:
   void on_participant_discovery(fdds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override;
@@ -141,7 +188,7 @@ class Node : private fdds::DomainParticipantListener {
   Security security_;
   mutable std::mutex writers_mutex_;
   std::map<eprosima::fastrtps::rtps::GUID_t, std::vector<std::string>> writer_partitions_;
-  std::function<void()> on_writer_discovered_;
+  std::function<void(DiscoveredWriter)> on_writer_discovered_;
   fdds::DomainParticipant* participant_ = nullptr;
   fdds::Publisher* publisher_ = nullptr;
   fdds::Subscriber* subscriber_ = nullptr;
@@ -150,6 +197,10 @@ class Node : private fdds::DomainParticipantListener {
   std::map<std::string, fdds::Subscriber*> partition_subscribers_;
   std::map<std::string, fdds::TypeSupport> types_;
   std::function<void(const std::string&)> on_participant_lost_;
+  class GuardFactory;
+  std::unique_ptr<GuardFactory> guard_factory_;
+  std::string guard_class_;
+  int guarded_topics_ = 0;
 };
 
 // A thread-safe queue of events for a process's main loop.
@@ -191,8 +242,10 @@ inline constexpr const char* kAnyAgentPartition = "agent/*";
 std::string refusal(const Node& node, const char* verb, const std::string& topic, const std::string& partition);
 
 template <class T>
-Writer<T>::Writer(Node& node, const std::string& topic, const std::string& partition) {
-  writer_ = node.publisher(partition)->create_datawriter(node.topic(topic), writer_qos(qos_for(topic)));
+Writer<T>::Writer(Node& node, const std::string& topic, const std::string& partition, int depth) {
+  TopicQos q = qos_for(topic);
+  if (depth > 0) q.writer_depth = depth;
+  writer_ = node.publisher(partition)->create_datawriter(node.topic(topic), writer_qos(q));
   if (!writer_) throw std::runtime_error(refusal(node, "writer", topic, partition));
 }
 
@@ -204,10 +257,33 @@ std::size_t Writer<T>::matched() const {
 }
 
 template <class T>
-Reader<T>::Reader(Node& node, const std::string& topic, Callback on_sample, const std::string& partition)
+Reader<T>::Reader(Node& node, const std::string& topic, Callback on_sample, const std::string& partition,
+                  std::optional<Guarded> guarded)
     : node_(node), on_sample_(std::move(on_sample)), partition_(partition) {
-  reader_ = node.subscriber(partition)->create_datareader(node.topic(topic), reader_qos(qos_for(topic)), this);
+  fdds::TopicDescription* description = node.topic(topic);
+  fdds::DataReaderQos qos = reader_qos(qos_for(topic));
+  if (guarded) {
+    guard_ = std::make_unique<AgentGuard>(guarded->agent_id, std::move(guarded->on_drop));
+    filtered_ = node.guarded_topic(topic, guard_.get());
+    description = filtered_;
+    qos.resource_limits().max_instances = 1;
+    qos.resource_limits().max_samples = qos.resource_limits().max_samples_per_instance;
+  }
+  reader_ = node.subscriber(partition)->create_datareader(description, qos, this);
   if (!reader_) throw std::runtime_error(refusal(node, "reader", topic, partition));
+}
+
+template <class T>
+ReaderCounts Reader<T>::counts() const {
+  ReaderCounts c;
+  c.taken = taken_.load();
+  c.lost = lost_.load();
+  c.rejected = rejected_.load();
+  if (guard_) {
+    c.evaluated = guard_->evaluated();
+    c.dropped = guard_->dropped();
+  }
+  return c;
 }
 
 // A callback may be running on a Fast DDS thread when the owner shuts down (e.g. the one that
@@ -219,6 +295,7 @@ Reader<T>::~Reader() {
   reader_->set_listener(nullptr);
   while (active_.load() > 0) std::this_thread::yield();
   node_.subscriber(partition_)->delete_datareader(reader_);
+  if (filtered_) node_.release_guarded_topic(filtered_, guard_.get());
 }
 
 template <class T>
@@ -228,7 +305,9 @@ void Reader<T>::on_data_available(fdds::DataReader* reader) {
   fdds::SampleInfo info;
   while (!closing_.load() &&
          reader->take_next_sample(&sample, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
-    if (info.valid_data) on_sample_(std::move(sample), info);
+    if (!info.valid_data) continue;
+    ++taken_;
+    on_sample_(std::move(sample), info);
   }
   --active_;
 }

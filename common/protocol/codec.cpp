@@ -84,4 +84,32 @@ std::uint64_t map_hash(const sim::StationMap& map) {
   return fnv1a64(bytes);
 }
 
+bool valid_name(std::string_view text) {
+  if (text.empty() || text.size() > kMaxNameLength) return false;
+  for (unsigned char c : text) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '.' ||
+                    c == ':' || c == '+' || c == '-';
+    if (!ok) return false;
+  }
+  return true;
+}
+
+std::string printable(std::string_view text) {
+  constexpr std::size_t kShown = 80;
+  std::string out;
+  for (std::size_t i = 0; i < text.size() && i < kShown; ++i) {
+    const unsigned char c = static_cast<unsigned char>(text[i]);
+    if (c >= 0x20 && c < 0x7f && c != '\\') {
+      out += static_cast<char>(c);
+    } else {
+      static const char* const kHex = "0123456789abcdef";
+      out += "\\x";
+      out += kHex[c >> 4];
+      out += kHex[c & 15];
+    }
+  }
+  if (text.size() > kShown) out += "...";
+  return out;
+}
+
 }  // namespace railsan::protocol

@@ -3,6 +3,8 @@
 // and shared by the in-process runner (which must show a policy exactly what the wire would).
 #include <cstdint>
 #include <span>
+#include <string>
+#include <string_view>
 #include <stdexcept>
 #include <vector>
 
@@ -37,6 +39,15 @@ cv::Mat1b unpack_free_mask(std::span<const std::uint8_t> bits, int rows, int col
 
 // FNV-1a over the dimensions and the free mask: agents prove they hold the server's map.
 std::uint64_t map_hash(const sim::StationMap& map);
+
+// Free text from the wire that railsan writes into run folders and logs (a hello's policy name):
+// 1 to kMaxNameLength characters of [A-Za-z0-9_.:+-]; nothing that could split a CSV row or a
+// log line, or pass for another field.
+inline constexpr std::size_t kMaxNameLength = 64;
+bool valid_name(std::string_view text);
+// The text for a log line: printable ASCII kept, everything else as \xNN, at most 80 characters
+// (then "...").
+std::string printable(std::string_view text);
 
 // FNV-1a 64 of a byte string, continuing from `h` (the offset basis by default): the map hash
 // above and the checkpoints' checksums.

@@ -19,8 +19,46 @@ std::ofstream open_with_header(const fs::path& path, const char* header) {
 }
 }  // namespace
 
+std::string csv_field(std::string_view text) {
+  const bool plain = text.find_first_of(",\"\r\n") == std::string_view::npos &&
+                     (text.empty() || (text.front() != ' ' && text.back() != ' '));
+  if (plain) return std::string(text);
+  std::string out = "\"";
+  for (char c : text) {
+    if (c == '"') out += '"';
+    out += c;
+  }
+  return out + '"';
+}
+
+std::vector<std::string> parse_csv_line(std::string_view line) {
+  std::vector<std::string> fields(1);
+  bool quoted = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c != '"') {
+        fields.back() += c;
+      } else if (i + 1 < line.size() && line[i + 1] == '"') {
+        fields.back() += '"';
+        ++i;
+      } else {
+        quoted = false;
+      }
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      fields.emplace_back();
+    } else {
+      fields.back() += c;
+    }
+  }
+  if (quoted) throw RunFolderError("a CSV line ends inside a quoted field");
+  return fields;
+}
+
 std::string to_csv(const EpisodeRow& r) {
-  return fmt::format("{},{},{},{},{},{},{:.6f},{:.6f},{:.6f}", r.episode, r.seed, r.robots, r.policy, r.steps,
+  return fmt::format("{},{},{},{},{},{},{:.6f},{:.6f},{:.6f}", r.episode, r.seed, r.robots, csv_field(r.policy), r.steps,
                      r.reached_goal ? 1 : 0, r.clean_fraction, r.priority_left, r.total_reward);
 }
 

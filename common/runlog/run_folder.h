@@ -11,6 +11,8 @@
 #include <fstream>
 #include <stdexcept>
 #include <string>
+#include <vector>
+#include <string_view>
 
 #include <nlohmann/json.hpp>
 
@@ -64,6 +66,14 @@ inline constexpr const char* kStepsHeader =
 
 inline constexpr const char* kTimelineHeader =
     "episode,step,clean_fraction,priority_left,team_reward,clusters_present";
+
+// One CSV field (RFC 4180): as it is, or in double quotes (inner quotes doubled) when it holds a
+// comma, a quote, a line break or leading/trailing blanks. Every text field of a run file goes
+// through here, so that no text can split or forge a row.
+std::string csv_field(std::string_view text);
+// The fields of one CSV line, quotes undone: the inverse of joining csv_field()s with commas.
+// Throws RunFolderError on an unterminated quote.
+std::vector<std::string> parse_csv_line(std::string_view line);
 
 std::string to_csv(const EpisodeRow& row);
 std::string to_csv(const TimelineRow& row);

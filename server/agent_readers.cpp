@@ -1,0 +1,96 @@
+#include "agent_readers.h"
+
+namespace railsan::server {
+
+std::optional<std::uint32_t> agent_of_partition(const std::string& partition) {
+  static const std::string kPrefix = "agent/";
+  if (partition.rfind(kPrefix, 0) != 0) return std::nullopt;
+  const std::string digits = partition.substr(kPrefix.size());
+  if (digits.empty() || digits.size() > 10 || (digits.size() > 1 && digits[0] == '0')) return std::nullopt;
+  std::uint64_t k = 0;
+  for (char c : digits) {
+    if (c < '0' || c > '9') return std::nullopt;
+    k = k * 10 + static_cast<std::uint64_t>(c - '0');
+  }
+  if (k > 0xffffffffULL) return std::nullopt;
+  return static_cast<std::uint32_t>(k);
+}
+
+namespace {
+bool agent_topic(const std::string& topic) {
+  return topic == dds::kAgentHelloTopic || topic == dds::kAgentActionTopic || topic == dds::kAgentTelemetryTopic;
+}
+}  // namespace
+
+std::optional<AgentReaders::Refusal> AgentReaders::writer_seen(const dds::Node::DiscoveredWriter& writer) {
+  if (!agent_topic(writer.topic)) return std::nullopt;
+  std::optional<Refusal> refused;
+  for (const std::string& p : writer.partitions) {
+    const std::optional<std::uint32_t> k = agent_of_partition(p);
+    if (!k) continue;
+    std::set<std::uint32_t>& mine = partitions_of_[writer.owner];
+    if (!mine.count(*k) && mine.size() >= kMaxPartitionsPerParticipant) {
+      refused = Refusal::kParticipantLimit;
+      continue;
+    }
+    auto it = sets_.find(*k);
+    if (it == sets_.end()) {
+      if (sets_.size() >= kMaxAgentSets) {
+        refused = Refusal::kSetLimit;
+        continue;
+      }
+      open(*k);
+      it = sets_.find(*k);
+    }
+    mine.insert(*k);
+    it->second.writers_from.insert(writer.owner);
+  }
+  return refused;
+}
+
+void AgentReaders::participant_lost(const std::string& owner, const std::function<bool(std::uint32_t)>& keep) {
+  auto mine = partitions_of_.find(owner);
+  if (mine == partitions_of_.end()) return;
+  for (std::uint32_t k : mine->second) {
+    auto it = sets_.find(k);
+    if (it == sets_.end()) continue;
+    it->second.writers_from.erase(owner);
+    if (it->second.writers_from.empty() && !keep(k)) close(it);
+  }
+  partitions_of_.erase(mine);
+}
+
+void AgentReaders::open(std::uint32_t k) {
+  const std::string partition = dds::agent_partition(k);
+  auto guard = [this, k](const char* topic) {
+    return dds::Guarded{k, [this, topic](dds::GuardDrop d, std::uint32_t named) { callbacks_.on_drop(topic, d, named); }};
+  };
+  Set s;
+  s.hello = std::make_unique<dds::Reader<msg::AgentHello>>(node_, dds::kAgentHelloTopic, callbacks_.hello, partition,
+                                                           guard(dds::kAgentHelloTopic));
+  s.action = std::make_unique<dds::Reader<msg::AgentAction>>(node_, dds::kAgentActionTopic, callbacks_.action, partition,
+                                                             guard(dds::kAgentActionTopic));
+  s.telemetry = std::make_unique<dds::Reader<msg::AgentTelemetry>>(node_, dds::kAgentTelemetryTopic, callbacks_.telemetry,
+                                                                   partition, guard(dds::kAgentTelemetryTopic));
+  sets_.emplace(k, std::move(s));
+}
+
+void AgentReaders::close(std::map<std::uint32_t, Set>::iterator it) {
+  closed_counts_[dds::kAgentHelloTopic] += it->second.hello->counts();
+  closed_counts_[dds::kAgentActionTopic] += it->second.action->counts();
+  closed_counts_[dds::kAgentTelemetryTopic] += it->second.telemetry->counts();
+  sets_.erase(it);
+}
+
+dds::ReaderCounts AgentReaders::counts(const std::string& topic) const {
+  dds::ReaderCounts c;
+  if (auto it = closed_counts_.find(topic); it != closed_counts_.end()) c = it->second;
+  for (const auto& [k, s] : sets_) {
+    if (topic == dds::kAgentHelloTopic) c += s.hello->counts();
+    if (topic == dds::kAgentActionTopic) c += s.action->counts();
+    if (topic == dds::kAgentTelemetryTopic) c += s.telemetry->counts();
+  }
+  return c;
+}
+
+}  // namespace railsan::server

@@ -1,0 +1,262 @@
+// The rogue suite: a hostile participant (tests/rogue/rogue.cpp, built only from idl/ and Fast
+// DDS's own API) against a real railsan-server and real railsan-agent processes. Every case
+// asserts that the run's results equal a clean run's for the same seed, or that the run fails
+// loudly. RAILSAN_ROGUE_FULL=1 runs the larger set (tests/rogue/run.sh).
+#include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "process_support.h"
+
+namespace railsan::test {
+namespace {
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+
+const std::string kProfile = "FASTRTPS_DEFAULT_PROFILES_FILE=" + std::string(RAILSAN_SOURCE_DATA_DIR) + "/deploy/fastdds/shm.xml";
+
+bool full_set() {
+  const char* v = std::getenv("RAILSAN_ROGUE_FULL");
+  return v && std::string(v) == "1";
+}
+
+struct Attack {
+  std::string name;
+  std::vector<std::string> args;  // railsan-rogue's
+};
+
+class Rogue : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    scratch_ = std::make_unique<ScratchDir>("railsan_rogue");
+    dir_ = scratch_->path();
+  }
+
+  std::unique_ptr<Process> server(int domain, const fs::path& out, std::vector<std::string> extra = {}) {
+    // The defaults, unless `extra` gives the option (CLI11 refuses an option given twice).
+    std::vector<std::pair<std::string, std::string>> defaults{
+        {"--frame-every", "0"}, {"--agents", "2"}, {"--episodes", "2"}, {"--seed", "7"},
+        {"--set", "episode.max_steps=40"}, {"--action-timeout-ms", "2000"}, {"--join-timeout", "40"}};
+    std::vector<std::string> argv{bin("railsan-server"), "--domain", std::to_string(domain), "--map", default_map(),
+                                  "--out", out.string()};
+    for (const auto& [option, value] : defaults) {
+      if (std::find(extra.begin(), extra.end(), option) == extra.end()) argv.insert(argv.end(), {option, value});
+    }
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    return std::make_unique<Process>(argv, out.string() + ".out", out.string() + ".log", std::vector<std::string>{kProfile});
+  }
+  std::unique_ptr<Process> agent(int domain, int id, const fs::path& out, std::vector<std::string> extra = {}) {
+    std::vector<std::string> argv{bin("railsan-agent"), "--id", std::to_string(id), "--domain", std::to_string(domain),
+                                  "--policy", "greedy"};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    return std::make_unique<Process>(argv, fmt::format("{}.agent{}.out", out.string(), id),
+                                     fmt::format("{}.agent{}.log", out.string(), id), std::vector<std::string>{kProfile});
+  }
+  std::unique_ptr<Process> rogue(int domain, const std::string& name, std::vector<std::string> args) {
+    std::vector<std::string> argv{bin("railsan-rogue"), "--domain", std::to_string(domain)};
+    argv.insert(argv.end(), args.begin(), args.end());
+    return std::make_unique<Process>(argv, dir_ / (name + ".rogue.out"), dir_ / (name + ".rogue.log"),
+                                     std::vector<std::string>{kProfile});
+  }
+
+  // A run of two greedy agents; with `attack`, the rogue writes once the map is out and before
+  // the agents start, and stays up (its instances alive) through the run.
+  struct Outcome {
+    int status = -1;
+    std::string episodes;
+    nlohmann::json summary;
+    std::string log;
+  };
+  Outcome run(const std::string& name, const std::optional<Attack>& attack, std::vector<std::string> server_extra = {}) {
+    if (!fs::exists(bin("railsan-rogue"))) ADD_FAILURE() << bin("railsan-rogue") << " is not built";
+    const int domain = test_domain(static_cast<int>(std::hash<std::string>{}(name) % 50));
+    const fs::path out = dir_ / name;
+    auto s = server(domain, out, server_extra);
+    std::unique_ptr<Process> r;
+    if (attack) {
+      std::vector<std::string> args = attack->args;
+      args.insert(args.end(), {"--hold", "60"});
+      r = rogue(domain, name, args);
+      // The rogue has written everything when it prints its line.
+      EXPECT_TRUE(eventually([&] { return contains(dir_ / (name + ".rogue.out"), "written"); }, 30s))
+          << read_file(dir_ / (name + ".rogue.log"));
+    }
+    auto a0 = agent(domain, 0, out), a1 = agent(domain, 1, out);
+    Outcome o;
+    EXPECT_TRUE(s->wait_for(120s)) << name << ": the server did not finish";
+    o.status = s->status();
+    o.log = read_file(out.string() + ".log");
+    o.episodes = read_file(out / "episodes.csv");
+    const std::string summary = read_file(out / "summary.json");
+    if (!summary.empty()) o.summary = nlohmann::json::parse(summary);
+    for (auto* a : {a0.get(), a1.get()}) EXPECT_TRUE(a->wait_for(15s)) << name;
+    if (r) r->signal(SIGTERM), r->wait_for(10s);
+    return o;
+  }
+
+  std::unique_ptr<ScratchDir> scratch_;
+  fs::path dir_;
+
+  // The clean run every attack is compared with (the same seed, no rogue), made once.
+  const Outcome& clean() {
+    static std::optional<Outcome> c;
+    if (!c) {
+      c = run("clean", std::nullopt);
+      EXPECT_EQ(c->status, 0) << c->log;
+      EXPECT_EQ(c->summary["steps_with_missing_actions"], 0);
+      EXPECT_EQ(split_lines(c->episodes).size(), 3u);  // the header and 2 episodes
+    }
+    return *c;
+  }
+  void expect_clean_results(const Outcome& o, const std::string& name) {
+    EXPECT_EQ(o.status, 0) << name << "\n" << o.log;
+    EXPECT_EQ(o.episodes, clean().episodes) << name << ": the results differ from the clean run's";
+    ASSERT_TRUE(o.summary.is_object()) << name;
+    EXPECT_EQ(o.summary["steps_with_missing_actions"], 0) << name;
+  }
+  std::uint64_t rejected(const Outcome& o, const char* kind) { return o.summary["rejected"][kind].get<std::uint64_t>(); }
+};
+
+// Every keyed topic the server reads, filled with hundreds of distinct agent ids from one
+// participant, in the ids' own partitions or in one: the real robots still play every step.
+// (Before the fix, actions: 30 of 80 steps without actions, other results, exit 0; hellos: no
+// agent joined, exit 1 after the join timeout.)
+TEST_F(Rogue, InstanceExhaustionOfTheServersReadersDoesNotStopTheFleet) {
+  ShmGuard shm;
+  clean();
+  std::vector<Attack> attacks{
+      {"actions_own_partitions", {"--attack", "instances", "--topic", "action", "--ids", "600", "--partition", "own"}},
+      {"hellos_own_partitions", {"--attack", "instances", "--topic", "hello", "--ids", "600", "--partition", "own"}},
+      {"actions_in_a_robots_partition", {"--attack", "instances", "--topic", "action", "--first-id", "2", "--ids",
+                                         "700", "--partition", "agent/0"}},
+  };
+  if (full_set()) {
+    attacks.push_back({"hellos_in_a_robots_partition", {"--attack", "instances", "--topic", "hello", "--first-id", "2",
+                                                        "--ids", "700", "--partition", "agent/1"}});
+    attacks.push_back({"actions_star", {"--attack", "instances", "--topic", "action", "--ids", "700", "--partition", "*"}});
+    attacks.push_back({"actions_default_partition", {"--attack", "instances", "--topic", "action", "--ids", "700",
+                                                     "--partition", "none"}});
+    attacks.push_back({"telemetry_own", {"--attack", "instances", "--topic", "telemetry", "--ids", "600"}});
+    attacks.push_back({"results_to_a_robot", {"--attack", "instances", "--topic", "result", "--first-id", "2", "--ids",
+                                              "700", "--partition", "agent/0"}});
+    attacks.push_back({"hellos_many_participants", {"--attack", "instances", "--topic", "hello", "--ids", "40",
+                                                    "--participants", "16"}});
+  }
+  for (const Attack& a : attacks) {
+    const Outcome o = run(a.name, a);
+    expect_clean_results(o, a.name);
+    // What the rogue wrote was refused or rejected, and counted.
+    std::uint64_t counted = 0;
+    for (const auto& [kind, n] : o.summary["rejected"].items()) counted += n.get<std::uint64_t>();
+    EXPECT_GE(counted + o.summary["telemetry_rejected"].get<std::uint64_t>(), 1u) << a.name;
+  }
+}
+
+// Valid hellos for new ids, from a participant that then never acts: on an unsecured domain
+// nothing tells them from real robots (docs/security.md), so they take the team's places, but the
+// run does not pass for a result: it fails loudly (exit 3, the missing actions named).
+TEST_F(Rogue, ForgedRobotsThatNeverActMakeTheRunFailLoudly) {
+  ShmGuard shm;
+  const Outcome o = run("forged_robots", Attack{"", {"--attack", "instances", "--topic", "hello", "--ids", "2",
+                                                     "--valid"}},
+                        {"--action-timeout-ms", "100"});
+  EXPECT_EQ(o.status, 3) << o.log;
+  EXPECT_NE(o.log.find("went without an action from every robot of the team"), std::string::npos) << o.log;
+  EXPECT_GT(o.summary["steps_with_missing_actions"].get<std::uint64_t>(), 4u);  // over 5% of 80
+}
+
+// One participant opens readers for at most 16 agent partitions; the rest is refused, counted.
+TEST_F(Rogue, AParticipantOpensAtMostSixteenAgentPartitions) {
+  ShmGuard shm;
+  const Outcome o = run("open_limit", Attack{"", {"--attack", "instances", "--topic", "action", "--ids", "600"}});
+  expect_clean_results(o, "open_limit");
+  EXPECT_EQ(o.summary["dds"]["agent_reader_sets"], 2 + 16);  // the two robots' and the rogue's 16
+  EXPECT_EQ(rejected(o, "participant_limit"), 600u - 16u);
+}
+
+// Commas, quotes and newlines in a hello's policy: refused at the boundary (bad_text), never in
+// episodes.csv. (Before the fix the forged robot joined the second episode and its policy string
+// wrote a fake row of 999 steps.)
+TEST_F(Rogue, FreeTextInAHelloIsRefusedAndNeverReachesTheRunFolder) {
+  ShmGuard shm;
+  std::vector<std::string> texts{"greedy,1,1,2,999,1,0.99,0,0\n9,9,9,forged,999,1,1,0,0"};
+  if (full_set()) {
+    for (const std::string& t : {std::string("\"quoted\""), std::string("a\rb"), std::string(70, 'x'),
+                                 std::string("\xc3\xa9t\xc3\xa9"), std::string("tab\there"), std::string("\x1b[2J"),
+                                 std::string("")}) {
+      texts.push_back(t);
+    }
+  }
+  int n = 0;
+  for (const std::string& text : texts) {
+    const std::string name = fmt::format("text{}", n++);
+    const Outcome o = run(name, Attack{name, {"--attack", "text", "--topic", "hello", "--first-id", "1000", "--ids",
+                                              "1", "--valid", "--text", text}});
+    expect_clean_results(o, name);
+    EXPECT_EQ(rejected(o, "bad_text"), 1u) << name;
+    EXPECT_EQ(o.episodes.find("999"), std::string::npos) << name;
+    EXPECT_EQ(o.log.find("forged"), std::string::npos) << name;
+  }
+}
+
+// 10 000 actions from one writer as fast as it can: every one is accounted for, exactly.
+TEST_F(Rogue, AFloodOfActionsIsAccountedForSampleBySample) {
+  ShmGuard shm;
+  const int count = full_set() ? 100000 : 10000;
+  const Outcome o = run("flood", Attack{"flood", {"--attack", "flood", "--topic", "action", "--first-id", "900", "--ids",
+                                                  "1", "--count", std::to_string(count)}});
+  expect_clean_results(o, "flood");
+  const auto rogue = nlohmann::json::parse(read_file(dir_ / "flood.rogue.out"));
+  ASSERT_EQ(rogue["written"], count);
+  ASSERT_EQ(rogue["acknowledged"], true);  // every sample reached the server before it wrote its summary
+  const auto& a = o.summary["dds"]["agent_action"];
+  const std::uint64_t real = 2u * 80u;  // two robots, 2 episodes of 40 steps
+  // Every sample the rogue wrote was acknowledged, so the server took each one (DDS lost none and
+  // refused none: its id is that of its partition) and rejected each one under a reason (it is no
+  // agent: unknown_agent, or wrong_run before the first step opened). Before, 509 to ~8 000 of
+  // 10 000 were counted.
+  EXPECT_EQ(a["lost"], 0);
+  EXPECT_EQ(a["taken"].get<std::uint64_t>(), real + static_cast<std::uint64_t>(count));
+  std::uint64_t rejected_total = 0;
+  for (const auto& [kind, n] : o.summary["rejected"].items()) rejected_total += n.get<std::uint64_t>();
+  EXPECT_EQ(rejected_total, static_cast<std::uint64_t>(count));
+  EXPECT_GE(a["evaluated"].get<std::uint64_t>(), real + static_cast<std::uint64_t>(count));
+}
+
+// A run in which the robots cannot act fails loudly: the server writes its run folder, then exits
+// 3 and says why. Robot 1 freezes (SIGSTOP) in its first episode: until its participant's 1.5 s
+// lease ends, every 200 ms step goes without its action, well over 5% of the 40.
+TEST_F(Rogue, ARunWhoseRobotsDidNotPlayFailsInsteadOfExitingZero) {
+  ShmGuard shm;
+  const int domain = test_domain(45);
+  const fs::path out = dir_ / "frozen";
+  auto s = server(domain, out, {"--episodes", "1", "--action-timeout-ms", "200"});
+  auto a0 = agent(domain, 0, out), a1 = agent(domain, 1, out);
+  ASSERT_TRUE(eventually([&] { return contains(out.string() + ".log", "starts with agents [0,1]"); }, 30s))
+      << read_file(out.string() + ".log") << read_file(out.string() + ".out");
+  a1->signal(SIGSTOP);
+  ASSERT_TRUE(s->wait_for(120s));
+  a1->signal(SIGCONT);
+  const std::string log = read_file(out.string() + ".log");
+  const auto summary = nlohmann::json::parse(read_file(out / "summary.json"));
+  EXPECT_GE(summary["steps_with_missing_actions"].get<std::uint64_t>(), 3u) << log;
+  EXPECT_EQ(summary["steps_played"], 40);
+  EXPECT_EQ(s->status(), 3) << log;
+  EXPECT_NE(log.find("went without an action from every robot of the team"), std::string::npos) << log;
+  EXPECT_EQ(split_lines(read_file(out / "episodes.csv")).size(), 2u);  // the episode is still written
+  // Robot 0 heard the end of the run; robot 1, woken after its server left, waits for another one
+  // (as agents do) until it is told to stop. Both leave their segments behind them.
+  EXPECT_TRUE(a0->wait_for(20s));
+  a1->signal(SIGINT);
+  EXPECT_TRUE(a1->wait_for(20s));
+}
+
+}  // namespace
+}  // namespace railsan::test
