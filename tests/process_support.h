@@ -139,7 +139,8 @@ inline bool started_by_this_test(pid_t pid) {
 
 // Checks that the processes of one test leave nothing in /dev/shm, and only theirs: while the test
 // runs, a thread looks at what every process of ours holds there (lock files open, segments mapped;
-// dds::ShmOwnership) whenever a file appears in /dev/shm and every 50 ms. At destruction it fails
+// dds::ShmOwnership) whenever a file appears in /dev/shm and every 200 ms (a look is ~0.4 ms per
+// process: a process that makes a segment and dies within 200 ms may go unseen). At destruction it fails
 // the test for each new Fast DDS file of ours that is left, and removes those no live process holds
 // (so one failure does not break later runs). Another railsan run or a ROS 2 node beside the test
 // makes its own files meanwhile: those are neither reported nor touched.
@@ -210,12 +211,12 @@ class ShmGuard {
         look();
       }
       pollfd p{events, POLLIN, 0};
-      if (events >= 0 && ::poll(&p, 1, 50) > 0) {
+      if (events >= 0 && ::poll(&p, 1, 200) > 0) {
         char buf[4096];
         while (read(events, buf, sizeof buf) > 0) {
         }
       } else if (events < 0) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        std::this_thread::sleep_for(std::chrono::milliseconds(200));
       }
     }
     if (events >= 0) close(events);

@@ -280,11 +280,20 @@ int launch_distributed(const LaunchOptions& opt, const std::atomic<bool>& stop,
   const auto observe_shm = [&shm_owned](Child& c) {
     if (!c.poll()) shm_owned.observe(c.pid());  // not reaped yet: the pid is still this child's
   };
+  // A look is ~0.4 ms per process (its maps), and this loop turns at every progress line: look every
+  // 100 ms while the processes start and make their segments (5 s), then every 2 s (a writer may
+  // create the port of a listener that has gone).
+  const auto started = Clock::now();
+  auto next_look = started;
   while (!server.poll()) {
-    observe_shm(server);
-    for (auto& a : agents) observe_shm(a);
-    if (wifi) observe_shm(*wifi);
-    if (discovery) observe_shm(*discovery);
+    if (Clock::now() >= next_look) {
+      observe_shm(server);
+      for (auto& a : agents) observe_shm(a);
+      if (wifi) observe_shm(*wifi);
+      if (discovery) observe_shm(*discovery);
+      next_look = Clock::now() + (Clock::now() - started < std::chrono::seconds(5) ? std::chrono::milliseconds(100)
+                                                                                   : std::chrono::milliseconds(2000));
+    }
     if (stop && !forwarded) {
       spdlog::warn("run: stopping: asking the server to finish the current step");
       server.signal(SIGINT);
