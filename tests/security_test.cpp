@@ -159,7 +159,7 @@ TEST_F(Security, OutsidersNeitherReadNorInjectAndAnAgentCannotPassForAnother) {
       outsider->act(5, m.run_id(), 2);
     }
     insider.hello(1, m);           // another robot's id, from agent-2's partition: wrong_partition
-    insider.act(0, m.run_id(), 2);  // agent 0's actions from agent-2's process: not_owner
+    insider.act(0, m.run_id(), 2);  // agent 0's actions in agent-2's partition: refused by its guard
     insider.hello(2, m);           // itself: joins
     ASSERT_TRUE(eventually([&] { return contains(dir_ / "server.log", "agent 2 joined"); }, 20s))
         << read_file(dir_ / "server.log");
@@ -175,8 +175,12 @@ TEST_F(Security, OutsidersNeitherReadNorInjectAndAnAgentCannotPassForAnother) {
   const std::string log = read_file(dir_ / "server.log");
   EXPECT_EQ(log.find("agent 5 joined"), std::string::npos) << log;
   const auto r = summary()["rejected"];
-  EXPECT_EQ(r["wrong_partition"], 1);          // the insider's hello as agent 1, nothing else
-  EXPECT_GE(r["not_owner"], 1);                 // the insider's actions for agent 0
+  // The insider's hello as agent 1, and its 200 actions for agent 0 (those its writer, keeping
+  // one sample, sent), each refused in agent 2's readers before it took an instance; nothing of
+  // it reached agent 0's or agent 1's.
+  EXPECT_GE(r["wrong_partition"], 2);
+  EXPECT_LE(r["wrong_partition"], 201);
+  EXPECT_EQ(r["not_owner"], 0);
   EXPECT_EQ(r["duplicate_agent"], 0);           // no outsider's hello as agent 0 arrived
   EXPECT_EQ(r["unknown_agent"], 0);             // nor an outsider's action as agent 5
   for (auto* a : {a0.get(), a1.get()}) {

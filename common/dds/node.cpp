@@ -249,14 +249,20 @@ std::string Node::key() const { return participant_key(participant_->guid().guid
 
 std::optional<std::vector<std::string>> Node::writer_partitions(const rtps::GUID_t& writer) const {
   std::lock_guard<std::mutex> lock(writers_mutex_);
-  auto it = writer_partitions_.find(writer);
-  if (it == writer_partitions_.end()) return std::nullopt;
-  return it->second;
+  auto it = writers_.find(writer);
+  if (it == writers_.end()) return std::nullopt;
+  return it->second.partitions;
 }
 
 void Node::on_writer_discovered(std::function<void(DiscoveredWriter)> callback) {
-  std::lock_guard<std::mutex> lock(writers_mutex_);
-  on_writer_discovered_ = std::move(callback);
+  std::vector<DiscoveredWriter> known;
+  {
+    std::lock_guard<std::mutex> lock(writers_mutex_);
+    on_writer_discovered_ = callback;
+    for (const auto& [guid, w] : writers_) known.push_back(w);
+  }
+  if (callback)
+    for (DiscoveredWriter& w : known) callback(std::move(w));
 }
 
 void Node::on_publisher_discovery(fdds::DomainParticipant*, rtps::WriterDiscoveryInfo&& info) {
@@ -267,13 +273,13 @@ void Node::on_publisher_discovery(fdds::DomainParticipant*, rtps::WriterDiscover
     std::lock_guard<std::mutex> lock(writers_mutex_);
     const rtps::GUID_t guid = info.info.guid();
     if (info.status == Status::REMOVED_WRITER) {
-      writer_partitions_.erase(guid);
+      writers_.erase(guid);
       return;
     }
     std::vector<std::string> names;
     for (const std::string& n : info.info.m_qos.m_partition.names()) names.push_back(n);
-    seen = {info.info.topicName().to_string(), names, participant_key(guid.guidPrefix)};
-    writer_partitions_[guid] = std::move(names);
+    seen = {info.info.topicName().to_string(), std::move(names), participant_key(guid.guidPrefix)};
+    writers_[guid] = seen;
     callback = on_writer_discovered_;
   }
   if (callback) callback(std::move(seen));

@@ -169,7 +169,9 @@ class Node : private fdds::DomainParticipantListener {
   // The partitions a remote writer was announced with (in discovery, which DDS-Security's access
   // control checked against its permissions); nullopt while it is not (yet) discovered.
   std::optional<std::vector<std::string>> writer_partitions(const eprosima::fastrtps::rtps::GUID_t& writer) const;
-  // Called (on a Fast DDS thread) after a remote writer was discovered.
+  // Called (on a Fast DDS thread) after a remote writer was discovered; at once (on this thread)
+  // for each writer discovered before the callback was set (the participant discovers from its
+  // creation on, before its owner is ready).
   struct DiscoveredWriter {
     std::string topic;
     std::vector<std::string> partitions;
@@ -187,7 +189,7 @@ class Node : private fdds::DomainParticipantListener {
   void on_publisher_discovery(fdds::DomainParticipant*, eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override;
   Security security_;
   mutable std::mutex writers_mutex_;
-  std::map<eprosima::fastrtps::rtps::GUID_t, std::vector<std::string>> writer_partitions_;
+  std::map<eprosima::fastrtps::rtps::GUID_t, DiscoveredWriter> writers_;  // remote writers discovered
   std::function<void(DiscoveredWriter)> on_writer_discovered_;
   fdds::DomainParticipant* participant_ = nullptr;
   fdds::Publisher* publisher_ = nullptr;
