@@ -50,12 +50,14 @@ class Rogue : public ::testing::Test {
       if (std::find(extra.begin(), extra.end(), option) == extra.end()) argv.insert(argv.end(), {option, value});
     }
     argv.insert(argv.end(), extra.begin(), extra.end());
+    if (!pki_.empty()) argv.insert(argv.end(), {"--security", pki_});
     return std::make_unique<Process>(argv, out.string() + ".out", out.string() + ".log", std::vector<std::string>{kProfile});
   }
   std::unique_ptr<Process> agent(int domain, int id, const fs::path& out, std::vector<std::string> extra = {}) {
     std::vector<std::string> argv{bin("railsan-agent"), "--id", std::to_string(id), "--domain", std::to_string(domain),
                                   "--policy", "greedy"};
     argv.insert(argv.end(), extra.begin(), extra.end());
+    if (!pki_.empty()) argv.insert(argv.end(), {"--security", pki_});
     return std::make_unique<Process>(argv, fmt::format("{}.agent{}.out", out.string(), id),
                                      fmt::format("{}.agent{}.log", out.string(), id), std::vector<std::string>{kProfile});
   }
@@ -101,8 +103,18 @@ class Rogue : public ::testing::Test {
     return o;
   }
 
+  // A PKI for a secured fleet (deploy/security/make-pki.sh); from then on every process of the
+  // fixture runs with --security.
+  void secure() {
+    pki_ = (dir_ / "pki").string();
+    const std::string cmd = fmt::format("'{}/deploy/security/make-pki.sh' '{}' --agents 2 > '{}.log' 2>&1",
+                                        RAILSAN_SOURCE_DATA_DIR, pki_, pki_);
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << read_file(pki_ + ".log");
+  }
+
   std::unique_ptr<ScratchDir> scratch_;
   fs::path dir_;
+  std::string pki_;
 
   // The clean run every attack is compared with (the same seed, no rogue), made once.
   const Outcome& clean() {
@@ -170,6 +182,28 @@ TEST_F(Rogue, ForgedRobotsThatNeverActMakeTheRunFailLoudly) {
   EXPECT_EQ(o.status, 3) << o.log;
   EXPECT_NE(o.log.find("went without an action from every robot of the team"), std::string::npos) << o.log;
   EXPECT_GT(o.summary["steps_with_missing_actions"].get<std::uint64_t>(), 4u);  // over 5% of 80
+}
+
+// A secured fleet, and a participant holding a real robot's certificate (agent-1), writing only
+// where that certificate may write, in agent/1: 3000 other ids there, hellos and actions. Before
+// the fix this filled the server's readers of every robot (measured: 30 of 80 steps without
+// actions, other results, exit 0); now agent 1's readers refuse them.
+TEST_F(Rogue, ARobotsOwnCertificateCannotExhaustTheOtherRobotsReaders) {
+  ShmGuard shm;
+  const Outcome& plain = clean();
+  secure();
+  for (const char* topic : {"action", "hello"}) {
+    const std::string name = std::string("secure_") + topic;
+    const Outcome o = run(name, Attack{name, {"--attack", "instances", "--topic", topic, "--first-id", "2", "--ids",
+                                              "3000", "--partition", "agent/1", "--security", pki_, "--identity",
+                                              "agent-1"}});
+    EXPECT_EQ(o.status, 0) << name << "\n" << o.log;
+    EXPECT_EQ(o.episodes, plain.episodes) << name << ": the secured run differs from the clean one";
+    ASSERT_TRUE(o.summary.is_object()) << name;
+    EXPECT_EQ(o.summary["steps_with_missing_actions"], 0) << name;
+    EXPECT_GE(rejected(o, "wrong_partition"), 2u) << name;  // refused in agent 1's readers
+    EXPECT_EQ(o.summary["dds"]["agent_reader_sets"], 2) << name;  // no reader opened for the 3000
+  }
 }
 
 // One participant opens readers for at most 16 agent partitions; the rest is refused, counted.
