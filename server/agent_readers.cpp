@@ -22,6 +22,17 @@ bool agent_topic(const std::string& topic) {
 }
 }  // namespace
 
+AgentReaders::AgentReaders(dds::Node& node, Callbacks callbacks) : node_(node), callbacks_(std::move(callbacks)) {
+  constexpr std::uint32_t kNoAgent = 0xffffffffu;
+  auto none = [] { return dds::Guarded{kNoAgent, {}}; };
+  hello_presence_ = std::make_unique<dds::Reader<msg::AgentHello>>(
+      node_, dds::kAgentHelloTopic, [](msg::AgentHello&&, const auto&) {}, kDiscoveryPartition, none());
+  action_presence_ = std::make_unique<dds::Reader<msg::AgentAction>>(
+      node_, dds::kAgentActionTopic, [](msg::AgentAction&&, const auto&) {}, kDiscoveryPartition, none());
+  telemetry_presence_ = std::make_unique<dds::Reader<msg::AgentTelemetry>>(
+      node_, dds::kAgentTelemetryTopic, [](msg::AgentTelemetry&&, const auto&) {}, kDiscoveryPartition, none());
+}
+
 std::optional<AgentReaders::Refusal> AgentReaders::writer_seen(const dds::Node::DiscoveredWriter& writer) {
   if (!agent_topic(writer.topic)) return std::nullopt;
   std::optional<Refusal> refused;

@@ -27,6 +27,8 @@ std::optional<std::uint32_t> agent_of_partition(const std::string& partition);
 
 class AgentReaders {
  public:
+  // Within the server's permissions (agent/*), but no agent's partition (agent_of_partition).
+  static constexpr const char* kDiscoveryPartition = "agent/discovery";
   static constexpr std::size_t kMaxPartitionsPerParticipant = 16;
   static constexpr std::size_t kMaxAgentSets = 512;
 
@@ -38,7 +40,7 @@ class AgentReaders {
     // A sample refused by a guard (a Fast DDS thread): its topic, why, the id it named.
     std::function<void(const char* topic, dds::GuardDrop, std::uint32_t)> on_drop;
   };
-  AgentReaders(dds::Node& node, Callbacks callbacks) : node_(node), callbacks_(std::move(callbacks)) {}
+  AgentReaders(dds::Node& node, Callbacks callbacks);
 
   // Main thread: discovery announced a writer. Opens the sets of the agent partitions it writes
   // in, within the bounds; returns a refusal for a partition beyond them.
@@ -64,6 +66,13 @@ class AgentReaders {
 
   dds::Node& node_;
   Callbacks callbacks_;
+  // One reader per agent topic in kDiscoveryPartition, where no agent writes: a Discovery Server
+  // tells a client only of the writers of topics it reads, so without these the server would never
+  // hear of an agent's writers and never open its readers. They admit no sample (their guard's id
+  // is no agent's) and hold no instance.
+  std::unique_ptr<dds::Reader<msg::AgentHello>> hello_presence_;
+  std::unique_ptr<dds::Reader<msg::AgentAction>> action_presence_;
+  std::unique_ptr<dds::Reader<msg::AgentTelemetry>> telemetry_presence_;
   std::map<std::uint32_t, Set> sets_;
   std::map<std::string, std::set<std::uint32_t>> partitions_of_;  // participant -> agent partitions it writes in
   std::map<std::string, dds::ReaderCounts> closed_counts_;         // topic -> counts of closed sets

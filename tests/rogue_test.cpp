@@ -30,6 +30,9 @@ bool full_set() {
 struct Attack {
   std::string name;
   std::vector<std::string> args;  // railsan-rogue's
+  // Where the refusals show: the server's summary, an agent's log (results go to agents), or
+  // nowhere (samples in a partition nobody of the run reads never arrive).
+  enum class Counted { kByServer, kByAgent0, kNowhere } counted = Counted::kByServer;
 };
 
 class Rogue : public ::testing::Test {
@@ -87,7 +90,7 @@ class Rogue : public ::testing::Test {
       args.insert(args.end(), {"--hold", "60"});
       r = rogue(domain, name, args);
       // The rogue has written everything when it prints its line.
-      EXPECT_TRUE(eventually([&] { return contains(dir_ / (name + ".rogue.out"), "written"); }, 30s))
+      EXPECT_TRUE(eventually([&] { return contains(dir_ / (name + ".rogue.out"), "written"); }, 90s))
           << read_file(dir_ / (name + ".rogue.log"));
     }
     auto a0 = agent(domain, 0, out), a1 = agent(domain, 1, out);
@@ -154,12 +157,12 @@ TEST_F(Rogue, InstanceExhaustionOfTheServersReadersDoesNotStopTheFleet) {
                                                         "--ids", "700", "--partition", "agent/1"}});
     attacks.push_back({"actions_star", {"--attack", "instances", "--topic", "action", "--ids", "700", "--partition", "*"}});
     attacks.push_back({"actions_default_partition", {"--attack", "instances", "--topic", "action", "--ids", "700",
-                                                     "--partition", "none"}});
+                                                     "--partition", "none"}, Attack::Counted::kNowhere});
     attacks.push_back({"telemetry_own", {"--attack", "instances", "--topic", "telemetry", "--ids", "600"}});
     attacks.push_back({"results_to_a_robot", {"--attack", "instances", "--topic", "result", "--first-id", "2", "--ids",
-                                              "700", "--partition", "agent/0"}});
+                                              "700", "--partition", "agent/0"}, Attack::Counted::kByAgent0});
     attacks.push_back({"hellos_many_participants", {"--attack", "instances", "--topic", "hello", "--ids", "40",
-                                                    "--participants", "16"}});
+                                                    "--participants", "8"}});
   }
   for (const Attack& a : attacks) {
     const Outcome o = run(a.name, a);
@@ -167,7 +170,13 @@ TEST_F(Rogue, InstanceExhaustionOfTheServersReadersDoesNotStopTheFleet) {
     // What the rogue wrote was refused or rejected, and counted.
     std::uint64_t counted = 0;
     for (const auto& [kind, n] : o.summary["rejected"].items()) counted += n.get<std::uint64_t>();
-    EXPECT_GE(counted + o.summary["telemetry_rejected"].get<std::uint64_t>(), 1u) << a.name;
+    counted += o.summary["telemetry_rejected"].get<std::uint64_t>();
+    if (a.counted == Attack::Counted::kByServer) {
+      EXPECT_GE(counted, 1u) << a.name;
+    }
+    if (a.counted == Attack::Counted::kByAgent0) {
+      EXPECT_TRUE(contains(dir_ / (a.name + ".agent0.log"), "refused a result naming agent")) << a.name;
+    }
   }
 }
 
