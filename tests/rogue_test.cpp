@@ -90,12 +90,12 @@ class Rogue : public ::testing::Test {
       args.insert(args.end(), {"--hold", "60"});
       r = rogue(domain, name, args);
       // The rogue has written everything when it prints its line.
-      EXPECT_TRUE(eventually([&] { return contains(dir_ / (name + ".rogue.out"), "written"); }, 90s))
+      EXPECT_TRUE(eventually([&] { return contains(dir_ / (name + ".rogue.out"), "written"); }, 120s))
           << read_file(dir_ / (name + ".rogue.log"));
     }
     auto a0 = agent(domain, 0, out), a1 = agent(domain, 1, out);
     Outcome o;
-    EXPECT_TRUE(s->wait_for(120s)) << name << ": the server did not finish";
+    EXPECT_TRUE(s->wait_for(200s)) << name << ": the server did not finish";
     o.status = s->status();
     o.log = read_file(out.string() + ".log");
     o.episodes = read_file(out / "episodes.csv");
@@ -252,9 +252,13 @@ TEST_F(Rogue, FreeTextInAHelloIsRefusedAndNeverReachesTheRunFolder) {
 // 10 000 actions from one writer as fast as it can: every one is accounted for, exactly.
 TEST_F(Rogue, AFloodOfActionsIsAccountedForSampleBySample) {
   ShmGuard shm;
-  const int count = full_set() ? 100000 : 10000;
+  // The rogue's writer repeats what the server's 16-sample history could not take yet at its own
+  // heartbeat period (Fast DDS's 3 s), so the flood arrives at the pace of DDS's reliability, not
+  // the server's: 10 000 take about 8 s, 50 000 about 40 s (the join timeout waits for that).
+  const int count = full_set() ? 50000 : 10000;
   const Outcome o = run("flood", Attack{"flood", {"--attack", "flood", "--topic", "action", "--first-id", "900", "--ids",
-                                                  "1", "--count", std::to_string(count)}});
+                                                  "1", "--count", std::to_string(count)}},
+                        {"--join-timeout", "150"});
   expect_clean_results(o, "flood");
   const auto rogue = nlohmann::json::parse(read_file(dir_ / "flood.rogue.out"));
   ASSERT_EQ(rogue["written"], count);

@@ -72,6 +72,8 @@ fdds::DataWriterQos writer_qos(bool transient_local, int depth, bool keep_all) {
   fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;
   q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
   q.reliability().max_blocking_time = Duration_t(5, 0);
+  // A flood repairs what the reader could not take yet at once, not at Fast DDS's 3 s heartbeat.
+  q.reliable_writer_qos().times.heartbeatPeriod = Duration_t(0, 20'000'000);
   q.durability().kind = transient_local ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS : fdds::VOLATILE_DURABILITY_QOS;
   q.history().kind = keep_all ? fdds::KEEP_ALL_HISTORY_QOS : fdds::KEEP_LAST_HISTORY_QOS;
   q.history().depth = depth;
@@ -286,7 +288,7 @@ int main(int argc, char** argv) {
       for (std::uint32_t k = 0; k < o.ids; ++k)
         for (int n = 0; n < per_id; ++n) written += r->write(o.first_id + k, *m, n);
     bool acked = true;
-    for (auto& r : rogues) acked = r->flush(30) && acked;
+    for (auto& r : rogues) acked = r->flush(100) && acked;
     std::printf("{\"written\": %llu, \"acknowledged\": %s, \"participants\": %d, \"ids\": %u}\n",
                 static_cast<unsigned long long>(written), acked ? "true" : "false", o.participants, o.ids);
     std::fflush(stdout);
