@@ -16,6 +16,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+
 #include "dds/node.h"
 #include "mapio/map_loader.h"
 #include "process_support.h"
@@ -279,6 +281,79 @@ TEST_F(DdsRuntime, AStateOfAnotherRunOrABrokenOneIsRefusedByName) {
   EXPECT_TRUE(contains(dir_ / "server.log", state.string())) << read_file(dir_ / "server.log");
   // Nothing of the run was touched by the refusals.
   EXPECT_EQ(episodes().size(), 1u);
+}
+
+// A passive observer built as docs/dds.md tells a client (deploy/fastdds/observer.xml: its
+// participant and reader profiles), slower than the run (1 ms per frame, where a greedy step takes
+// about 0.4 ms): it gets every frame, once. (Measured: at 2-3 ms per frame it fell more than its
+// 64 samples behind and got 48-70 of the 82, with or without --keep-samples: on one host delivery
+// is immediate, and the reader's depth is what bounds an observer's lag.)
+class SlowObserver : public dds::fdds::DataReaderListener {
+ public:
+  explicit SlowObserver(int domain) {
+    auto* factory = dds::fdds::DomainParticipantFactory::get_instance();
+    const std::string profiles = std::string(RAILSAN_SOURCE_DATA_DIR) + "/deploy/fastdds/observer.xml";
+    EXPECT_EQ(factory->load_XML_profiles_file(profiles), eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK);
+    participant_ = factory->create_participant_with_profile(domain, "railsan_observer");
+    EXPECT_NE(participant_, nullptr);
+    type_ = dds::fdds::TypeSupport(new msg::HeatmapFramePubSubType());
+    type_.register_type(participant_);
+    auto* topic = participant_->create_topic(dds::kHeatmapTopic, type_.get_type_name(), dds::fdds::TOPIC_QOS_DEFAULT);
+    subscriber_ = participant_->create_subscriber(dds::fdds::SUBSCRIBER_QOS_DEFAULT);
+    reader_ = subscriber_->create_datareader_with_profile(topic, "railsan_observer_reader", this);
+    EXPECT_NE(reader_, nullptr);
+    if (reader_) {
+      EXPECT_EQ(reader_->get_qos().history().depth, 64);
+      EXPECT_EQ(reader_->get_qos().reliability().kind, dds::fdds::RELIABLE_RELIABILITY_QOS);
+    }
+  }
+  ~SlowObserver() override {
+    participant_->delete_contained_entities();
+    dds::fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+  }
+  void on_data_available(dds::fdds::DataReader* r) override {
+    msg::HeatmapFrame f;
+    dds::fdds::SampleInfo info;
+    while (r->take_next_sample(&f, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      std::this_thread::sleep_for(1ms);
+      std::lock_guard<std::mutex> lock(mutex_);
+      ++seen_[{f.episode(), f.step()}];
+    }
+  }
+  std::map<std::pair<std::uint32_t, std::uint32_t>, int> seen() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return seen_;
+  }
+
+ private:
+  std::mutex mutex_;
+  std::map<std::pair<std::uint32_t, std::uint32_t>, int> seen_;
+  dds::fdds::DomainParticipant* participant_ = nullptr;
+  dds::fdds::Subscriber* subscriber_ = nullptr;
+  dds::fdds::DataReader* reader_ = nullptr;
+  dds::fdds::TypeSupport type_;
+};
+
+TEST_F(DdsRuntime, AnObserverWithTheObserverProfileGetsEveryFrameWhenTheServerKeepsThem) {
+  ShmGuard shm;
+  const int domain = test_domain(12);
+  SlowObserver observer(domain);  // before the server: it must see the first frame too
+  auto s = server(domain, {"--agents", "2", "--episodes", "2", "--set", "episode.max_steps=40", "--set",
+                           "episode.goal_clean_fraction=1", "--keep-samples", "64"});
+  auto a0 = agent(domain, 0), a1 = agent(domain, 1);
+  ASSERT_TRUE(s->wait_for(60s));
+  EXPECT_EQ(s->status(), 0) << read_file(dir_ / "server.log");
+  ASSERT_TRUE(eventually([&] { return observer.seen().size() >= 82u; }, 10s)) << observer.seen().size();
+  const auto seen = observer.seen();
+  for (std::uint32_t e = 1; e <= 2; ++e) {
+    for (std::uint32_t step = 0; step <= 40; ++step) {  // step 0 (before the first move) to 40
+      auto it = seen.find({e, step});
+      EXPECT_TRUE(it != seen.end() && it->second == 1) << "episode " << e << " step " << step;
+    }
+  }
+  EXPECT_EQ(seen.size(), 82u);
+  for (auto* a : {a0.get(), a1.get()}) EXPECT_TRUE(a->wait_for(15s));
 }
 
 TEST_F(DdsRuntime, ALateJoinerReceivesTheMapAndPlaysTheNextEpisode) {

@@ -1,9 +1,9 @@
 <?xml version="1.0" encoding="UTF-8" ?>
 <!-- A passive observer of a railsan run on this host (docs/dds.md, "Writing a client"): shared memory as
      railsan's shm.xml (a participant on Fast DDS's built-in default does not see a shm-only one), and
-     readers that ask for everything the writers keep: RELIABLE, TRANSIENT_LOCAL, 64 samples per instance.
-     Every frame reaches it when the server keeps as many (railsan-server keep-samples 64, or railsan run keep-samples 64)
-     and the observer stays within that many steps of the run. -->
+     a reader profile, railsan_observer_reader (RELIABLE, TRANSIENT_LOCAL, 64 samples per instance):
+     an observer within 64 samples of the run gets every one. Where samples must be repaired (a lossy
+     network), start the server with keep-samples 64 too, so that it can resend as many. -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
     <transport_descriptors>
