@@ -284,13 +284,12 @@ TEST_F(DdsRuntime, AStateOfAnotherRunOrABrokenOneIsRefusedByName) {
 }
 
 // A passive observer built as docs/dds.md tells a client (deploy/fastdds/observer.xml: its
-// participant and reader profiles), slower than the run (1 ms per frame, where a greedy step takes
-// about 0.4 ms): it gets every frame, once. (Measured: at 2-3 ms per frame it fell more than its
-// 64 samples behind and got 48-70 of the 82, with or without --keep-samples: on one host delivery
-// is immediate, and the reader's depth is what bounds an observer's lag.)
-class SlowObserver : public dds::fdds::DataReaderListener {
+// participant and reader profiles) that takes nothing until the run is over, the most an observer
+// can lag: its reader of the observer profile (64 samples) still holds all 41 frames of a 40-step
+// episode, and a reader with the QoS table's depth (2) beside it only the last two.
+class LateObserver {
  public:
-  explicit SlowObserver(int domain) {
+  explicit LateObserver(int domain) {
     auto* factory = dds::fdds::DomainParticipantFactory::get_instance();
     const std::string profiles = std::string(RAILSAN_SOURCE_DATA_DIR) + "/deploy/fastdds/observer.xml";
     EXPECT_EQ(factory->load_XML_profiles_file(profiles), eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK);
@@ -300,60 +299,54 @@ class SlowObserver : public dds::fdds::DataReaderListener {
     type_.register_type(participant_);
     auto* topic = participant_->create_topic(dds::kHeatmapTopic, type_.get_type_name(), dds::fdds::TOPIC_QOS_DEFAULT);
     subscriber_ = participant_->create_subscriber(dds::fdds::SUBSCRIBER_QOS_DEFAULT);
-    reader_ = subscriber_->create_datareader_with_profile(topic, "railsan_observer_reader", this);
-    EXPECT_NE(reader_, nullptr);
-    if (reader_) {
-      EXPECT_EQ(reader_->get_qos().history().depth, 64);
-      EXPECT_EQ(reader_->get_qos().reliability().kind, dds::fdds::RELIABLE_RELIABILITY_QOS);
+    deep_ = subscriber_->create_datareader_with_profile(topic, "railsan_observer_reader");
+    shallow_ = subscriber_->create_datareader(topic, dds::reader_qos(dds::qos_for(dds::kHeatmapTopic)));
+    EXPECT_NE(deep_, nullptr);
+    EXPECT_NE(shallow_, nullptr);
+    if (deep_) {
+      EXPECT_EQ(deep_->get_qos().history().depth, 64);
     }
   }
-  ~SlowObserver() override {
+  ~LateObserver() {
     participant_->delete_contained_entities();
     dds::fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
   }
-  void on_data_available(dds::fdds::DataReader* r) override {
+  // (episode, step) of every frame a reader holds, taken now.
+  static std::vector<std::pair<std::uint32_t, std::uint32_t>> take_all(dds::fdds::DataReader* r) {
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> frames;
     msg::HeatmapFrame f;
     dds::fdds::SampleInfo info;
     while (r->take_next_sample(&f, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
-      if (!info.valid_data) continue;
-      std::this_thread::sleep_for(1ms);
-      std::lock_guard<std::mutex> lock(mutex_);
-      ++seen_[{f.episode(), f.step()}];
+      if (info.valid_data) frames.emplace_back(f.episode(), f.step());
     }
+    return frames;
   }
-  std::map<std::pair<std::uint32_t, std::uint32_t>, int> seen() {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return seen_;
-  }
+  dds::fdds::DataReader* deep() { return deep_; }
+  dds::fdds::DataReader* shallow() { return shallow_; }
 
  private:
-  std::mutex mutex_;
-  std::map<std::pair<std::uint32_t, std::uint32_t>, int> seen_;
   dds::fdds::DomainParticipant* participant_ = nullptr;
   dds::fdds::Subscriber* subscriber_ = nullptr;
-  dds::fdds::DataReader* reader_ = nullptr;
+  dds::fdds::DataReader* deep_ = nullptr;
+  dds::fdds::DataReader* shallow_ = nullptr;
   dds::fdds::TypeSupport type_;
 };
 
-TEST_F(DdsRuntime, AnObserverWithTheObserverProfileGetsEveryFrameWhenTheServerKeepsThem) {
+TEST_F(DdsRuntime, AnObserverWithTheObserverProfileHoldsEveryFrameUpToItsDepth) {
   ShmGuard shm;
   const int domain = test_domain(12);
-  SlowObserver observer(domain);  // before the server: it must see the first frame too
-  auto s = server(domain, {"--agents", "2", "--episodes", "2", "--set", "episode.max_steps=40", "--set",
+  LateObserver observer(domain);  // before the server: it must see the first frame too
+  auto s = server(domain, {"--agents", "2", "--episodes", "1", "--set", "episode.max_steps=40", "--set",
                            "episode.goal_clean_fraction=1", "--keep-samples", "64"});
   auto a0 = agent(domain, 0), a1 = agent(domain, 1);
   ASSERT_TRUE(s->wait_for(60s));
   EXPECT_EQ(s->status(), 0) << read_file(dir_ / "server.log");
-  ASSERT_TRUE(eventually([&] { return observer.seen().size() >= 82u; }, 10s)) << observer.seen().size();
-  const auto seen = observer.seen();
-  for (std::uint32_t e = 1; e <= 2; ++e) {
-    for (std::uint32_t step = 0; step <= 40; ++step) {  // step 0 (before the first move) to 40
-      auto it = seen.find({e, step});
-      EXPECT_TRUE(it != seen.end() && it->second == 1) << "episode " << e << " step " << step;
-    }
-  }
-  EXPECT_EQ(seen.size(), 82u);
   for (auto* a : {a0.get(), a1.get()}) EXPECT_TRUE(a->wait_for(15s));
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> expected;
+  for (std::uint32_t step = 0; step <= 40; ++step) expected.emplace_back(1, step);  // step 0 (before any move) to 40
+  EXPECT_EQ(LateObserver::take_all(observer.deep()), expected);
+  const std::vector<std::pair<std::uint32_t, std::uint32_t>> last_two{{1, 39}, {1, 40}};
+  EXPECT_EQ(LateObserver::take_all(observer.shallow()), last_two);
 }
 
 TEST_F(DdsRuntime, ALateJoinerReceivesTheMapAndPlaysTheNextEpisode) {
