@@ -20,6 +20,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     h.map_rows = 6;
     h.map_cols = 8;
     h.map_hash = 42;
+    h.policy = "greedy";  // a plain name (bad_text otherwise)
     h.owner = id == fuzz::kAgentId ? fuzz::kOwner : "participant-of-agent-1";
     if (registry.offer(h)) __builtin_trap();
   }

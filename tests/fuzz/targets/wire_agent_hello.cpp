@@ -22,6 +22,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (!first) {
     const server::AgentInfo* info = registry.find(h.agent_id());
     if (!info || !info->alive || !sim::valid_body(info->body)) __builtin_trap();
+    // What goes into episodes.csv and the logs is a plain name: nothing that splits a row.
+    if (!protocol::valid_name(info->policy) || info->policy.find_first_of(",\"\r\n") != std::string::npos) {
+      __builtin_trap();
+    }
   }
   hello.owner = "another-participant";
   (void)registry.offer(hello);

@@ -27,6 +27,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   h.map_rows = 6;
   h.map_cols = 8;
   h.map_hash = 42;
+  h.policy = "greedy";  // a plain name (bad_text otherwise)
   h.owner = fuzz::kOwner;
   if (registry.offer(h)) __builtin_trap();
   static const std::set<std::uint32_t> played{1, fuzz::kEpisode};
