@@ -48,12 +48,16 @@ std::string wifi_bin() {
   return env != nullptr && *env ? std::string(env) : bin("railsan-wifi");
 }
 
-// Under AddressSanitizer (tests/sanitize.sh) every process carries its shadow memory and
-// quarantine: the bounds on peak RSS are 4 times as large there.
+// Under AddressSanitizer (tests/sanitize.sh) every process carries its shadow memory and a
+// quarantine of freed blocks (256 MB by default, which tests/sanitize.sh keeps): the bounds on
+// peak RSS are 4 times as large there, plus the quarantine. (The clean-clone CI run measured
+// 516 MB for the 12 MB document and the 8.6 MB CSV against 4 x 120 MB.)
 #if defined(__SANITIZE_ADDRESS__)
 constexpr long kRssScale = 4;
+constexpr long kRssSlackMb = 256;
 #else
 constexpr long kRssScale = 1;
+constexpr long kRssSlackMb = 0;
 #endif
 
 bool full_set() {
@@ -459,7 +463,8 @@ TEST_P(HostileRecording, EndsInBoundedTimeAndMemoryAccountsExactlyAndLeaksNoId) 
   ASSERT_TRUE(o.finished) << c.name << ": still running after " << o.seconds << " s (a hang); the end of its log:\n"
                           << o.log.substr(o.log.size() > 2000 ? o.log.size() - 2000 : 0);
   EXPECT_EQ(o.status, c.expect.status) << o.log.substr(0, 4000);
-  EXPECT_LT(o.max_rss_kb, c.max_rss_mb * 1024 * kRssScale) << c.name << ": peak RSS " << o.max_rss_kb / 1024 << " MB";
+  EXPECT_LT(o.max_rss_kb, (c.max_rss_mb * kRssScale + kRssSlackMb) * 1024)
+      << c.name << ": peak RSS " << o.max_rss_kb / 1024 << " MB";
 
   ASSERT_TRUE(fs::exists(report)) << o.log.substr(0, 4000);
   const std::string report_text = read_file(report);
