@@ -109,3 +109,11 @@ add_executable(railsan-rogue rogue/rogue.cpp)
 target_link_libraries(railsan-rogue PRIVATE railsan_idl CLI11::CLI11)
 railsan_process_test(rogue_test 600)
 add_dependencies(rogue_test railsan-rogue)
+
+# Seeded runs of every non-learning policy in both runtimes against the recording made before
+# issue 17's restructuring (tests/behaviour/): results are lockstep, so load does not change them.
+# Not in the sanitizer build: the same code, 21 runs under ASan would add minutes and prove nothing new.
+if(NOT RAILSAN_SANITIZE)
+  add_test(NAME BehaviourUnchanged COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/behaviour/check.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY})
+  set_tests_properties(BehaviourUnchanged PROPERTIES TIMEOUT 900)
+endif()
