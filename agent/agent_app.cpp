@@ -22,7 +22,9 @@
 #include "dqn/dqn_policy.h"
 #include "policy/policy.h"
 #include "protocol/codec.h"
-#include "runner/in_process.h"
+#include "runner/policies.h"
+#include "sim/episode.h"
+#include "sim/seeds.h"
 
 namespace railsan::agent {
 namespace {
@@ -179,13 +181,13 @@ class Agent {
       if (!policy_) {
         // Created at the first episode, which brings the footprint; a learner keeps learning across
         // episodes from then on.
-        policy_ = runner::make_robot_policy(opt_.policy, map_, footprint_radius_, runner::learner_seed(c.seed(), opt_.id),
+        policy_ = runner::make_robot_policy(opt_.policy, map_, footprint_radius_, sim::learner_seed(c.seed(), opt_.id),
                                             opt_.dqn_preset);
         dqn_ = dynamic_cast<dqn::DqnPolicy*>(policy_.get());
         load_checkpoint();
       }
       episode_return_ = 0.0;
-      policy_->reset(runner::agent_seed(c.seed(), static_cast<int>(m.robot_index())));
+      policy_->reset(sim::agent_seed(c.seed(), static_cast<int>(m.robot_index())));
       frame_.reset();
       spdlog::debug("agent {}: episode {} starts at ({}, {})", opt_.id, episode_, position_.row, position_.col);
       if (early_frame_ && early_frame_->run_id() == run_id_ && early_frame_->episode() == episode_) {

@@ -7,7 +7,8 @@
 
 #include "agent_app.h"
 #include "app/process.h"
-#include "runner/in_process.h"
+#include "dqn/learner.h"
+#include "runner/policies.h"
 
 int main(int argc, char** argv) {
   railsan::app::init_process("railsan-agent");
@@ -17,7 +18,7 @@ int main(int argc, char** argv) {
   app.add_option("--policy", o.policy, "random, greedy or dqn (learns online from its rewards)")
       ->check(CLI::IsMember(railsan::runner::robot_policy_names()))->capture_default_str();
   app.add_option("--dqn-preset", o.dqn_preset, "dqn: hyperparameter preset")
-      ->check(CLI::IsMember({"fast", "paper", "small"}))->capture_default_str();
+      ->check(CLI::IsMember(railsan::dqn::preset_names()))->capture_default_str();
   app.add_option("--load", o.load_dir, "dqn: team folder to start from (agent-<id>.ckpt, and agent-<id>.replay if present)");
   app.add_option("--save", o.save_dir, "dqn: team folder to write checkpoints to");
   app.add_option("--checkpoint-every", o.checkpoint_every, "dqn: episodes between checkpoints (0: only at the end)")

@@ -1,5 +1,5 @@
 # One library per part. Dependencies flow one way:
-#   runner -> policy, render, runlog, config, protocol
+#   runner -> recorder (render, runlog, config), policy registry (policy, dqn), protocol
 #   dds (generated IDL types, participants, QoS) -> protocol -> sim -> OpenCV core/imgproc
 add_subdirectory(sim)
 add_subdirectory(mapio)

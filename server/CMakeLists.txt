@@ -3,5 +3,5 @@ target_include_directories(railsan_server_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR
 target_link_libraries(railsan_server_core PUBLIC railsan_sim PRIVATE railsan_protocol railsan_wifi railsan_warnings)
 
 add_executable(railsan-server main.cpp server_app.cpp agent_readers.cpp)
-target_link_libraries(railsan-server PRIVATE railsan_server_state railsan_wifi railsan_app railsan_server_core railsan_dds railsan_runner railsan_mapio railsan_config
+target_link_libraries(railsan-server PRIVATE railsan_server_state railsan_wifi railsan_app railsan_server_core railsan_dds railsan_recorder railsan_mapio railsan_config
                       railsan_protocol CLI11::CLI11 spdlog::spdlog fmt::fmt nlohmann_json::nlohmann_json railsan_warnings)

@@ -29,9 +29,11 @@
 #include "mapio/map_loader.h"
 #include "protocol/codec.h"
 #include "runlog/run_folder.h"
-#include "runner/in_process.h"
 #include "runner/recorder.h"
+#include "runner/run_options.h"
+#include "runner/summary.h"
 #include "sim/episode.h"
+#include "sim/seeds.h"
 #include "wifi/wifi.h"
 
 namespace railsan::server {
@@ -634,7 +636,7 @@ class Server {
       for (auto id : team) bodies.push_back(registry_.find(id) ? registry_.find(id)->body : sim::RobotBody{});
     }
     sim::Episode episode = from ? restore_episode(from->episode)
-                                : sim::Episode(map_, config_, std::move(bodies), runner::episode_seed(opt_.seed, e));
+                                : sim::Episode(map_, config_, std::move(bodies), sim::episode_seed(opt_.seed, e));
     if (from) {
       recorder_.resume(e, from->total_reward);
       spdlog::info("server: episode {}/{} resumes at step {} with agents [{}], seed {}", e, opt_.episodes,

@@ -43,6 +43,8 @@ add_dependencies(cli_test railsan)
 # Real railsan-server / railsan-agent processes over DDS.
 railsan_process_test(dds_runtime_test 180)
 target_link_libraries(dds_runtime_test PRIVATE railsan_protocol railsan_mapio)
+railsan_process_test(policy_conformance_test 300)
+target_link_libraries(policy_conformance_test PRIVATE railsan_runner railsan_dqn railsan_mapio)
 railsan_test(agent_guard_test agent_guard_test.cpp ${PROJECT_SOURCE_DIR}/server/agent_readers.cpp)
 target_link_libraries(agent_guard_test PRIVATE railsan_dds)
 target_include_directories(agent_guard_test PRIVATE ${PROJECT_SOURCE_DIR}/server)

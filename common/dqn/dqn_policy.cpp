@@ -47,4 +47,10 @@ void DqnPolicy::feedback(double reward, bool done) {
   pending_reward_.reset();
 }
 
+void register_policy(policy::PolicyRegistry& registry) {
+  registry.add({"dqn", true, [](const policy::PolicyContext& c) -> std::unique_ptr<policy::Policy> {
+                  return std::make_unique<DqnPolicy>(preset(c.dqn_preset), c.map, c.footprint_radius_cells, c.seed);
+                }});
+}
+
 }  // namespace railsan::dqn

@@ -6,6 +6,7 @@
 
 #include "dqn/learner.h"
 #include "policy/policy.h"
+#include "policy/registry.h"
 
 namespace railsan::dqn {
 
@@ -32,5 +33,8 @@ class DqnPolicy final : public policy::Policy {
   std::optional<double> pending_reward_;    // r, waiting for s'
   double episode_return_ = 0.0;
 };
+
+// Registers "dqn": a DqnPolicy of the context's preset, learning online from the context's seed.
+void register_policy(policy::PolicyRegistry& registry);
 
 }  // namespace railsan::dqn

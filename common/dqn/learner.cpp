@@ -22,7 +22,7 @@ DqnConfig paper_preset() {
 DqnConfig fast_preset() {
   DqnConfig c;
   c.preset = "fast";
-  c.version = 2;  // 2: a third convolution, so the dense layer is 512 x 128 (81k parameters, was 416k)
+  c.version = 2;  // 2: a third convolution, so the dense layer is 512 x 128 (81k parameters)
   c.replay_capacity = 20'000;
   c.batch_size = 32;
   c.gamma = 0.95;
@@ -52,12 +52,42 @@ DqnConfig small_preset() {
   return c;
 }
 
-DqnConfig preset(const std::string& name) {
-  if (name == "paper") return paper_preset();
-  if (name == "fast") return fast_preset();
-  if (name == "small") return small_preset();
-  throw std::invalid_argument("unknown DQN preset '" + name + "' (available: fast, paper, small)");
+void PresetRegistry::add(std::string name, DqnConfig (*make)()) {
+  for (const auto& p : presets_) {
+    if (p.first == name) throw std::logic_error("DQN preset '" + name + "' is registered twice");
+  }
+  presets_.emplace_back(std::move(name), make);
 }
+
+DqnConfig PresetRegistry::at(std::string_view name) const {
+  for (const auto& p : presets_) {
+    if (p.first == name) return p.second();
+  }
+  std::string available;
+  for (const auto& p : presets_) available += (available.empty() ? "" : ", ") + p.first;
+  throw std::invalid_argument("unknown DQN preset '" + std::string(name) + "' (available: " + available + ")");
+}
+
+std::vector<std::string> PresetRegistry::names() const {
+  std::vector<std::string> names;
+  for (const auto& p : presets_) names.push_back(p.first);
+  return names;
+}
+
+const PresetRegistry& presets() {
+  static const PresetRegistry registry = [] {
+    PresetRegistry r;
+    r.add("fast", fast_preset);
+    r.add("paper", paper_preset);
+    r.add("small", small_preset);
+    return r;
+  }();
+  return registry;
+}
+
+DqnConfig preset(const std::string& name) { return presets().at(name); }
+
+std::vector<std::string> preset_names() { return presets().names(); }
 
 nn::Network build_network(const DqnConfig& config, nn::Shape input, sim::Rng& rng) {
   nn::Network net(input);

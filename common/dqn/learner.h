@@ -4,6 +4,8 @@
 // `target_sync_every` training steps, discount gamma, optionally Double DQN.
 #include <memory>
 #include <string>
+#include <string_view>
+#include <utility>
 #include <vector>
 
 #include "dqn/encoder.h"
@@ -41,7 +43,21 @@ DqnConfig paper_preset();
 DqnConfig fast_preset();
 // For small maps (tests, demos): the fast design with an 11 x 11 window and a quick schedule.
 DqnConfig small_preset();
-DqnConfig preset(const std::string& name);  // throws std::invalid_argument for an unknown name
+
+// The presets by name: one registration each (learner.cpp, presets()); the CLIs' --dqn-preset
+// choices and the checkpoint's preset check read it.
+class PresetRegistry {
+ public:
+  void add(std::string name, DqnConfig (*make)());  // throws std::logic_error when the name is taken
+  DqnConfig at(std::string_view name) const;       // throws std::invalid_argument naming the registered ones
+  std::vector<std::string> names() const;          // in registration order
+
+ private:
+  std::vector<std::pair<std::string, DqnConfig (*)()>> presets_;
+};
+const PresetRegistry& presets();
+DqnConfig preset(const std::string& name);  // presets().at(name)
+std::vector<std::string> preset_names();    // presets().names()
 
 // Builds the preset's network for an encoder's input shape.
 nn::Network build_network(const DqnConfig& config, nn::Shape input, sim::Rng& rng);

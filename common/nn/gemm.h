@@ -10,7 +10,7 @@
 // Ordinary matrices are the tables i * stride (see `strided`).
 //
 // The micro-kernel is chosen at run time for the CPU: AVX-512 (8 x 32 tile) where the CPU has
-// it, AVX2 with FMA (8 x 16), or portable C++ (8 x 16). Single-threaded; deterministic for a
+// it, AVX2 with FMA (6 x 16), or portable C++ (4 x 16). Single-threaded; deterministic for a
 // kernel (every sum runs over the depth in order, in blocks of the same size).
 #include <cstddef>
 #include <string>

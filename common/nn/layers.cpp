@@ -42,9 +42,7 @@ Conv2d::Conv2d(Shape in, int out_channels, int kernel, int stride, int padding, 
   bias_ = {Matrix::Zero(1, out_channels), Matrix::Zero(1, out_channels), "conv.bias"};
   // The working copy of the input: a zero border of `padding` on every side, and on the far
   // sides as much as a kernel needs that overhangs the input (a 3 x 3 kernel of stride 2 on a
-  // 2 x 2 input sees one row and column of zeros beyond it). (Tried and dropped: a
-  // space-to-depth copy for strided kernels, so that neighbouring patches lie side by side; the
-  // copies cost more than the packing saved, 10-25% slower.)
+  // 2 x 2 input sees one row and column of zeros beyond it).
   padded_rows_ = std::max(in.rows + 2 * padding, (out_.rows - 1) * stride + kernel);
   padded_cols_ = std::max(in.cols + 2 * padding, (out_.cols - 1) * stride + kernel);
   copy_input_ = padded_rows_ != in.rows || padded_cols_ != in.cols;

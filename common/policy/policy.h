@@ -41,7 +41,8 @@ class Policy {
   virtual std::string_view name() const = 0;
 };
 
-// The built-in policies by name; throws std::invalid_argument naming the allowed ones.
+// This library's policies by name (policy/registry.h: register_baselines); throws
+// std::invalid_argument naming the allowed ones.
 std::unique_ptr<Policy> make_policy(std::string_view name);
 std::vector<std::string> policy_names();
 

@@ -1,8 +1,8 @@
 #pragma once
 // WiFi positions of passengers (issue 6): reading recordings, anonymising client ids, mapping the
-// positions onto the station grid, and grouping them into clusters. This is what the future
-// `railsan-wifi` process is built from; like common/sim it holds no process state, no threads and
-// no logging, so every rule here is testable on hand-made input.
+// positions onto the station grid, and grouping them into clusters. railsan-wifi is built from
+// it; like common/sim it holds no process state, no threads and no logging, so every rule here is
+// testable on hand-made input.
 //
 // Privacy: a raw client id (a MAC address in Meraki data) is turned into a keyed hash inside the
 // function that parses it. Nothing this library returns, stores or throws contains a raw id: not a

@@ -24,8 +24,10 @@
 #include "policy/policy.h"
 #include "render/heatmap_image.h"
 #include "runner/in_process.h"
+#include "runner/summary.h"
 #include "runlog/run_folder.h"
 #include "sim/episode.h"
+#include "sim/seeds.h"
 
 namespace railsan::cli {
 namespace fs = std::filesystem;
@@ -120,7 +122,7 @@ void add_run_command(CLI::App& app) {
   cmd->add_option("--team", *team, "start the learners from this team folder (railsan train) instead of the shipped team "
                                    "(--policy auto) or fresh, untrained learners (--policy dqn)");
   cmd->add_option("--dqn-preset", opt->dqn_preset, "dqn: hyperparameter preset")
-      ->check(CLI::IsMember({"fast", "paper", "small"}))->capture_default_str();
+      ->check(CLI::IsMember(dqn::preset_names()))->capture_default_str();
   cmd->add_option("--episodes", opt->episodes, "episodes to run")->check(CLI::Range(1, 1'000'000))->capture_default_str();
   cmd->add_option("--seed", opt->seed, "run seed (episode e uses a seed derived from it)")->capture_default_str();
   cmd->add_option("--out", *out, "run folder (default: runs/<UTC time>-<policy>-<robots>r)");
@@ -251,7 +253,7 @@ void add_run_command(CLI::App& app) {
       const int footprint = runner::footprint_of(*opt, k);
       policies.push_back(runner::make_robot_policy(
           opt->policy, opt->map, footprint,
-          runner::learner_seed(runner::episode_seed(opt->seed, 1), static_cast<std::uint32_t>(k)), opt->dqn_preset));
+          sim::learner_seed(sim::episode_seed(opt->seed, 1), static_cast<std::uint32_t>(k)), opt->dqn_preset));
       if (auto* d = dynamic_cast<dqn::DqnPolicy*>(policies.back().get()); d && !load_dir.empty()) {
         episodes_before[static_cast<std::size_t>(k)] =
             checkpoint::load(checkpoint::agent_checkpoint(load_dir, static_cast<std::uint32_t>(k)), d->learner(), footprint)
@@ -310,7 +312,7 @@ void add_panel_command(CLI::App& app) {
       std::vector<std::unique_ptr<policy::Policy>> policies;
       for (int k = 0; k < robots; ++k) {
         policies.push_back(policy::make_policy(*policy_name));
-        policies.back()->reset(runner::agent_seed(*seed, k));
+        policies.back()->reset(sim::agent_seed(*seed, k));
       }
       while (!episode.done() && episode.steps_taken() < *steps) episode.step(runner::act_all(episode, policies));
       images.push_back(render::render_frame(episode, *cell_px));

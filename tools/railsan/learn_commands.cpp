@@ -79,7 +79,7 @@ struct LearnOptions {
     cmd.add_option("--robots", launch.robots, "team size")->check(CLI::Range(1, 254))->capture_default_str();
     cmd.add_option("--team", team, "team folder (checkpoints); default runs/teams/<station>-<preset>-<robots>r");
     cmd.add_option("--dqn-preset", launch.dqn_preset, "hyperparameter preset")
-        ->check(CLI::IsMember({"fast", "paper", "small"}))->capture_default_str();
+        ->check(CLI::IsMember(dqn::preset_names()))->capture_default_str();
     cmd.add_option("--episodes", launch.episodes, "episodes to play")->check(CLI::Range(1, 1'000'000))->capture_default_str();
     cmd.add_option("--seed", launch.seed, "run seed (train: the team's by default, so a resumed training continues it; eval: 1000003, held out)");
     cmd.add_option("--out", out, "run folder (default runs/<UTC time>-<command>-<robots>r)");
