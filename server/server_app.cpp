@@ -109,15 +109,9 @@ class Server {
             },
             [this](const char* topic, dds::GuardDrop d, std::uint32_t id) { on_guard_drop(topic, d, id); }}) {
     node_.on_writer_discovered([this](dds::Node::DiscoveredWriter w) { events_.push(WriterSeen{std::move(w)}); });
-    if (opt_.crowd != "sim" && opt_.crowd != "wifi") {
-      throw std::invalid_argument(fmt::format("--crowd {}: expected sim or wifi", opt_.crowd));
-    }
-    if (opt_.crowd == "wifi") {
+    if (opt_.crowd == CrowdKind::wifi) {
       clusters_reader_ = std::make_unique<dds::Reader<msg::ClusterObservation>>(
           node_, dds::kClustersTopic, [this](msg::ClusterObservation&& o, const auto&) { on_clusters(o); });
-    }
-    if (opt_.mode != "lockstep" && opt_.mode != "realtime") {
-      throw std::invalid_argument(fmt::format("--mode {}: expected lockstep or realtime", opt_.mode));
     }
     restore_counters();
   }
@@ -143,7 +137,7 @@ class Server {
     if (!resumed_) persist_between(first, false);
     publish_map();
     spdlog::info("server: run {:08x}, station '{}' {} x {}, domain {}, {} mode, waiting for {} agent(s)", run_id_,
-                 map_->name, map_->rows(), map_->cols(), opt_.domain, opt_.mode, opt_.min_agents);
+                 map_->name, map_->rows(), map_->cols(), opt_.domain, to_string(opt_.mode), opt_.min_agents);
     int status = 0;
     const int last = opt_.first_episode + opt_.episodes - 1;
     for (int e = first; e <= last && !stop_; ++e) {
@@ -161,7 +155,7 @@ class Server {
         status = 1;
         break;
       }
-      if (e == first && opt_.crowd == "wifi") wait_for_wifi();
+      if (e == first && opt_.crowd == CrowdKind::wifi) wait_for_wifi();
       if (auto row = play_episode(e, resuming ? &*resumed_ : nullptr)) {
         result.episodes.push_back(*row);
       } else {
@@ -189,7 +183,7 @@ class Server {
     // A wifi crowd is observed, not simulated: no moving clusters of the config's own. The
     // episode's starting dirt (clusters.*) stays: what the day has left so far, which the observed
     // crowd adds to. Without it a station is 98% clean at step 0 (--set clusters.probability=0).
-    if (opt.crowd == "wifi") c.crowd.moving = false;
+    if (opt.crowd == CrowdKind::wifi) c.crowd.moving = false;
     return c;
   }
   static std::uint32_t fresh_run_id() {
@@ -204,8 +198,8 @@ class Server {
   std::filesystem::path state_file() const { return std::filesystem::path(opt_.out) / "server-state.bin"; }
 
   checkpoint::Fingerprint fingerprint() const {
-    return {map_hash_, opt_.seed, checkpoint::config_digest(config_), opt_.episodes, opt_.first_episode, opt_.crowd,
-            opt_.min_agents};
+    return {map_hash_, opt_.seed, checkpoint::config_digest(config_), opt_.episodes, opt_.first_episode,
+            std::string(to_string(opt_.crowd)), opt_.min_agents};
   }
 
   // --resume and a state file in the run folder: the state, if it is this run's (else an error
@@ -616,7 +610,7 @@ class Server {
 
   // Folds the newest observed clusters into the heatmap (wifi crowd only).
   void fold_observed(sim::Episode& ep) {
-    if (opt_.crowd != "wifi") return;
+    if (opt_.crowd != CrowdKind::wifi) return;
     std::vector<sim::Cell> cells;
     {
       std::lock_guard<std::mutex> lock(wifi_mutex_);
@@ -652,7 +646,7 @@ class Server {
     last_team_ = team;
     last_episode_ = static_cast<std::uint32_t>(e);
     publish_control(msg::EPISODE_START, e, &episode, team);
-    const bool lockstep = opt_.mode == "lockstep";
+    const bool lockstep = opt_.mode == Mode::lockstep;
     auto open_step = [&] {
       std::lock_guard<std::mutex> lock(state_mutex_);
       coordinator_.begin(run_id_, static_cast<std::uint32_t>(e), static_cast<std::uint32_t>(episode.steps_taken()), team);
@@ -697,7 +691,7 @@ class Server {
       }
       ++steps_played_;
       sim::StepOutcome out = episode.step(actions);
-      if (opt_.crowd == "wifi" && out.step % config_.crowd.update_period_steps == 0) {
+      if (opt_.crowd == CrowdKind::wifi && out.step % config_.crowd.update_period_steps == 0) {
         // The WiFi update period, as for the simulated moving crowd (case study 2).
         fold_observed(episode);
         out.metrics = episode.metrics();
@@ -787,7 +781,7 @@ class Server {
   // Lockstep: a run whose steps went without actions (robots standing still while they live) is a
   // failure, not a result: it is reported and the server exits with kStatusMissingActions.
   bool fleet_did_not_play() const {
-    if (opt_.mode != "lockstep" || steps_played_ == 0) return false;
+    if (opt_.mode != Mode::lockstep || steps_played_ == 0) return false;
     return static_cast<double>(steps_with_missing_actions_) >
            opt_.max_missing_fraction * static_cast<double>(steps_played_);
   }
@@ -805,7 +799,7 @@ class Server {
     o.seed = opt_.seed;
     nlohmann::json summary = runner::summarize(o, result);
     summary["runtime"] = "dds";
-    summary["mode"] = opt_.mode;
+    summary["mode"] = std::string(to_string(opt_.mode));
     summary["domain"] = opt_.domain;
     nlohmann::json rejected = nlohmann::json::object();
     std::uint64_t rejected_total = 0;
@@ -820,8 +814,8 @@ class Server {
     summary["resumes"] = counters_.count("resumes") ? counters_.at("resumes") : 0;
     summary["telemetry_rows"] = telemetry_seen_.size();
     summary["telemetry_rejected"] = telemetry_rejected_ + telemetry_refused_;
-    summary["crowd"] = opt_.crowd;
-    if (opt_.crowd == "wifi") {
+    summary["crowd"] = std::string(to_string(opt_.crowd));
+    if (opt_.crowd == CrowdKind::wifi) {
       std::lock_guard<std::mutex> lock(wifi_mutex_);
       summary["wifi"] = {{"samples", wifi_.samples},
                          {"observations", wifi_.observations},

@@ -4,46 +4,9 @@
 #include <string>
 #include <vector>
 
-namespace railsan::server {
+#include "server_options.h"
 
-struct ServerOptions {
-  int domain = 0;
-  std::string map_path;
-  std::string config_path;
-  std::vector<std::string> overrides;
-  int min_agents = 1;          // wait for this many agents before the first episode
-  int episodes = 1;
-  int first_episode = 1;       // episode numbers (and seeds) continue from here: a resumed training
-  std::uint64_t seed = 1;
-  std::string out;
-  bool force = false;
-  int frame_every_steps = 10;
-  int cell_px = 4;
-  std::string mode = "lockstep";  // lockstep | realtime
-  int action_timeout_ms = 2000;   // lockstep: how long a step waits for a silent agent
-  int tick_ms = 100;              // realtime: the fixed step period
-  int join_timeout_s = 60;        // how long to wait for min_agents
-  // Lockstep: more than this fraction of the steps without every robot's action fails the run
-  // (exit status kStatusMissingActions), even though its episodes are written.
-  double max_missing_fraction = 0.05;
-  // Heatmap frames and each agent's results the writers keep for a reader that lags (0: the QoS
-  // table's 2 and 1). An observer that must get every sample asks for more (docs/dds.md).
-  int keep_samples = 0;
-  int max_agents = 0;             // agents alive at once; a hello beyond is refused (0: no limit)
-  bool progress = false;          // machine-readable progress lines on stdout (for `railsan run`)
-  // sim: the crowd is the config's (clusters.*, crowd.*); wifi: it is what railsan-wifi observes
-  // (railsan/clusters), folded into the heatmap at step 0 and every crowd.update_period_steps.
-  std::string crowd = "sim";
-  std::string heartbeat;  // a file rewritten every second while the server runs (health checks)
-  // The state (episode, step, heatmap, robots, crowd, counters) goes to <out>/server-state.bin at
-  // every episode start and end and every persist_every steps (0: never). With resume, a server
-  // whose run folder holds a state of this run goes on from there.
-  int persist_every = 10;
-  bool resume = false;
-  // DDS-Security (docs/security.md): the folder of deploy/security/make-pki.sh; the server runs as
-  // its identity "server". Empty: no security.
-  std::string security_dir;
-};
+namespace railsan::server {
 
 // The exit status of a run whose robots did not play (ServerOptions::max_missing_fraction).
 inline constexpr int kStatusMissingActions = 3;

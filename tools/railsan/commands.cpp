@@ -2,6 +2,7 @@
 #include "app/process.h"
 #include "launcher.h"
 #include "world_options.h"
+#include "app/enum_option.h"
 
 #include <unistd.h>
 
@@ -95,193 +96,235 @@ void run_distributed(const LaunchOptions& l, bool progress) {
     bar.update({p.episode, p.episodes, p.step, p.max_steps, p.clean_fraction, p.total_reward});
   });
   bar.finish();
-  if (status == 0) spdlog::info("run: done; results in {}", l.out);
-  if (status == 130) spdlog::warn("run: interrupted; finished episodes are in {}", l.out);
+  if (status == 0) spdlog::info("run: done; results in {}", l.server.out);
+  if (status == 130) spdlog::warn("run: interrupted; finished episodes are in {}", l.server.out);
   if (status != 0) throw Exit{status == 130 ? 130 : 1};
 }
 
-void add_run_command(CLI::App& app) {
-  auto* cmd = app.add_subcommand("run", "run episodes of the station with a team of robots and write a run folder");
-  auto world = std::make_shared<WorldOptions>();
-  auto body_options = std::make_shared<BodyOptions>();
-  auto opt = std::make_shared<runner::RunOptions>();
-  auto out = std::make_shared<std::string>();
-  auto force = std::make_shared<bool>(false);
-  auto no_progress = std::make_shared<bool>(false);
-  world->add_to(*cmd);
-  body_options->add_to(*cmd);
-  cmd->add_option("--robots", opt->robots, "team size")->check(CLI::Range(0, 254))->capture_default_str();
-  opt->policy = "auto";
-  auto policy_choices = runner::robot_policy_names();
-  policy_choices.push_back("auto");
-  cmd->add_option("--policy", opt->policy,
-                  "auto (dqn with the shipped trained team for this station and team size, if there is one; else "
-                  "greedy), or " + policy_help())
-      ->check(CLI::IsMember(policy_choices))->capture_default_str();
-  auto team = std::make_shared<std::string>();
-  cmd->add_option("--team", *team, "start the learners from this team folder (railsan train) instead of the shipped team "
+namespace {
+
+// Everything `railsan run` is told: the world and team, the runtime, and for the dds runtime what
+// its processes run with.
+struct RunCommand {
+  WorldOptions world;
+  BodyOptions body;
+  runner::RunOptions run;
+  LaunchOptions launch;
+  std::string team, out, runtime = "dds", wifi_input = "simulate";
+  bool force = false, no_progress = false;
+
+  void add_to(CLI::App& cmd) {
+    world.add_to(cmd);
+    body.add_to(cmd);
+    cmd.add_option("--robots", run.robots, "team size")->check(CLI::Range(0, 254))->capture_default_str();
+    run.policy = "auto";
+    auto policy_choices = runner::robot_policy_names();
+    policy_choices.push_back("auto");
+    cmd.add_option("--policy", run.policy,
+                   "auto (dqn with the shipped trained team for this station and team size, if there is one; else "
+                   "greedy), or " + policy_help())
+        ->check(CLI::IsMember(policy_choices))->capture_default_str();
+    cmd.add_option("--team", team, "start the learners from this team folder (railsan train) instead of the shipped team "
                                    "(--policy auto) or fresh, untrained learners (--policy dqn)");
-  cmd->add_option("--dqn-preset", opt->dqn_preset, "dqn: hyperparameter preset")
-      ->check(CLI::IsMember(dqn::preset_names()))->capture_default_str();
-  cmd->add_option("--episodes", opt->episodes, "episodes to run")->check(CLI::Range(1, 1'000'000))->capture_default_str();
-  cmd->add_option("--seed", opt->seed, "run seed (episode e uses a seed derived from it)")->capture_default_str();
-  cmd->add_option("--out", *out, "run folder (default: runs/<UTC time>-<policy>-<robots>r)");
-  cmd->add_flag("--force", *force, "replace the run files of an existing run folder");
-  cmd->add_option("--frame-every", opt->frame_every_steps, "write a PNG frame every K steps (0: first and last only)")
-      ->check(CLI::Range(0, 1'000'000))->capture_default_str();
-  cmd->add_option("--cell-px", opt->cell_px, "pixels per cell in frames")->check(CLI::Range(1, 32))->capture_default_str();
-  cmd->add_flag("--no-progress", *no_progress, "no live progress bar");
-  auto runtime = std::make_shared<std::string>("dds");
-  auto launch = std::make_shared<LaunchOptions>();
-  cmd->add_option("--runtime", *runtime, "dds: a railsan-server and one railsan-agent process per robot; "
+    cmd.add_option("--dqn-preset", run.dqn_preset, "dqn: hyperparameter preset")
+        ->check(CLI::IsMember(dqn::preset_names()))->capture_default_str();
+    cmd.add_option("--episodes", run.episodes, "episodes to run")->check(CLI::Range(1, 1'000'000))->capture_default_str();
+    cmd.add_option("--seed", run.seed, "run seed (episode e uses a seed derived from it)")->capture_default_str();
+    cmd.add_option("--out", out, "run folder (default: runs/<UTC time>-<policy>-<robots>r)");
+    cmd.add_flag("--force", force, "replace the run files of an existing run folder");
+    cmd.add_option("--frame-every", run.frame_every_steps, "write a PNG frame every K steps (0: first and last only)")
+        ->check(CLI::Range(0, 1'000'000))->capture_default_str();
+    cmd.add_option("--cell-px", run.cell_px, "pixels per cell in frames")->check(CLI::Range(1, 32))->capture_default_str();
+    cmd.add_flag("--no-progress", no_progress, "no live progress bar");
+    add_dds_options(cmd);
+    add_wifi_options(cmd);
+  }
+
+  void add_dds_options(CLI::App& cmd) {
+    cmd.add_option("--runtime", runtime, "dds: a railsan-server and one railsan-agent process per robot; "
                                          "in-process: the same simulation in this process")
-      ->check(CLI::IsMember({"dds", "in-process"}))->capture_default_str();
-  cmd->add_option("--transport", launch->transport, "dds: shm (one host), udp, or discovery (a Fast DDS Discovery Server)")
-      ->check(CLI::IsMember({"shm", "udp", "discovery"}))->capture_default_str();
-  cmd->add_option("--domain", launch->domain, "dds: DDS domain id (default: one at random, so runs do not mix)")
-      ->check(CLI::Range(0, 232));
-  cmd->add_option("--security", launch->security_dir,
-                  "dds: run every process with DDS-Security from this folder (deploy/security/make-pki.sh; docs/security.md)");
-  cmd->add_option("--mode", launch->mode, "dds: lockstep (wait for every agent) or realtime (fixed tick)")
-      ->check(CLI::IsMember({"lockstep", "realtime"}))->capture_default_str();
-  cmd->add_option("--action-timeout-ms", launch->action_timeout_ms, "dds lockstep: how long a step waits for a silent agent")
-      ->check(CLI::Range(1, 3'600'000))->capture_default_str();
-  cmd->add_option("--tick-ms", launch->tick_ms, "dds realtime: the step period")->check(CLI::Range(1, 3'600'000))
-      ->capture_default_str();
-  cmd->add_option("--crowd", launch->crowd,
-                  "sim: the config's simulated clusters; wifi: passenger positions from a railsan-wifi process "
-                  "(--wifi), folded into the heatmap every crowd.update_period_steps (dds runtime)")
-      ->check(CLI::IsMember({"sim", "wifi"}))->capture_default_str();
-  auto wifi_input = std::make_shared<std::string>("simulate");
-  cmd->add_option("--wifi", *wifi_input, "crowd wifi: a recording to replay (CSV or Meraki-style JSON), or simulate")
-      ->capture_default_str();
-  cmd->add_option("--wifi-station", launch->wifi.station, "crowd wifi: station file (default: wifi.yaml beside the map)");
-  cmd->add_option("--wifi-from-h", launch->wifi.from_h, "crowd wifi simulate: start, hours after midnight")
-      ->check(CLI::Range(0.0, 24.0))->capture_default_str();
-  cmd->add_option("--wifi-to-h", launch->wifi.to_h, "crowd wifi simulate: end, hours after midnight")
-      ->check(CLI::Range(0.0, 24.0))->capture_default_str();
-  cmd->add_option("--wifi-scale", launch->wifi.scale, "crowd wifi simulate: visitors per hour, as a share of the profile")
-      ->check(CLI::Range(0.0, 100.0))->capture_default_str();
-  cmd->add_option("--wifi-speed", launch->wifi.speed,
-                  "crowd wifi: station seconds per wall second (0: as fast as possible; the server folds the newest "
-                  "update it has)")
-      ->check(CLI::Range(0.0, 1e6))->capture_default_str();
-  cmd->add_option("--wifi-update-s", launch->wifi.update_s, "crowd wifi: station seconds between updates")
-      ->check(CLI::Range(0.1, 86400.0))->capture_default_str();
-  cmd->callback([=] {
-    opt->config = world->config();
-    opt->map = world->map();
-    opt->map_path = world->map_path;
-    if (launch->crowd == "wifi") {
-      if (*runtime != "dds") throw std::invalid_argument("--crowd wifi needs --runtime dds (railsan-wifi is a DDS process)");
-      if (*wifi_input != "simulate") {
-        std::error_code ec;
-        if (!fs::is_regular_file(*wifi_input, ec)) {
-          throw std::invalid_argument(fmt::format("--wifi {}: no such recording (give a file, or simulate)", *wifi_input));
-        }
-        launch->wifi.recording = fs::absolute(*wifi_input).string();
-      } else if (launch->wifi.to_h <= launch->wifi.from_h) {
-        throw std::invalid_argument("--wifi-to-h must be after --wifi-from-h");
-      }
-      const fs::path station = launch->wifi.station.empty()
-                                   ? fs::path(world->map_path).parent_path() / "wifi.yaml"
-                                   : fs::path(launch->wifi.station);
+        ->check(CLI::IsMember({"dds", "in-process"}))->capture_default_str();
+    app::add_enum_option(cmd, "--transport", launch.transport,
+                         "dds: shm (one host), udp, or discovery (a Fast DDS Discovery Server)", {"shm", "udp", "discovery"},
+                         parse_transport);
+    cmd.add_option("--domain", launch.domain, "dds: DDS domain id (default: one at random, so runs do not mix)")
+        ->check(CLI::Range(0, 232));
+    cmd.add_option("--security", launch.security_dir,
+                   "dds: run every process with DDS-Security from this folder (deploy/security/make-pki.sh; docs/security.md)");
+    app::add_enum_option(cmd, "--mode", launch.server.mode, "dds: lockstep (wait for every agent) or realtime (fixed tick)",
+                         {"lockstep", "realtime"}, server::parse_mode);
+    cmd.add_option("--action-timeout-ms", launch.server.action_timeout_ms,
+                   "dds lockstep: how long a step waits for a silent agent")
+        ->check(CLI::Range(1, 3'600'000))->capture_default_str();
+    cmd.add_option("--tick-ms", launch.server.tick_ms, "dds realtime: the step period")->check(CLI::Range(1, 3'600'000))
+        ->capture_default_str();
+  }
+
+  void add_wifi_options(CLI::App& cmd) {
+    app::add_enum_option(cmd, "--crowd", launch.server.crowd,
+                         "sim: the config's simulated clusters; wifi: passenger positions from a railsan-wifi process "
+                         "(--wifi), folded into the heatmap every crowd.update_period_steps (dds runtime)",
+                         {"sim", "wifi"}, server::parse_crowd_kind);
+    wifi::WifiOptions& w = launch.wifi;
+    cmd.add_option("--wifi", wifi_input, "crowd wifi: a recording to replay (CSV or Meraki-style JSON), or simulate")
+        ->capture_default_str();
+    cmd.add_option("--wifi-station", w.station, "crowd wifi: station file (default: wifi.yaml beside the map)");
+    cmd.add_option("--wifi-from-h", w.crowd.from_h, "crowd wifi simulate: start, hours after midnight")
+        ->check(CLI::Range(0.0, 24.0))->capture_default_str();
+    cmd.add_option("--wifi-to-h", w.crowd.to_h, "crowd wifi simulate: end, hours after midnight")
+        ->check(CLI::Range(0.0, 24.0))->capture_default_str();
+    cmd.add_option("--wifi-scale", w.crowd.scale, "crowd wifi simulate: visitors per hour, as a share of the profile")
+        ->check(CLI::Range(0.0, 100.0))->capture_default_str();
+    cmd.add_option("--wifi-speed", w.updates.speed,
+                   "crowd wifi: station seconds per wall second (0: as fast as possible; the server folds the newest "
+                   "update it has)")
+        ->check(CLI::Range(0.0, 1e6))->capture_default_str();
+    cmd.add_option("--wifi-update-s", w.updates.update_s, "crowd wifi: station seconds between updates")
+        ->check(CLI::Range(0.1, 86400.0))->capture_default_str();
+  }
+
+  // --crowd wifi: the recording and the station file, checked and made absolute before anything starts.
+  void check_wifi_source() {
+    if (launch.server.crowd != server::CrowdKind::wifi) return;
+    if (runtime != "dds") throw std::invalid_argument("--crowd wifi needs --runtime dds (railsan-wifi is a DDS process)");
+    wifi::WifiOptions& w = launch.wifi;
+    if (wifi_input != "simulate") {
       std::error_code ec;
-      if (!fs::is_regular_file(station, ec)) {
-        throw std::invalid_argument(fmt::format("crowd wifi: no station file {} (give --wifi-station)", station.string()));
+      if (!fs::is_regular_file(wifi_input, ec)) {
+        throw std::invalid_argument(fmt::format("--wifi {}: no such recording (give a file, or simulate)", wifi_input));
       }
-      launch->wifi.station = fs::absolute(station).string();
+      w.recording = fs::absolute(wifi_input).string();
+    } else if (w.crowd.to_h <= w.crowd.from_h) {
+      throw std::invalid_argument("--wifi-to-h must be after --wifi-from-h");
     }
-    opt->bodies = body_options->bodies(opt->robots, opt->config);
-    if (opt->robots > 0 && static_cast<std::size_t>(opt->robots) > opt->map->free_cells()) {
-      throw std::invalid_argument(fmt::format("--robots {}: the map has only {} free cell{}", opt->robots,
-                                              opt->map->free_cells(), opt->map->free_cells() == 1 ? "" : "s"));
+    const fs::path station =
+        w.station.empty() ? fs::path(world.map_path).parent_path() / "wifi.yaml" : fs::path(w.station);
+    std::error_code ec;
+    if (!fs::is_regular_file(station, ec)) {
+      throw std::invalid_argument(fmt::format("crowd wifi: no station file {} (give --wifi-station)", station.string()));
     }
-    // A trained team to start from: the one asked for, or the shipped one for this station and size.
-    std::string load_dir = *team;
+    w.station = fs::absolute(station).string();
+  }
+
+  // The trained team to start from: the one asked for, or with --policy auto the shipped one for
+  // this station and size (empty: none). Settles --policy auto.
+  std::string team_to_load() {
+    std::string load_dir = team;
     const fs::path shipped = fs::path(data_dir()) / "teams" /
-                             fmt::format("{}-{}-{}r", fs::path(world->map_path).stem().string(), opt->dqn_preset, opt->robots);
-    if (opt->policy == "auto") {
+                             fmt::format("{}-{}-{}r", fs::path(world.map_path).stem().string(), run.dqn_preset, run.robots);
+    if (run.policy == "auto") {
       std::error_code ec;
-      const bool have = load_dir.empty() ? opt->robots > 0 && fs::exists(shipped / "team.json", ec) : true;
-      opt->policy = have ? "dqn" : "greedy";
+      const bool have = load_dir.empty() ? run.robots > 0 && fs::exists(shipped / "team.json", ec) : true;
+      run.policy = have ? "dqn" : "greedy";
       if (have && load_dir.empty()) load_dir = shipped.string();
-      spdlog::info("run: policy {}{}", opt->policy,
+      spdlog::info("run: policy {}{}", run.policy,
                    have ? fmt::format(" (trained team {}; it keeps learning online)", load_dir)
                         : fmt::format(" (no trained team at {})", shipped.string()));
     }
-    if (!load_dir.empty() && opt->policy != "dqn") throw std::invalid_argument("--team is for --policy dqn (or auto)");
+    if (!load_dir.empty() && run.policy != "dqn") throw std::invalid_argument("--team is for --policy dqn (or auto)");
     if (!load_dir.empty()) {
-      require_checkpoints(load_dir, opt->robots, opt->dqn_preset);
-      opt->bodies = bodies_for_team(load_dir, opt->bodies, opt->config);
+      require_checkpoints(load_dir, run.robots, run.dqn_preset);
+      run.bodies = bodies_for_team(load_dir, run.bodies, run.config);
     }
-    const std::string dir = out->empty() ? default_out_dir(opt->policy, opt->robots) : *out;
-    const std::atomic<bool>& stop = app::stop_requested();
-    if (*runtime == "dds") {
-      refuse_existing_run(dir, *force);
-      LaunchOptions l = *launch;
-      l.map_path = fs::absolute(world->map_path).string();
-      l.config_path = world->config_path.empty() ? "" : fs::absolute(world->config_path).string();
-      l.overrides = world->overrides;
-      l.robots = opt->robots;
-      l.policy = opt->policy;
-      if (opt->policy == "dqn") {
-        // Learning goes on in the run folder's own team; a shipped team is never written to.
-        l.load_dir = load_dir.empty() ? "" : fs::absolute(load_dir).string();
-        l.save_dir = fs::absolute(fs::path(dir) / "team").string();
-      }
-      l.dqn_preset = opt->dqn_preset;
-      l.bodies = opt->bodies;
-      l.episodes = opt->episodes;
-      l.seed = opt->seed;
-      l.out = dir;
-      l.force = *force;
-      l.frame_every_steps = opt->frame_every_steps;
-      l.cell_px = opt->cell_px;
-      l.log_level = app::log_level_name();
-      run_distributed(l, !*no_progress);
+    return load_dir;
+  }
+
+  void execute() {
+    run.config = world.config();
+    run.map = world.map();
+    run.map_path = world.map_path;
+    check_wifi_source();
+    run.bodies = body.bodies(run.robots, run.config);
+    if (run.robots > 0 && static_cast<std::size_t>(run.robots) > run.map->free_cells()) {
+      throw std::invalid_argument(fmt::format("--robots {}: the map has only {} free cell{}", run.robots,
+                                              run.map->free_cells(), run.map->free_cells() == 1 ? "" : "s"));
+    }
+    const std::string load_dir = team_to_load();
+    const std::string dir = out.empty() ? default_out_dir(run.policy, run.robots) : out;
+    if (runtime == "dds") {
+      refuse_existing_run(dir, force);
+      run_distributed(launch_options(load_dir, dir), !no_progress);
       return;
     }
-    runlog::RunFolder folder(dir, *force);
+    run_here(load_dir, dir);
+  }
+
+  LaunchOptions launch_options(const std::string& load_dir, const std::string& dir) const {
+    LaunchOptions l = launch;
+    server::ServerOptions& s = l.server;
+    s.map_path = fs::absolute(world.map_path).string();
+    s.config_path = world.config_path.empty() ? "" : fs::absolute(world.config_path).string();
+    s.overrides = world.overrides;
+    s.episodes = run.episodes;
+    s.seed = run.seed;
+    s.out = dir;
+    s.force = force;
+    s.frame_every_steps = run.frame_every_steps;
+    s.cell_px = run.cell_px;
+    l.robots = run.robots;
+    l.agent.policy = run.policy;
+    if (run.policy == "dqn") {
+      // Learning goes on in the run folder's own team; a shipped team is never written to.
+      l.agent.load_dir = load_dir.empty() ? "" : fs::absolute(load_dir).string();
+      l.agent.save_dir = fs::absolute(fs::path(dir) / "team").string();
+    }
+    l.agent.dqn_preset = run.dqn_preset;
+    l.bodies = run.bodies;
+    l.log_level = app::log_level_name();
+    return l;
+  }
+
+  // --runtime in-process: the same robots as the agents would be, robot k's learner from
+  // agent-<k>.ckpt when a team is given.
+  void run_here(const std::string& load_dir, const std::string& dir) {
+    runlog::RunFolder folder(dir, force);
     spdlog::info("run: {} x {} station '{}' ({} free cells), {} robot(s), policy {}, {} episode(s), seed {} -> {}",
-                 opt->map->rows(), opt->map->cols(), opt->map->name, opt->map->free_cells(), opt->robots, opt->policy,
-                 opt->episodes, opt->seed, dir);
-    // The same robots as the agents would be: robot k's learner from agent-<k>.ckpt when a team is given.
+                 run.map->rows(), run.map->cols(), run.map->name, run.map->free_cells(), run.robots, run.policy,
+                 run.episodes, run.seed, dir);
     std::vector<std::unique_ptr<policy::Policy>> policies;
-    std::vector<std::uint64_t> episodes_before(static_cast<std::size_t>(opt->robots), 0);
-    for (int k = 0; k < opt->robots; ++k) {
-      const int footprint = runner::footprint_of(*opt, k);
+    std::vector<std::uint64_t> episodes_before(static_cast<std::size_t>(run.robots), 0);
+    for (int k = 0; k < run.robots; ++k) {
+      const int footprint = runner::footprint_of(run, k);
       policies.push_back(runner::make_robot_policy(
-          opt->policy, opt->map, footprint,
-          sim::learner_seed(sim::episode_seed(opt->seed, 1), static_cast<std::uint32_t>(k)), opt->dqn_preset));
+          run.policy, run.map, footprint,
+          sim::learner_seed(sim::episode_seed(run.seed, 1), static_cast<std::uint32_t>(k)), run.dqn_preset));
       if (auto* d = dynamic_cast<dqn::DqnPolicy*>(policies.back().get()); d && !load_dir.empty()) {
         episodes_before[static_cast<std::size_t>(k)] =
             checkpoint::load(checkpoint::agent_checkpoint(load_dir, static_cast<std::uint32_t>(k)), d->learner(), footprint)
                 .episodes;
       }
     }
-    ProgressBar bar(!*no_progress);
-    const runner::RunResult result =
-        runner::run_in_process(*opt, &folder, [&](const runner::Progress& p) { bar.update(p); }, &stop, policies);
+    ProgressBar bar(!no_progress);
+    const runner::RunResult result = runner::run_in_process(
+        run, &folder, [&](const runner::Progress& p) { bar.update(p); }, &app::stop_requested(), policies);
     bar.finish();
-    folder.write_summary(runner::summarize(*opt, result));
-    for (int k = 0; k < opt->robots; ++k) {  // learners: what they learnt goes to the run folder's team
+    folder.write_summary(runner::summarize(run, result));
+    for (int k = 0; k < run.robots; ++k) {  // learners: what they learnt goes to the run folder's team
       if (auto* d = dynamic_cast<dqn::DqnPolicy*>(policies[static_cast<std::size_t>(k)].get())) {
         const checkpoint::Provenance p = checkpoint::provenance_for(
-            static_cast<std::uint32_t>(k), *opt->map, episodes_before[static_cast<std::size_t>(k)] + result.episodes.size());
+            static_cast<std::uint32_t>(k), *run.map, episodes_before[static_cast<std::size_t>(k)] + result.episodes.size());
         checkpoint::save(checkpoint::agent_checkpoint(fs::path(dir) / "team", static_cast<std::uint32_t>(k)), d->learner(),
-                         runner::footprint_of(*opt, k), p);
+                         runner::footprint_of(run, k), p);
       }
     }
     int reached = 0;
     for (const auto& r : result.episodes) reached += r.reached_goal;
     spdlog::info("run: {} episode(s) done, {} reached {:.0f}% clean; results in {}", result.episodes.size(), reached,
-                 100.0 * opt->config.episode.goal_clean_fraction, dir);
+                 100.0 * run.config.episode.goal_clean_fraction, dir);
     if (result.interrupted) {
       spdlog::warn("run: interrupted; the unfinished episode was not recorded");
       throw Exit{130};
     }
-  });
+  }
+};
+
+}  // namespace
+
+void add_run_command(CLI::App& app) {
+  auto* cmd = app.add_subcommand("run", "run episodes of the station with a team of robots and write a run folder");
+  auto run = std::make_shared<RunCommand>();
+  run->add_to(*cmd);
+  cmd->callback([run] { run->execute(); });
 }
 
 void add_panel_command(CLI::App& app) {

@@ -129,25 +129,6 @@ fs::path discovery_profile(const fs::path& logs, int port) {
   return out;
 }
 
-// railsan-wifi's command line for a run: a replay or the simulated crowd, on the run's domain, with
-// its report in the run folder.
-std::vector<std::string> wifi_args(const fs::path& bin, const LaunchOptions& opt, int domain) {
-  const WifiSource& w = opt.wifi;
-  std::vector<std::string> args{(bin / "railsan-wifi").string()};
-  if (w.recording.empty()) {
-    args.insert(args.end(), {"simulate", "--from-h", fmt::format("{}", w.from_h), "--to-h", fmt::format("{}", w.to_h),
-                             "--scale", fmt::format("{}", w.scale), "--seed", std::to_string(opt.seed)});
-  } else {
-    args.insert(args.end(), {"replay", w.recording});
-  }
-  args.insert(args.end(), {"--map", opt.map_path, "--domain", std::to_string(domain), "--speed", fmt::format("{}", w.speed),
-                           "--update-s", fmt::format("{}", w.update_s), "--linger-s", "86400", "--report",
-                           (fs::path(opt.out) / "wifi.json").string(), "--log-level", opt.log_level});
-  if (!w.station.empty()) args.insert(args.end(), {"--station", w.station});
-  if (!opt.security_dir.empty()) args.insert(args.end(), {"--security", opt.security_dir});
-  return args;
-}
-
 // The last line railsan-wifi logged as an error, without its level, for the console: why it ended.
 std::string last_wifi_error(const fs::path& log) {
   std::ifstream in(log);
@@ -157,6 +138,227 @@ std::string last_wifi_error(const fs::path& log) {
   }
   return last.empty() ? "see " + log.string() : last;
 }
+
+
+// Every identity the run needs, checked before anything starts (a fleet larger than the PKI, a
+// tampered file), with the file named.
+void check_security(const LaunchOptions& opt) {
+  if (opt.security_dir.empty()) return;
+  if (opt.transport == Transport::discovery) {
+    throw std::invalid_argument("--security runs over shm or udp; the Discovery Server (--transport discovery) has no "
+                                "identity of its own");
+  }
+  dds::check_security_files({opt.security_dir, "server"});
+  if (opt.server.crowd == server::CrowdKind::wifi) dds::check_security_files({opt.security_dir, "wifi"});
+  for (int k = 0; k < opt.robots; ++k) dds::check_security_files({opt.security_dir, dds::agent_identity(static_cast<unsigned>(k))});
+}
+
+// Unless told, a domain nobody on this host is using: two runs on one domain would mix.
+int choose_domain(const LaunchOptions& opt) {
+  if (opt.domain < 0) {
+    std::mt19937 pick(std::random_device{}());
+    return dds::pick_free_domain(pick);
+  }
+  if (dds::domain_in_use(opt.domain)) {
+    spdlog::warn("run: DDS domain {} is already in use on this host; if another railsan run is on it, the two will mix "
+                 "(leave --domain out to get a free one)",
+                 opt.domain);
+  }
+  return opt.domain;
+}
+
+// A child's command line: its program, its options, the run's log level.
+std::vector<std::string> command_line(const fs::path& program, std::vector<std::string> options, const std::string& level) {
+  options.insert(options.begin(), program.string());
+  options.insert(options.end(), {"--log-level", level});
+  return options;
+}
+
+// Every process of one run, started in the order they need each other, and what the launcher
+// learns about them while they run.
+class Fleet {
+ public:
+  Fleet(const LaunchOptions& opt, fs::path logs) : opt_(opt), logs_(std::move(logs)) {}
+
+  // The Fast DDS profile of the transport, for every child; for discovery, the Discovery Server.
+  void start_transport(int domain) {
+    const std::string transport(to_string(opt_.transport));
+    if (opt_.transport != Transport::discovery) {
+      env_.push_back("FASTRTPS_DEFAULT_PROFILES_FILE=" +
+                     (fs::path(data_dir()) / "deploy" / "fastdds" / (transport + ".xml")).string());
+      return;
+    }
+    const int port = 11811 + domain;
+    env_.push_back("FASTRTPS_DEFAULT_PROFILES_FILE=" + discovery_profile(logs_, port).string());
+    discovery_.emplace("discovery server",
+                       std::vector<std::string>{"/usr/bin/fast-discovery-server", "-i", "0", "-l", "127.0.0.1", "-p",
+                                                std::to_string(port)},
+                       std::vector<std::string>{}, logs_ / "discovery-server.log", -1);
+  }
+
+  // railsan-wifi first: the server waits for its first update before the first episode. It stays on
+  // the domain after its last update (a long --linger-s) until the run ends and it is told to stop.
+  void start_processes(const fs::path& bin, int domain, int progress_fd) {
+    if (opt_.server.crowd == server::CrowdKind::wifi) {
+      wifi_.emplace("railsan-wifi",
+                    command_line(bin / "railsan-wifi", wifi_options_for(opt_, domain).to_argv(), opt_.log_level), env_,
+                    logs_ / "wifi.log", -1);
+    }
+    server_.emplace("railsan-server",
+                    command_line(bin / "railsan-server", server_options_for(opt_, domain).to_argv(), opt_.log_level), env_,
+                    logs_ / "server.log", progress_fd);
+    agents_.reserve(static_cast<std::size_t>(opt_.robots));
+    for (int k = 0; k < opt_.robots; ++k) {
+      agents_.emplace_back(fmt::format("railsan-agent {}", k),
+                           command_line(bin / "railsan-agent", agent_options_for(opt_, k, domain).to_argv(), opt_.log_level),
+                           env_, logs_ / fmt::format("agent-{}.log", k), -1);
+    }
+    reported_.assign(agents_.size(), false);
+  }
+
+  // Reads progress lines from `progress_fd` until the server ends; forwards a stop request once.
+  void watch(int progress_fd, const std::atomic<bool>& stop, const std::function<void(const LaunchProgress&)>& on_progress) {
+    std::string pending;
+    pollfd pfd{progress_fd, POLLIN, 0};
+    // A look is ~0.4 ms per process (its maps), and this loop turns at every progress line: look every
+    // 100 ms while the processes start and make their segments (5 s), then every 2 s (a writer may
+    // create the port of a listener that has gone).
+    const auto started = Clock::now();
+    auto next_look = started;
+    while (!server_->poll()) {
+      if (Clock::now() >= next_look) {
+        observe_shm();
+        next_look = Clock::now() + (Clock::now() - started < std::chrono::seconds(5) ? std::chrono::milliseconds(100)
+                                                                                     : std::chrono::milliseconds(2000));
+      }
+      if (stop && !forwarded_) {
+        spdlog::warn("run: stopping: asking the server to finish the current step");
+        stop_server();
+      }
+      check_wifi();
+      if (::poll(&pfd, 1, 100) > 0) {
+        char buf[4096];
+        const ssize_t n = read(progress_fd, buf, sizeof buf);
+        if (n > 0) {
+          pending.append(buf, static_cast<std::size_t>(n));
+          for (std::size_t nl; (nl = pending.find('\n')) != std::string::npos;) {
+            LaunchProgress p;
+            if (parse_progress_line(pending.substr(0, nl), p) && on_progress) on_progress(p);
+            pending.erase(0, nl + 1);
+          }
+        }
+      }
+      check_agents();
+    }
+  }
+
+  // After the server: stops the others, removes what a killed process left, and returns the run's
+  // exit status.
+  int finish() {
+    // The agents leave on the server's RUN_END; give them a moment, then insist.
+    bool any_killed = server_->signalled();
+    for (auto& a : agents_) {
+      if (!a.wait_for(std::chrono::milliseconds(3000))) a.stop(std::chrono::milliseconds(3000));
+      any_killed = any_killed || a.signalled();
+    }
+    if (wifi_) any_killed = stop_wifi() || any_killed;
+    if (discovery_) {
+      discovery_->signal(SIGINT);  // its graceful shutdown
+      if (!discovery_->wait_for(std::chrono::milliseconds(3000))) discovery_->stop(std::chrono::milliseconds(2000));
+      any_killed = true;  // even a graceful discovery server leaves its shared-memory port files
+    }
+    if (any_killed) {
+      // A process killed before it could remove its shared-memory segments leaves them in /dev/shm.
+      for (const auto& p : dds::clean_shared_memory(shm_owned_.families())) spdlog::debug("run: removed {}", p.string());
+    }
+    if (all_agents_failed_) return 1;
+    const int status = server_->status();
+    if (status != 0 && status != 130) {
+      spdlog::error("run: railsan-server failed (status {}); the end of {}:\n{}", status, (logs_ / "server.log").string(),
+                    tail_of(logs_ / "server.log", 12));
+    }
+    if (wifi_failed_ && (status == 0 || status == 130)) return 1;
+    return status;
+  }
+
+ private:
+  void stop_server() {
+    server_->signal(SIGINT);
+    forwarded_ = true;
+  }
+
+  // What the children hold in /dev/shm, looked at while they live: after a kill only that is removed,
+  // never the segments of another run or of other DDS software on the host.
+  void observe_shm() {
+    const auto observe = [this](Child& c) {
+      if (!c.poll()) shm_owned_.observe(c.pid());  // not reaped yet: the pid is still this child's
+    };
+    observe(*server_);
+    for (auto& a : agents_) observe(a);
+    if (wifi_) observe(*wifi_);
+    if (discovery_) observe(*discovery_);
+  }
+
+  // railsan-wifi stays on the domain until the run ends: ending before means its recording (or
+  // crowd) gave nothing to fold, and the server would wait for a first update in vain.
+  void check_wifi() {
+    if (!wifi_ || wifi_failed_ || !wifi_->poll()) return;
+    wifi_failed_ = true;
+    spdlog::error("run: railsan-wifi ended (status {}) before the run: {}", wifi_->status(), last_wifi_error(logs_ / "wifi.log"));
+    if (!forwarded_) stop_server();
+  }
+
+  void check_agents() {
+    std::size_t failed = 0;
+    for (std::size_t k = 0; k < agents_.size(); ++k) {
+      // Agents leave with status 0 once the server announces the end of the run; anything else is news.
+      if (!reported_[k] && agents_[k].poll()) {
+        reported_[k] = true;
+        if (agents_[k].status() != 0) {
+          spdlog::warn("run: {} ended with status {}; see {}", agents_[k].name(), agents_[k].status(),
+                       (logs_ / fmt::format("agent-{}.log", k)).string());
+        }
+      }
+      failed += reported_[k] && agents_[k].status() != 0;
+    }
+    // Every agent failed: the server would only wait for its join timeout. Stop it now.
+    if (!agents_.empty() && failed == agents_.size() && !forwarded_) {
+      spdlog::error("run: every railsan-agent failed; stopping the server (the end of {}:\n{})",
+                    (logs_ / "agent-0.log").string(), tail_of(logs_ / "agent-0.log", 5));
+      stop_server();
+      all_agents_failed_ = true;
+    }
+  }
+
+  // Returns whether it had to be killed.
+  bool stop_wifi() {
+    // SIGINT: its graceful stop (it has written its report if it got to the end of its input).
+    wifi_->signal(SIGINT);
+    if (!wifi_->wait_for(std::chrono::milliseconds(5000))) wifi_->stop(std::chrono::milliseconds(3000));
+    if (!wifi_failed_ && wifi_->status() != 0 && wifi_->status() != 130) {
+      spdlog::warn("run: railsan-wifi ended with status {}; see {}:\n{}", wifi_->status(), (logs_ / "wifi.log").string(),
+                   tail_of(logs_ / "wifi.log", 5));
+    }
+    const fs::path report = fs::path(opt_.server.out) / "wifi.json";
+    if (!wifi_failed_ && !fs::exists(report)) {
+      spdlog::error("run: railsan-wifi left no {} (its record accounting); see {}", report.string(),
+                    (logs_ / "wifi.log").string());
+      wifi_failed_ = true;
+    }
+    return wifi_->signalled();
+  }
+
+  const LaunchOptions& opt_;
+  const fs::path logs_;
+  std::vector<std::string> env_;
+  std::optional<Child> discovery_, wifi_, server_;
+  std::vector<Child> agents_;
+  std::vector<bool> reported_;
+  dds::ShmOwnership shm_owned_;
+  bool forwarded_ = false;
+  bool all_agents_failed_ = false;
+  bool wifi_failed_ = false;
+};
 
 }  // namespace
 
@@ -170,216 +372,28 @@ bool parse_progress_line(const std::string& line, LaunchProgress& p) {
   return true;
 }
 
+
 int launch_distributed(const LaunchOptions& opt, const std::atomic<bool>& stop,
                        const std::function<void(const LaunchProgress&)>& on_progress) {
-  const fs::path bin = own_bin_dir();
-  const fs::path out = opt.out;
-  const fs::path logs = out / "logs";
+  const fs::path logs = fs::path(opt.server.out) / "logs";
   std::error_code ec;
   fs::create_directories(logs, ec);
   if (ec) throw std::runtime_error(fmt::format("{}: cannot create folder ({})", logs.string(), ec.message()));
-
-  if (!opt.security_dir.empty()) {
-    // Every identity the run needs, checked before anything starts (a fleet larger than the PKI, a
-    // tampered file), with the file named.
-    if (opt.transport == "discovery") {
-      throw std::invalid_argument("--security runs over shm or udp; the Discovery Server (--transport discovery) has no "
-                                  "identity of its own");
-    }
-    dds::check_security_files({opt.security_dir, "server"});
-    if (opt.crowd == "wifi") dds::check_security_files({opt.security_dir, "wifi"});
-    for (int k = 0; k < opt.robots; ++k) dds::check_security_files({opt.security_dir, dds::agent_identity(static_cast<unsigned>(k))});
-  }
-  // Unless told, a domain nobody on this host is using: two runs on one domain would mix.
-  std::mt19937 pick(std::random_device{}());
-  const int domain = opt.domain >= 0 ? opt.domain : dds::pick_free_domain(pick);
-  if (opt.domain >= 0 && dds::domain_in_use(opt.domain)) {
-    spdlog::warn("run: DDS domain {} is already in use on this host; if another railsan run is on it, the two will mix "
-                 "(leave --domain out to get a free one)",
-                 opt.domain);
-  }
-  std::vector<std::string> env;
-  std::optional<Child> discovery;
-  if (opt.transport == "shm" || opt.transport == "udp") {
-    env.push_back("FASTRTPS_DEFAULT_PROFILES_FILE=" +
-                  (fs::path(data_dir()) / "deploy" / "fastdds" / (opt.transport + ".xml")).string());
-  } else if (opt.transport == "discovery") {
-    const int port = 11811 + domain;
-    env.push_back("FASTRTPS_DEFAULT_PROFILES_FILE=" + discovery_profile(logs, port).string());
-    discovery.emplace("discovery server",
-                      std::vector<std::string>{"/usr/bin/fast-discovery-server", "-i", "0", "-l", "127.0.0.1", "-p",
-                                               std::to_string(port)},
-                      std::vector<std::string>{}, logs / "discovery-server.log", -1);
-  } else {
-    throw std::invalid_argument(fmt::format("--transport {}: expected shm, udp or discovery", opt.transport));
-  }
+  check_security(opt);
+  const int domain = choose_domain(opt);
+  Fleet fleet(opt, logs);
+  fleet.start_transport(domain);
 
   int pipe_fds[2];
   if (pipe(pipe_fds) != 0) throw std::runtime_error("cannot create a pipe");
-  std::vector<std::string> server_args{(bin / "railsan-server").string(),
-                                       "--domain", std::to_string(domain),
-                                       "--map", opt.map_path,
-                                       "--agents", std::to_string(opt.robots),
-                                       // its own robots only: a stray agent on the domain is refused
-                                       "--max-agents", std::to_string(opt.robots),
-                                       "--episodes", std::to_string(opt.episodes),
-                                       "--first-episode", std::to_string(opt.first_episode),
-                                       "--seed", std::to_string(opt.seed),
-                                       "--out", out.string(),
-                                       "--frame-every", std::to_string(opt.frame_every_steps),
-                                       "--cell-px", std::to_string(opt.cell_px),
-                                       "--mode", opt.mode,
-                                       "--action-timeout-ms", std::to_string(opt.action_timeout_ms),
-                                       "--tick-ms", std::to_string(opt.tick_ms),
-                                       "--log-level", opt.log_level,
-                                       "--progress"};
-  if (opt.force) server_args.push_back("--force");
-  if (!opt.security_dir.empty()) server_args.insert(server_args.end(), {"--security", opt.security_dir});
-  if (opt.crowd == "wifi") server_args.insert(server_args.end(), {"--crowd", "wifi"});
-  if (!opt.config_path.empty()) server_args.insert(server_args.end(), {"--config", opt.config_path});
-  for (const auto& s : opt.overrides) server_args.insert(server_args.end(), {"--set", s});
-
   spdlog::info("run: railsan-server{} and {} railsan-agent process(es) on DDS domain {} ({} transport); logs in {}",
-               opt.crowd == "wifi" ? ", railsan-wifi" : "", opt.robots, domain, opt.transport, logs.string());
-  // railsan-wifi first: the server waits for its first update before the first episode. It stays on
-  // the domain after its last update (a long --linger-s) until the run ends and it is told to stop.
-  std::optional<Child> wifi;
-  if (opt.crowd == "wifi") wifi.emplace("railsan-wifi", wifi_args(bin, opt, domain), env, logs / "wifi.log", -1);
-  Child server("railsan-server", server_args, env, logs / "server.log", pipe_fds[1]);
+               opt.server.crowd == server::CrowdKind::wifi ? ", railsan-wifi" : "", opt.robots, domain,
+               to_string(opt.transport), logs.string());
+  fleet.start_processes(own_bin_dir(), domain, pipe_fds[1]);
   close(pipe_fds[1]);
-  std::vector<Child> agents;
-  agents.reserve(static_cast<std::size_t>(opt.robots));
-  for (int k = 0; k < opt.robots; ++k) {
-    std::vector<std::string> args{(bin / "railsan-agent").string(), "--id", std::to_string(k), "--policy", opt.policy,
-                                  "--dqn-preset", opt.dqn_preset, "--domain", std::to_string(domain), "--log-level",
-                                  opt.log_level};
-    if (!opt.load_dir.empty()) args.insert(args.end(), {"--load", opt.load_dir});
-    if (!opt.save_dir.empty()) {
-      args.insert(args.end(), {"--save", opt.save_dir, "--checkpoint-every", std::to_string(opt.checkpoint_every)});
-    }
-    if (opt.save_replay) args.push_back("--save-replay");
-    if (!opt.security_dir.empty()) args.insert(args.end(), {"--security", opt.security_dir});
-    if (opt.eval) args.push_back("--eval");
-    if (!opt.bodies.empty()) {
-      const sim::RobotBody& b = opt.bodies.at(static_cast<std::size_t>(k));
-      args.insert(args.end(), {"--footprint", std::to_string(b.footprint_radius_cells), "--speed", std::to_string(b.speed_cells)});
-    }
-    agents.emplace_back(fmt::format("railsan-agent {}", k), args, env, logs / fmt::format("agent-{}.log", k), -1);
-  }
-
-  // Read progress lines until the server ends; forward a stop request once.
-  std::string pending;
-  bool forwarded = false;
-  bool all_agents_failed = false;
-  bool wifi_failed = false;
-  std::vector<bool> reported(agents.size(), false);
-  pollfd pfd{pipe_fds[0], POLLIN, 0};
-  // What the children hold in /dev/shm, looked at while they live: after a kill only that is removed,
-  // never the segments of another run or of other DDS software on the host.
-  dds::ShmOwnership shm_owned;
-  const auto observe_shm = [&shm_owned](Child& c) {
-    if (!c.poll()) shm_owned.observe(c.pid());  // not reaped yet: the pid is still this child's
-  };
-  // A look is ~0.4 ms per process (its maps), and this loop turns at every progress line: look every
-  // 100 ms while the processes start and make their segments (5 s), then every 2 s (a writer may
-  // create the port of a listener that has gone).
-  const auto started = Clock::now();
-  auto next_look = started;
-  while (!server.poll()) {
-    if (Clock::now() >= next_look) {
-      observe_shm(server);
-      for (auto& a : agents) observe_shm(a);
-      if (wifi) observe_shm(*wifi);
-      if (discovery) observe_shm(*discovery);
-      next_look = Clock::now() + (Clock::now() - started < std::chrono::seconds(5) ? std::chrono::milliseconds(100)
-                                                                                   : std::chrono::milliseconds(2000));
-    }
-    if (stop && !forwarded) {
-      spdlog::warn("run: stopping: asking the server to finish the current step");
-      server.signal(SIGINT);
-      forwarded = true;
-    }
-    // railsan-wifi stays on the domain until the run ends: ending before means its recording (or
-    // crowd) gave nothing to fold, and the server would wait for a first update in vain.
-    if (wifi && !wifi_failed && wifi->poll()) {
-      wifi_failed = true;
-      spdlog::error("run: railsan-wifi ended (status {}) before the run: {}", wifi->status(), last_wifi_error(logs / "wifi.log"));
-      if (!forwarded) {
-        server.signal(SIGINT);
-        forwarded = true;
-      }
-    }
-    if (::poll(&pfd, 1, 100) > 0) {
-      char buf[4096];
-      const ssize_t n = read(pipe_fds[0], buf, sizeof buf);
-      if (n > 0) {
-        pending.append(buf, static_cast<std::size_t>(n));
-        for (std::size_t nl; (nl = pending.find('\n')) != std::string::npos;) {
-          LaunchProgress p;
-          if (parse_progress_line(pending.substr(0, nl), p) && on_progress) on_progress(p);
-          pending.erase(0, nl + 1);
-        }
-      }
-    }
-    std::size_t failed = 0;
-    for (std::size_t k = 0; k < agents.size(); ++k) {
-      // Agents leave with status 0 once the server announces the end of the run; anything else is news.
-      if (!reported[k] && agents[k].poll()) {
-        reported[k] = true;
-        if (agents[k].status() != 0) {
-          spdlog::warn("run: {} ended with status {}; see {}", agents[k].name(), agents[k].status(),
-                       (logs / fmt::format("agent-{}.log", k)).string());
-        }
-      }
-      failed += reported[k] && agents[k].status() != 0;
-    }
-    // Every agent failed: the server would only wait for its join timeout. Stop it now.
-    if (!agents.empty() && failed == agents.size() && !forwarded) {
-      spdlog::error("run: every railsan-agent failed; stopping the server (the end of {}:\n{})",
-                    (logs / "agent-0.log").string(), tail_of(logs / "agent-0.log", 5));
-      server.signal(SIGINT);
-      forwarded = true;
-      all_agents_failed = true;
-    }
-  }
+  fleet.watch(pipe_fds[0], stop, on_progress);
   close(pipe_fds[0]);
-  // The agents leave on the server's RUN_END; give them a moment, then insist.
-  bool any_killed = server.signalled();
-  for (auto& a : agents) {
-    if (!a.wait_for(std::chrono::milliseconds(3000))) a.stop(std::chrono::milliseconds(3000));
-    any_killed = any_killed || a.signalled();
-  }
-  if (wifi) {
-    // SIGINT: its graceful stop (it has written its report if it got to the end of its input).
-    wifi->signal(SIGINT);
-    if (!wifi->wait_for(std::chrono::milliseconds(5000))) wifi->stop(std::chrono::milliseconds(3000));
-    any_killed = any_killed || wifi->signalled();
-    if (!wifi_failed && wifi->status() != 0 && wifi->status() != 130) {
-      spdlog::warn("run: railsan-wifi ended with status {}; see {}:\n{}", wifi->status(), (logs / "wifi.log").string(),
-                   tail_of(logs / "wifi.log", 5));
-    }
-    if (!wifi_failed && !fs::exists(out / "wifi.json")) {
-      spdlog::error("run: railsan-wifi left no {} (its record accounting); see {}", (out / "wifi.json").string(),
-                    (logs / "wifi.log").string());
-      wifi_failed = true;
-    }
-  }
-  if (discovery) {
-    discovery->signal(SIGINT);  // its graceful shutdown
-    if (!discovery->wait_for(std::chrono::milliseconds(3000))) discovery->stop(std::chrono::milliseconds(2000));
-    any_killed = true;  // even a graceful discovery server leaves its shared-memory port files
-  }
-  if (any_killed) {
-    // A process killed before it could remove its shared-memory segments leaves them in /dev/shm.
-    for (const auto& p : dds::clean_shared_memory(shm_owned.families())) spdlog::debug("run: removed {}", p.string());
-  }
-  if (all_agents_failed) return 1;
-  if (server.status() != 0 && server.status() != 130) {
-    spdlog::error("run: railsan-server failed (status {}); the end of {}:\n{}", server.status(),
-                  (logs / "server.log").string(), tail_of(logs / "server.log", 12));
-  }
-  if (wifi_failed && (server.status() == 0 || server.status() == 130)) return 1;
-  return server.status();
+  return fleet.finish();
 }
 
 }  // namespace railsan::cli

@@ -5,59 +5,52 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <string_view>
 #include <vector>
 
+#include "agent_options.h"
+#include "server_options.h"
 #include "sim/episode.h"
+#include "wifi_options.h"
 
 namespace railsan::cli {
 
-// What railsan-wifi publishes in a `--crowd wifi` run: a recording replayed, or the simulated crowd.
-struct WifiSource {
-  std::string recording;          // a CSV or Meraki-style JSON file; empty: the simulated crowd
-  std::string station;            // station file (the WiFi frame, the places); empty: the map's wifi.yaml
-  double from_h = 8.0, to_h = 24.0;  // simulated crowd: hours after midnight
-  double scale = 1.0;             // simulated crowd: visitors per hour, as a share of the default profile
-  double speed = 15.0;            // station seconds per wall second (0: as fast as possible)
-  double update_s = 15.0;         // station seconds between updates
-};
+// How the processes of a run find each other: shared memory on one host, UDP, or a Fast DDS
+// Discovery Server the launcher starts.
+enum class Transport { shm, udp, discovery };
+std::string_view to_string(Transport t);
+Transport parse_transport(std::string_view text);  // throws std::invalid_argument naming the choices
+
+// railsan-wifi's options in a run before the user's: a simulated day, 15 times faster than real.
+wifi::WifiOptions run_wifi_defaults();
 
 struct LaunchOptions {
-  std::string map_path;
-  std::string config_path;
-  std::vector<std::string> overrides;
+  // What the server runs (map, config, episodes, seed, run folder, frames, mode, crowd, ...). The
+  // launcher sets its domain, its agent count (--agents, --max-agents), --progress and --security.
+  server::ServerOptions server;
+  // What every agent runs (policy, preset, team folders, evaluation). The launcher sets its id,
+  // domain, body and --security.
+  agent::AgentOptions agent;
   int robots = 8;
-  std::string policy = "greedy";
-  std::string dqn_preset = "fast";
-  int episodes = 1;
-  std::uint64_t seed = 1;
-  std::string out;
-  bool force = false;
-  int frame_every_steps = 10;
-  int cell_px = 4;
-  std::string transport = "shm";  // shm | udp | discovery
+  Transport transport = Transport::shm;
   int domain = -1;                // -1: pick one at random
-  std::string mode = "lockstep";
-  int action_timeout_ms = 2000;
-  int tick_ms = 100;
   std::string log_level = "info";
-  int first_episode = 1;
-  // dqn agents: the team folder to load from and to save to (either may be empty), how often to
-  // save, whether to save the replay at the end, and evaluation (greedy, no learning).
-  std::string load_dir;
-  std::string save_dir;
-  int checkpoint_every = 10;
-  bool save_replay = false;
-  bool eval = false;
   // One body per robot (heterogeneous teams); empty: every robot has the config's footprint, speed 1.
   std::vector<sim::RobotBody> bodies;
-  // The crowd: sim (the config's clusters) or wifi (a railsan-wifi process beside the server, whose
-  // observed clusters the server folds in; see docs/wifi.md).
-  std::string crowd = "sim";
-  WifiSource wifi;
+  // With server.crowd wifi: what the railsan-wifi process beside the server publishes
+  // (docs/wifi.md): a recording replayed or, by default, the simulated crowd of 8 to 24 h at 15
+  // station seconds per wall second. The launcher sets its map, seed, domain and report.
+  wifi::WifiOptions wifi = run_wifi_defaults();
   // DDS-Security (docs/security.md): the folder of deploy/security/make-pki.sh; every process runs
   // as its identity there (server, agent-<k>, wifi). Empty: no security.
   std::string security_dir;
 };
+
+// The options each child of a run is started with, on DDS domain `domain` (the launcher writes
+// them with to_argv()).
+server::ServerOptions server_options_for(const LaunchOptions& options, int domain);
+agent::AgentOptions agent_options_for(const LaunchOptions& options, int robot, int domain);
+wifi::WifiOptions wifi_options_for(const LaunchOptions& options, int domain);
 
 struct LaunchProgress {
   int episode = 0, episodes = 0, step = 0, max_steps = 0;

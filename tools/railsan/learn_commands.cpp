@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
+#include "app/enum_option.h"
 #include "app/process.h"
 #include "checkpoint/checkpoint.h"
 #include "commands.h"
@@ -74,25 +75,25 @@ struct LearnOptions {
   void add_to(CLI::App& cmd, int default_episodes) {
     world.add_to(cmd);
     body.add_to(cmd);
-    launch.episodes = default_episodes;
-    launch.frame_every_steps = 0;
+    launch.server.episodes = default_episodes;
+    launch.server.frame_every_steps = 0;
     cmd.add_option("--robots", launch.robots, "team size")->check(CLI::Range(1, 254))->capture_default_str();
     cmd.add_option("--team", team, "team folder (checkpoints); default runs/teams/<station>-<preset>-<robots>r");
-    cmd.add_option("--dqn-preset", launch.dqn_preset, "hyperparameter preset")
+    cmd.add_option("--dqn-preset", launch.agent.dqn_preset, "hyperparameter preset")
         ->check(CLI::IsMember(dqn::preset_names()))->capture_default_str();
-    cmd.add_option("--episodes", launch.episodes, "episodes to play")->check(CLI::Range(1, 1'000'000))->capture_default_str();
-    cmd.add_option("--seed", launch.seed, "run seed (train: the team's by default, so a resumed training continues it; eval: 1000003, held out)");
+    cmd.add_option("--episodes", launch.server.episodes, "episodes to play")->check(CLI::Range(1, 1'000'000))->capture_default_str();
+    cmd.add_option("--seed", launch.server.seed, "run seed (train: the team's by default, so a resumed training continues it; eval: 1000003, held out)");
     cmd.add_option("--out", out, "run folder (default runs/<UTC time>-<command>-<robots>r)");
     cmd.add_flag("--force", force, "replace the run files of an existing run folder");
-    cmd.add_option("--frame-every", launch.frame_every_steps, "PNG frame every K steps (0: first and last only)")
+    cmd.add_option("--frame-every", launch.server.frame_every_steps, "PNG frame every K steps (0: first and last only)")
         ->check(CLI::Range(0, 1'000'000))->capture_default_str();
     cmd.add_option("--domain", launch.domain, "DDS domain id (default: one at random, so runs do not mix)")
         ->check(CLI::Range(0, 232));
     cmd.add_option("--security", launch.security_dir,
                    "run every process with DDS-Security from this folder (deploy/security/make-pki.sh; docs/security.md)");
-    cmd.add_option("--transport", launch.transport, "shm, udp or discovery")
-        ->check(CLI::IsMember({"shm", "udp", "discovery"}))->capture_default_str();
-    cmd.add_option("--action-timeout-ms", launch.action_timeout_ms, "how long a step waits for a silent agent")
+    app::add_enum_option(cmd, "--transport", launch.transport, "shm, udp or discovery", {"shm", "udp", "discovery"},
+                         parse_transport);
+    cmd.add_option("--action-timeout-ms", launch.server.action_timeout_ms, "how long a step waits for a silent agent")
         ->check(CLI::Range(1, 3'600'000))->capture_default_str();
     cmd.add_flag("--no-progress", no_progress, "no live progress bar");
   }
@@ -105,17 +106,17 @@ struct LearnOptions {
       throw std::invalid_argument(fmt::format("--robots {}: the map has only {} free cell{}", launch.robots, map->free_cells(),
                                               map->free_cells() == 1 ? "" : "s"));
     }
-    launch.map_path = fs::absolute(world.map_path).string();
-    launch.config_path = world.config_path.empty() ? "" : fs::absolute(world.config_path).string();
-    launch.overrides = world.overrides;
-    launch.policy = "dqn";
-    launch.force = force;
+    launch.server.map_path = fs::absolute(world.map_path).string();
+    launch.server.config_path = world.config_path.empty() ? "" : fs::absolute(world.config_path).string();
+    launch.server.overrides = world.overrides;
+    launch.agent.policy = "dqn";
+    launch.server.force = force;
     launch.log_level = app::log_level_name();
     const fs::path dir = team.empty() ? fs::path("runs") / "teams" / fmt::format("{}-{}-{}r", fs::path(world.map_path).stem().string(),
-                                                                         launch.dqn_preset, launch.robots)
+                                                                         launch.agent.dqn_preset, launch.robots)
                                       : fs::path(team);
-    launch.out = out.empty() ? fmt::format("runs/{}-{}-{}r", stamp(), command, launch.robots) : out;
-    refuse_existing_run(launch.out, force);
+    launch.server.out = out.empty() ? fmt::format("runs/{}-{}-{}r", stamp(), command, launch.robots) : out;
+    refuse_existing_run(launch.server.out, force);
     return fs::absolute(dir);
   }
 };
@@ -168,9 +169,9 @@ void add_train_command(CLI::App& app) {
   auto o = std::make_shared<LearnOptions>();
   o->launch.robots = 4;
   o->add_to(*cmd, 100);
-  cmd->add_option("--checkpoint-every", o->launch.checkpoint_every, "episodes between checkpoints (and at the end)")
+  cmd->add_option("--checkpoint-every", o->launch.agent.checkpoint_every, "episodes between checkpoints (and at the end)")
       ->check(CLI::Range(1, 1'000'000))->capture_default_str();
-  cmd->add_flag("--save-replay", o->launch.save_replay,
+  cmd->add_flag("--save-replay", o->launch.agent.save_replay,
                 "at the end, also save each robot's replay buffer, so that the next train resumes exactly");
   auto* seed_opt = cmd->get_option("--seed");
   cmd->callback([=] {
@@ -178,41 +179,41 @@ void add_train_command(CLI::App& app) {
     const std::string station = fs::path(o->world.map_path).stem().string();
     const sim::SimConfig config = o->world.config();
     const std::vector<sim::RobotBody> asked = o->body.bodies(o->launch.robots, config);
-    TeamFile team{o->launch.dqn_preset, o->launch.robots, station, o->launch.seed, 0, asked};
+    TeamFile team{o->launch.agent.dqn_preset, o->launch.robots, station, o->launch.server.seed, 0, asked};
     if (auto existing = read_team(dir)) {
-      if (existing->robots != o->launch.robots || existing->preset != o->launch.dqn_preset) {
+      if (existing->robots != o->launch.robots || existing->preset != o->launch.agent.dqn_preset) {
         throw std::invalid_argument(fmt::format("{} is a team of {} '{}' robot(s); this command asks for {} '{}'", dir.string(),
                                                 existing->robots, existing->preset, o->launch.robots,
-                                                o->launch.dqn_preset));
+                                                o->launch.agent.dqn_preset));
       }
       require_checkpoints(dir, existing->robots, existing->preset);
       (void)team_bodies(asked, existing, dir, config);
       team = *existing;
-      if (seed_opt->count() > 0) team.seed = o->launch.seed;
+      if (seed_opt->count() > 0) team.seed = o->launch.server.seed;
       spdlog::info("train: resuming {} after {} episode(s)", dir.string(), team.episodes);
     } else {
       spdlog::info("train: a new team of {} robot(s) in {}", o->launch.robots, dir.string());
     }
     fs::create_directories(dir);
     o->launch.bodies = team.bodies;
-    o->launch.seed = team.seed;
-    o->launch.first_episode = team.episodes + 1;
-    o->launch.load_dir = dir.string();
-    o->launch.save_dir = dir.string();
+    o->launch.server.seed = team.seed;
+    o->launch.server.first_episode = team.episodes + 1;
+    o->launch.agent.load_dir = dir.string();
+    o->launch.agent.save_dir = dir.string();
     const int before = team.episodes;
     try {
       run_distributed(o->launch, !o->no_progress);
     } catch (const Exit&) {
       // Interrupted or failed: the agents saved what they learnt; count the episodes that finished.
-      team.episodes = before + count_episodes(o->launch.out);
+      team.episodes = before + count_episodes(o->launch.server.out);
       write_team(dir, team);
-      write_learning_curve_of(o->launch.out);
+      write_learning_curve_of(o->launch.server.out);
       throw;
     }
-    team.episodes = before + count_episodes(o->launch.out);
+    team.episodes = before + count_episodes(o->launch.server.out);
     write_team(dir, team);
-    write_learning_curve_of(o->launch.out);
-    report("train", o->launch.out);
+    write_learning_curve_of(o->launch.server.out);
+    report("train", o->launch.server.out);
     spdlog::info("train: {} now has {} episode(s) of training", dir.string(), team.episodes);
   });
 }
@@ -221,17 +222,17 @@ void add_eval_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("eval", "evaluate a trained team (greedy, no learning) over the real processes");
   auto o = std::make_shared<LearnOptions>();
   o->launch.robots = 4;
-  o->launch.seed = 1'000'003;  // held-out seeds by default: not the training run's
+  o->launch.server.seed = 1'000'003;  // held-out seeds by default: not the training run's
   o->add_to(*cmd, 20);
   cmd->callback([=] {
     const fs::path dir = o->prepare("eval");
-    require_checkpoints(dir, o->launch.robots, o->launch.dqn_preset);
+    require_checkpoints(dir, o->launch.robots, o->launch.agent.dqn_preset);
     o->launch.bodies = team_bodies(o->body.bodies(o->launch.robots, o->world.config()), read_team(dir), dir, o->world.config());
-    o->launch.load_dir = dir.string();
-    o->launch.eval = true;
+    o->launch.agent.load_dir = dir.string();
+    o->launch.agent.eval = true;
     run_distributed(o->launch, !o->no_progress);
-    write_learning_curve_of(o->launch.out);
-    report("eval", o->launch.out);
+    write_learning_curve_of(o->launch.server.out);
+    report("eval", o->launch.server.out);
   });
 }
 

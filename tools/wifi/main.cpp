@@ -26,15 +26,11 @@
 #include "mapio/map_loader.h"
 #include "wifi/updates.h"
 #include "wifi/wifi.h"
+#include "wifi_options.h"
 
 namespace railsan {
 namespace {
 namespace fs = std::filesystem;
-
-std::string default_map() {
-  const char* env = std::getenv("RAILSAN_DATA_DIR");
-  return (fs::path(env && *env ? env : RAILSAN_SOURCE_DATA_DIR) / "maps" / "termini" / "termini.yaml").string();
-}
 
 // The salt of the keyed hash: a file's first line, else $RAILSAN_WIFI_SALT, else a fresh random
 // one (ids are then not linkable across runs, which is the private default).
@@ -52,22 +48,12 @@ std::string load_salt(const std::string& salt_file) {
   return fmt::format("{:08x}{:08x}{:08x}{:08x}", rd(), rd(), rd(), rd());
 }
 
-struct UpdateOptions {
-  double update_s = 15.0;  // station seconds between updates (the server folds one per update period)
-  double window_s = 60.0;  // a person's latest sighting counts this long
-  double link_m = 3.0;     // people closer than this (the positioning error) are one cluster
-  double speed = 1.0;      // station seconds per wall second; 0: as fast as possible
-  double linger_s = 5.0;   // stay this long after the last update, so that late readers still get it
-  int domain = 0;
-  std::string security_dir;  // DDS-Security: deploy/security/make-pki.sh's folder (identity "wifi")
-};
-
 // Publishes a wifi::UpdateStream's updates over DDS, paced: update k goes out (time_k - first -
 // skipped) / speed wall seconds after the first, so an empty stretch the stream skips is not waited
 // for either. A stop request ends the wait (the update is then not published).
 class Updater {
  public:
-  Updater(const UpdateOptions& o, std::string source)
+  Updater(const wifi::UpdateOptions& o, std::string source)
       : o_(o),
         source_(std::move(source)),
         node_(o.domain, "railsan-wifi", [](const std::string&) {}, dds::Security{o.security_dir, "wifi"}),
@@ -144,7 +130,7 @@ class Updater {
     return true;
   }
 
-  UpdateOptions o_;
+  wifi::UpdateOptions o_;
   std::string source_;
   std::chrono::steady_clock::time_point wall_start_;
   std::uint64_t reported_skipped_ = 0;
@@ -248,6 +234,100 @@ void set_trains(wifi::CrowdSimulator& crowd, const std::vector<wifi::Place>& pla
   crowd.set_timetable(std::move(trains));
 }
 
+// replay: the recording's sightings, published as updates; its accounting in --report.
+int replay(const wifi::WifiOptions& o, const sim::StationMap& map, const wifi::StationFrame& frame) {
+  check_recording(o.recording);
+  check_report_path(o.report);
+  std::ifstream in(o.recording, std::ios::binary);
+  if (!in) throw std::runtime_error(fmt::format("{}: cannot open the recording", o.recording));
+  Updater updater(o.updates, "replay " + fs::path(o.recording).filename().string());
+  RejectLog rejections(o.recording);
+  wifi::ReadOptions read_options;
+  read_options.stop = [] { return app::stop_requested().load(); };
+  read_options.on_reject = [&](const wifi::RecordError& e) { rejections(e); };
+  wifi::Accounting a = wifi::read_recording(in, frame, map, load_salt(o.salt_file),
+                                            [&](const wifi::Position& p) { updater.add(p); }, read_options);
+  updater.finish();
+  a.stopped = a.stopped || app::stop_requested();
+  count_unpublished(a, updater.stream());
+  write_report(o.report, a, &updater.stream(), updater.updates());
+  spdlog::info("wifi: {}: {}; {} update(s) published", o.recording, wifi::describe(a), updater.updates());
+  std::printf("%s\n", wifi::describe(a).c_str());
+  std::fflush(stdout);
+  if (a.used == 0 && !a.stopped) {
+    // Nothing to publish: say so now (the launcher shows this line and stops the run).
+    std::string first;
+    if (rejections.first()) first = "; the first: " + wifi::describe(*rejections.first(), o.recording);
+    spdlog::error("wifi: {}: no usable record ({}){}", o.recording, wifi::describe(a), first);
+    return 1;
+  }
+  updater.linger();
+  return app::stop_requested() ? 130 : 0;
+}
+
+// The simulated crowd at --from-h, after half an hour of warm-up, unseen, so that the station is
+// not empty at the first sighting.
+wifi::CrowdSimulator start_crowd(const wifi::WifiOptions& o, const std::shared_ptr<const sim::StationMap>& map) {
+  const wifi::CrowdOptions& w = o.crowd;
+  const std::vector<wifi::Place> places = wifi::load_places(o.station, *map);
+  const wifi::CrowdProfile profile = profile_from(w.scale);
+  wifi::CrowdSimulator crowd(map, places, profile, w.seed);
+  set_trains(crowd, places, o.station, w.timetable, profile);
+  crowd.start_at(std::max(0.0, w.from_h * 3600.0 - 1800.0));
+  crowd.run_until(w.from_h * 3600.0, [](const wifi::Sighting&) {});
+  return crowd;
+}
+
+// generate: the crowd's sightings to a CSV recording, written whole or not at all.
+int generate(const wifi::WifiOptions& o, wifi::CrowdSimulator& crowd) {
+  const fs::path tmp = o.out + ".tmp";
+  std::ofstream file(tmp);
+  if (!file) throw std::runtime_error(fmt::format("{}: cannot write", o.out));
+  wifi::write_csv_header(file);
+  std::uint64_t lines = 0;
+  crowd.run_until(o.crowd.to_h * 3600.0, [&](const wifi::Sighting& s) {
+    wifi::write_csv_record(file, s.time_s, s.device, s.x_m, s.y_m, s.accuracy_m);
+    ++lines;
+  });
+  file.close();
+  fs::rename(tmp, o.out);
+  spdlog::info("wifi: wrote {} sightings ({:.1f} to {:.1f} h, scale {}) to {}", lines, o.crowd.from_h, o.crowd.to_h,
+               o.crowd.scale, o.out);
+  return 0;
+}
+
+// simulate: the crowd's sightings go through the same anonymisation, mapping and checks as a
+// recording's, and are published as updates.
+int simulate(const wifi::WifiOptions& o, const sim::StationMap& map, wifi::CrowdSimulator& crowd) {
+  check_report_path(o.report);
+  const std::string salt = load_salt(o.salt_file);
+  Updater updater(o.updates, "simulated");
+  wifi::Accounting a;
+  const auto on_sighting = [&](const wifi::Sighting& s) {
+    ++a.read;
+    const auto cell = wifi::to_cell(wifi::StationFrame{}, map, s.x_m, s.y_m);  // the crowd lives in the map frame
+    if (!cell) return a.reject(wifi::Reject::outside_station);
+    if (!map.is_free(*cell)) return a.reject(wifi::Reject::in_obstacle);
+    ++a.used;
+    updater.add({s.time_s, wifi::anonymize(s.device, salt), s.x_m, s.y_m, s.accuracy_m, *cell});
+  };
+  // A minute of station time at a time, so that a stop request ends the crowd there (what it had
+  // published is what the report counts).
+  const double end_s = o.crowd.to_h * 3600.0;
+  for (double t = o.crowd.from_h * 3600.0; t < end_s && !app::stop_requested();) {
+    t = std::min(t + 60.0, end_s);
+    crowd.run_until(t, on_sighting);
+  }
+  updater.finish();
+  a.stopped = app::stop_requested();
+  count_unpublished(a, updater.stream());
+  write_report(o.report, a, &updater.stream(), updater.updates());
+  std::printf("%s\n", wifi::describe(a).c_str());
+  std::fflush(stdout);
+  updater.linger();
+  return app::stop_requested() ? 130 : 0;
+}
+
 }  // namespace
 
 int wifi_main(int argc, char** argv) {
@@ -257,144 +337,19 @@ int wifi_main(int argc, char** argv) {
   cli.require_subcommand(1);
   cli.fallthrough();  // --log-level may follow the subcommand
   app::add_log_level_option(cli);
-  std::string map_path = default_map(), station, salt_file, report;
-  UpdateOptions o;
-  auto add_common = [&](CLI::App* c) {
-    c->add_option("--map", map_path, "station map (ROS map_server YAML)")->capture_default_str();
-    c->add_option("--station", station, "station file: the WiFi frame and the places of the crowd (default: wifi.yaml "
-                                        "beside the map)");
-  };
-  auto add_updates = [&](CLI::App* c) {
-    c->add_option("--salt-file", salt_file, "salt of the id hash, first line (default $RAILSAN_WIFI_SALT, else random)");
-    c->add_option("--update-s", o.update_s, "station seconds between updates")->check(CLI::Range(0.1, 86400.0))
-        ->capture_default_str();
-    c->add_option("--window-s", o.window_s, "a sighting counts this long")->check(CLI::Range(1.0, 86400.0))->capture_default_str();
-    c->add_option("--link-m", o.link_m, "people closer than this form one cluster")->check(CLI::Range(0.1, 100.0))
-        ->capture_default_str();
-    c->add_option("--speed", o.speed, "station seconds per wall second (0: as fast as possible)")
-        ->check(CLI::Range(0.0, 1e6))->capture_default_str();
-    c->add_option("--linger-s", o.linger_s, "stay this long after the last update (late readers still get it)")
-        ->check(CLI::Range(0.0, 86400.0))->capture_default_str();
-    c->add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
-    c->add_option("--security", o.security_dir,
-                  "run with DDS-Security as identity 'wifi' of this folder (deploy/security/make-pki.sh)");
-    c->add_option("--report", report, "write the record accounting as JSON here");
-  };
-
-  std::string recording;
-  auto* replay = cli.add_subcommand("replay", "replay a recording (CSV or Meraki-style JSON), at its own pace or faster");
-  replay->add_option("recording", recording, "the recording file")->required();
-  add_common(replay);
-  add_updates(replay);
-
-  double from_h = 7.0, to_h = 8.0, scale = 1.0;
-  std::uint64_t seed = 1;
-  std::string timetable;  // "": the station file's
-  auto add_crowd = [&](CLI::App* c) {
-    c->add_option("--from-h", from_h, "start, hours after midnight")->check(CLI::Range(0.0, 24.0))->capture_default_str();
-    c->add_option("--to-h", to_h, "end, hours after midnight")->check(CLI::Range(0.0, 24.0))->capture_default_str();
-    c->add_option("--scale", scale, "visitors per hour, as a share of the default profile")->check(CLI::Range(0.0, 100.0))
-        ->capture_default_str();
-    c->add_option("--seed", seed, "crowd seed")->capture_default_str();
-    c->add_option("--timetable", timetable,
-                  "train timetable (CSV: time,platform,event,passengers); default: the station file's `timetable:`; "
-                  "none: a train every 6 minutes at a random gate");
-  };
-  auto* simulate = cli.add_subcommand("simulate", "publish a simulated crowd (visitors per hour, trains, places)");
-  add_common(simulate);
-  add_updates(simulate);
-  add_crowd(simulate);
-
-  std::string out;
-  auto* generate = cli.add_subcommand("generate", "write a synthetic recording (CSV) of the simulated crowd");
-  generate->add_option("--out", out, "CSV file to write")->required();
-  add_common(generate);
-  add_crowd(generate);
-
+  wifi::WifiOptions o;
+  o.add_to(cli);
   try {
     cli.parse(argc, argv);
-    if (to_h <= from_h && !replay->parsed()) throw std::invalid_argument("--to-h must be after --from-h");
-    if (station.empty()) station = (fs::path(map_path).parent_path() / "wifi.yaml").string();
-    const auto map = std::make_shared<const sim::StationMap>(mapio::load_station_map(map_path));
-    const wifi::StationFrame frame = wifi::load_station_frame(station);
-    if (replay->parsed()) {
-      check_recording(recording);
-      check_report_path(report);
-      std::ifstream in(recording, std::ios::binary);
-      if (!in) throw std::runtime_error(fmt::format("{}: cannot open the recording", recording));
-      Updater updater(o, "replay " + fs::path(recording).filename().string());
-      RejectLog rejections(recording);
-      wifi::ReadOptions read_options;
-      read_options.stop = [] { return app::stop_requested().load(); };
-      read_options.on_reject = [&](const wifi::RecordError& e) { rejections(e); };
-      wifi::Accounting a = wifi::read_recording(in, frame, *map, load_salt(salt_file),
-                                                [&](const wifi::Position& p) { updater.add(p); }, read_options);
-      updater.finish();
-      a.stopped = a.stopped || app::stop_requested();
-      count_unpublished(a, updater.stream());
-      write_report(report, a, &updater.stream(), updater.updates());
-      spdlog::info("wifi: {}: {}; {} update(s) published", recording, wifi::describe(a), updater.updates());
-      std::printf("%s\n", wifi::describe(a).c_str());
-      std::fflush(stdout);
-      if (a.used == 0 && !a.stopped) {
-        // Nothing to publish: say so now (the launcher shows this line and stops the run).
-        std::string first;
-        if (rejections.first()) first = "; the first: " + wifi::describe(*rejections.first(), recording);
-        spdlog::error("wifi: {}: no usable record ({}){}", recording, wifi::describe(a), first);
-        return 1;
-      }
-      updater.linger();
-      return app::stop_requested() ? 130 : 0;
+    if (o.crowd.to_h <= o.crowd.from_h && o.command != wifi::WifiCommand::replay) {
+      throw std::invalid_argument("--to-h must be after --from-h");
     }
-    const std::vector<wifi::Place> places = wifi::load_places(station, *map);
-    const wifi::CrowdProfile profile = profile_from(scale);
-    wifi::CrowdSimulator crowd(map, places, profile, seed);
-    set_trains(crowd, places, station, timetable, profile);
-    // Half an hour of warm-up, unseen, so that the station is not empty at the first sighting.
-    crowd.start_at(std::max(0.0, from_h * 3600.0 - 1800.0));
-    crowd.run_until(from_h * 3600.0, [](const wifi::Sighting&) {});
-    if (generate->parsed()) {
-      const fs::path tmp = out + ".tmp";
-      std::ofstream file(tmp);
-      if (!file) throw std::runtime_error(fmt::format("{}: cannot write", out));
-      wifi::write_csv_header(file);
-      std::uint64_t lines = 0;
-      crowd.run_until(to_h * 3600.0, [&](const wifi::Sighting& s) {
-        wifi::write_csv_record(file, s.time_s, s.device, s.x_m, s.y_m, s.accuracy_m);
-        ++lines;
-      });
-      file.close();
-      fs::rename(tmp, out);
-      spdlog::info("wifi: wrote {} sightings ({:.1f} to {:.1f} h, scale {}) to {}", lines, from_h, to_h, scale, out);
-      return 0;
-    }
-    // simulate: the crowd's sightings go through the same anonymisation, mapping and checks.
-    check_report_path(report);
-    const std::string salt = load_salt(salt_file);
-    Updater updater(o, "simulated");
-    wifi::Accounting a;
-    // A minute of station time at a time, so that a stop request ends the crowd there (what it had
-    // published is what the report counts).
-    const auto on_sighting = [&](const wifi::Sighting& s) {
-      ++a.read;
-      const auto cell = wifi::to_cell(wifi::StationFrame{}, *map, s.x_m, s.y_m);  // the crowd lives in the map frame
-      if (!cell) return a.reject(wifi::Reject::outside_station);
-      if (!map->is_free(*cell)) return a.reject(wifi::Reject::in_obstacle);
-      ++a.used;
-      updater.add({s.time_s, wifi::anonymize(s.device, salt), s.x_m, s.y_m, s.accuracy_m, *cell});
-    };
-    for (double t = from_h * 3600.0; t < to_h * 3600.0 && !app::stop_requested();) {
-      t = std::min(t + 60.0, to_h * 3600.0);
-      crowd.run_until(t, on_sighting);
-    }
-    updater.finish();
-    a.stopped = app::stop_requested();
-    count_unpublished(a, updater.stream());
-    write_report(report, a, &updater.stream(), updater.updates());
-    std::printf("%s\n", wifi::describe(a).c_str());
-    std::fflush(stdout);
-    updater.linger();
-    return app::stop_requested() ? 130 : 0;
+    if (o.station.empty()) o.station = (fs::path(o.map_path).parent_path() / "wifi.yaml").string();
+    const auto map = std::make_shared<const sim::StationMap>(mapio::load_station_map(o.map_path));
+    const wifi::StationFrame frame = wifi::load_station_frame(o.station);
+    if (o.command == wifi::WifiCommand::replay) return replay(o, *map, frame);
+    wifi::CrowdSimulator crowd = start_crowd(o, map);
+    return o.command == wifi::WifiCommand::generate ? generate(o, crowd) : simulate(o, *map, crowd);
   } catch (const CLI::ParseError& e) {
     return cli.exit(e);
   } catch (const std::exception& e) {
