@@ -8,12 +8,16 @@
 
 namespace railsan::agent {
 
+CLI::Option* add_dqn_preset_option(CLI::App& app, std::string& preset) {
+  return app.add_option("--dqn-preset", preset, "dqn: hyperparameter preset")
+      ->check(CLI::IsMember(dqn::preset_names()))->capture_default_str();
+}
+
 void AgentOptions::add_to(CLI::App& app) {
   app.add_option("--id", id, "this robot's agent id (unique in the fleet)")->required()->check(CLI::Range(0, 65535));
   app.add_option("--policy", policy, "random, greedy or dqn (learns online from its rewards)")
       ->check(CLI::IsMember(runner::robot_policy_names()))->capture_default_str();
-  app.add_option("--dqn-preset", dqn_preset, "dqn: hyperparameter preset")
-      ->check(CLI::IsMember(dqn::preset_names()))->capture_default_str();
+  add_dqn_preset_option(app, dqn_preset);
   app.add_option("--load", load_dir, "dqn: team folder to start from (agent-<id>.ckpt, and agent-<id>.replay if present)");
   app.add_option("--save", save_dir, "dqn: team folder to write checkpoints to");
   app.add_option("--checkpoint-every", checkpoint_every, "dqn: episodes between checkpoints (0: only at the end)")

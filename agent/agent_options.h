@@ -7,9 +7,13 @@
 
 namespace CLI {
 class App;
+class Option;
 }
 
 namespace railsan::agent {
+
+// --dqn-preset as `railsan run` shows it too: declared here once.
+CLI::Option* add_dqn_preset_option(CLI::App& app, std::string& preset);
 
 struct AgentOptions {
   int domain = 0;

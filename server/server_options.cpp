@@ -25,6 +25,18 @@ CrowdKind parse_crowd_kind(std::string_view text) {
   throw std::invalid_argument(fmt::format("--crowd {}: expected sim or wifi", text));
 }
 
+CLI::Option* add_episodes_option(CLI::App& app, int& episodes) {
+  return app.add_option("--episodes", episodes, "episodes to run")->check(CLI::Range(1, 1'000'000))->capture_default_str();
+}
+
+CLI::Option* add_cell_px_option(CLI::App& app, int& cell_px) {
+  return app.add_option("--cell-px", cell_px, "pixels per cell in frames")->check(CLI::Range(1, 32))->capture_default_str();
+}
+
+CLI::Option* add_force_option(CLI::App& app, bool& force) {
+  return app.add_flag("--force", force, "replace the run files of an existing run folder");
+}
+
 void ServerOptions::add_to(CLI::App& app) {
   app.add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
   app.add_option("--map", map_path, "station map (ROS map_server YAML)")->required();
@@ -32,15 +44,15 @@ void ServerOptions::add_to(CLI::App& app) {
   app.add_option("--set", overrides, "override one config value (repeatable)");
   app.add_option("--agents", min_agents, "agents to wait for before the first episode")->check(CLI::Range(0, 254))
       ->capture_default_str();
-  app.add_option("--episodes", episodes, "episodes to run")->check(CLI::Range(1, 1'000'000))->capture_default_str();
+  add_episodes_option(app, episodes);
   app.add_option("--first-episode", first_episode, "number of the first episode (its seed follows from it)")
       ->check(CLI::Range(1, 1'000'000'000))->capture_default_str();
   app.add_option("--seed", seed, "run seed")->capture_default_str();
   app.add_option("--out", out, "run folder")->required();
-  app.add_flag("--force", force, "replace the run files of an existing run folder");
+  add_force_option(app, force);
   app.add_option("--frame-every", frame_every_steps, "PNG frame every K steps (0: first and last)")
       ->check(CLI::Range(0, 1'000'000))->capture_default_str();
-  app.add_option("--cell-px", cell_px, "pixels per cell in frames")->check(CLI::Range(1, 32))->capture_default_str();
+  add_cell_px_option(app, cell_px);
   app::add_enum_option(app, "--mode", mode, "lockstep (wait for every agent) or realtime (fixed tick)",
                        {"lockstep", "realtime"}, parse_mode);
   app.add_option("--action-timeout-ms", action_timeout_ms, "lockstep: wait this long for a silent agent")

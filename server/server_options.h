@@ -8,6 +8,7 @@
 
 namespace CLI {
 class App;
+class Option;
 }
 
 namespace railsan::server {
@@ -23,6 +24,12 @@ std::string_view to_string(CrowdKind c);
 // Throw std::invalid_argument naming the allowed values.
 Mode parse_mode(std::string_view text);
 CrowdKind parse_crowd_kind(std::string_view text);
+
+// Options that `railsan run` and `railsan train|eval` show exactly as railsan-server does: declared
+// here once, bound to wherever the command keeps the value.
+CLI::Option* add_episodes_option(CLI::App& app, int& episodes);
+CLI::Option* add_cell_px_option(CLI::App& app, int& cell_px);
+CLI::Option* add_force_option(CLI::App& app, bool& force);
 
 struct ServerOptions {
   int domain = 0;

@@ -126,15 +126,14 @@ struct RunCommand {
         ->check(CLI::IsMember(policy_choices))->capture_default_str();
     cmd.add_option("--team", team, "start the learners from this team folder (railsan train) instead of the shipped team "
                                    "(--policy auto) or fresh, untrained learners (--policy dqn)");
-    cmd.add_option("--dqn-preset", run.dqn_preset, "dqn: hyperparameter preset")
-        ->check(CLI::IsMember(dqn::preset_names()))->capture_default_str();
-    cmd.add_option("--episodes", run.episodes, "episodes to run")->check(CLI::Range(1, 1'000'000))->capture_default_str();
+    agent::add_dqn_preset_option(cmd, run.dqn_preset);
+    server::add_episodes_option(cmd, run.episodes);
     cmd.add_option("--seed", run.seed, "run seed (episode e uses a seed derived from it)")->capture_default_str();
     cmd.add_option("--out", out, "run folder (default: runs/<UTC time>-<policy>-<robots>r)");
-    cmd.add_flag("--force", force, "replace the run files of an existing run folder");
+    server::add_force_option(cmd, force);
     cmd.add_option("--frame-every", run.frame_every_steps, "write a PNG frame every K steps (0: first and last only)")
         ->check(CLI::Range(0, 1'000'000))->capture_default_str();
-    cmd.add_option("--cell-px", run.cell_px, "pixels per cell in frames")->check(CLI::Range(1, 32))->capture_default_str();
+    server::add_cell_px_option(cmd, run.cell_px);
     cmd.add_flag("--no-progress", no_progress, "no live progress bar");
     add_dds_options(cmd);
     add_wifi_options(cmd);

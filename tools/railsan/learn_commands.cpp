@@ -84,7 +84,7 @@ struct LearnOptions {
     cmd.add_option("--episodes", launch.server.episodes, "episodes to play")->check(CLI::Range(1, 1'000'000))->capture_default_str();
     cmd.add_option("--seed", launch.server.seed, "run seed (train: the team's by default, so a resumed training continues it; eval: 1000003, held out)");
     cmd.add_option("--out", out, "run folder (default runs/<UTC time>-<command>-<robots>r)");
-    cmd.add_flag("--force", force, "replace the run files of an existing run folder");
+    server::add_force_option(cmd, force);
     cmd.add_option("--frame-every", launch.server.frame_every_steps, "PNG frame every K steps (0: first and last only)")
         ->check(CLI::Range(0, 1'000'000))->capture_default_str();
     cmd.add_option("--domain", launch.domain, "DDS domain id (default: one at random, so runs do not mix)")
