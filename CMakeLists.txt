@@ -75,6 +75,7 @@ if(RAILSAN_FUZZ)
   include(tests/fuzz/instrument.cmake)
 endif()
 
+add_subdirectory(idl)
 add_subdirectory(common)
 add_subdirectory(server)
 add_subdirectory(agent)

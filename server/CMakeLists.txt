@@ -1,6 +1,6 @@
 add_library(railsan_server_core lockstep.cpp)
 target_include_directories(railsan_server_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(railsan_server_core PUBLIC railsan_sim PRIVATE railsan_protocol railsan_wifi railsan_warnings)
+target_link_libraries(railsan_server_core PUBLIC railsan_sim railsan_protocol PRIVATE railsan_warnings)
 
 # Its options, declared once: railsan-server parses them, `railsan run` writes them (to_argv).
 add_library(railsan_server_options server_options.cpp)

@@ -2,20 +2,6 @@
 
 namespace railsan::server {
 
-std::optional<std::uint32_t> agent_of_partition(const std::string& partition) {
-  static const std::string kPrefix = "agent/";
-  if (partition.rfind(kPrefix, 0) != 0) return std::nullopt;
-  const std::string digits = partition.substr(kPrefix.size());
-  if (digits.empty() || digits.size() > 10 || (digits.size() > 1 && digits[0] == '0')) return std::nullopt;
-  std::uint64_t k = 0;
-  for (char c : digits) {
-    if (c < '0' || c > '9') return std::nullopt;
-    k = k * 10 + static_cast<std::uint64_t>(c - '0');
-  }
-  if (k > 0xffffffffULL) return std::nullopt;
-  return static_cast<std::uint32_t>(k);
-}
-
 namespace {
 bool agent_topic(const std::string& topic) {
   return topic == dds::kAgentHelloTopic || topic == dds::kAgentActionTopic || topic == dds::kAgentTelemetryTopic;
@@ -37,7 +23,7 @@ std::optional<AgentReaders::Refusal> AgentReaders::writer_seen(const dds::Node::
   if (!agent_topic(writer.topic)) return std::nullopt;
   std::optional<Refusal> refused;
   for (const std::string& p : writer.partitions) {
-    const std::optional<std::uint32_t> k = agent_of_partition(p);
+    const std::optional<std::uint32_t> k = protocol::agent_of_partition(p);
     if (!k) continue;
     std::set<std::uint32_t>& mine = partitions_of_[writer.owner];
     if (!mine.count(*k) && mine.size() >= kMaxPartitionsPerParticipant) {

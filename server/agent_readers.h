@@ -22,12 +22,9 @@
 
 namespace railsan::server {
 
-// "agent/<k>" (k in decimal, no sign, no leading zero) as k; nullopt for anything else.
-std::optional<std::uint32_t> agent_of_partition(const std::string& partition);
-
 class AgentReaders {
  public:
-  // Within the server's permissions (agent/*), but no agent's partition (agent_of_partition).
+  // Within the server's permissions (agent/*), but no agent's partition (protocol::agent_of_partition).
   static constexpr const char* kDiscoveryPartition = "agent/discovery";
   static constexpr std::size_t kMaxPartitionsPerParticipant = 16;
   static constexpr std::size_t kMaxAgentSets = 512;

@@ -3,9 +3,6 @@
 #include "protocol/codec.h"
 
 #include <algorithm>
-#include <cmath>
-
-#include "wifi/wifi.h"
 
 namespace railsan::server {
 
@@ -129,19 +126,5 @@ std::vector<std::uint32_t> LockstepCoordinator::waiting_for() const {
 }
 
 std::vector<std::optional<sim::Action>> LockstepCoordinator::actions() const { return actions_; }
-
-std::optional<sim::Cell> observed_cluster_cell(const sim::StationMap& map, double x_m, double y_m, double radius_m,
-                                               std::uint32_t people, const char** why) {
-  if (!std::isfinite(x_m) || !std::isfinite(y_m) || !std::isfinite(radius_m) || people == 0) {
-    *why = "bad_cluster";
-    return std::nullopt;
-  }
-  const auto cell = wifi::map_point_to_cell(map, {x_m, y_m});
-  if (!cell || !map.is_free(*cell)) {
-    *why = "off_the_floor";
-    return std::nullopt;
-  }
-  return cell;
-}
 
 }  // namespace railsan::server

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "protocol/messages.h"
 #include "sim/actions.h"
 #include "sim/episode.h"
 #include "sim/station_map.h"
@@ -51,18 +52,9 @@ class RejectionCounts {
   std::array<std::uint64_t, kRejectionKinds> counts_{};
 };
 
-struct Hello {
-  std::uint32_t agent_id = 0;
-  std::uint32_t protocol = 0;
-  std::uint64_t incarnation = 0;
-  std::string policy;
-  std::uint32_t run_id = 0;
-  std::uint32_t map_rows = 0;
-  std::uint32_t map_cols = 0;
-  std::uint64_t map_hash = 0;
-  std::string owner;  // the participant that wrote it
-  int footprint_radius_cells = -1;  // -1: the server's config
-  int speed_cells = 1;
+// A hello as it came off the wire, and the participant that wrote it.
+struct Hello : protocol::AgentHello {
+  std::string owner;
 };
 
 struct AgentInfo {
@@ -98,12 +90,8 @@ class AgentRegistry {
   std::map<std::uint32_t, AgentInfo> agents_;
 };
 
-struct ActionSample {
-  std::uint32_t agent_id = 0;
-  std::uint32_t run_id = 0;
-  std::uint32_t episode = 0;
-  std::uint32_t step = 0;
-  int action = 0;
+// An action as it came off the wire, and the participant that wrote it.
+struct ActionSample : protocol::AgentAction {
   std::string owner;
 };
 
@@ -130,11 +118,5 @@ class LockstepCoordinator {
   std::vector<std::optional<sim::Action>> actions_;
   std::vector<bool> dropped_;
 };
-
-// railsan/clusters (--crowd wifi): the free map cell where one observed cluster is folded in, or
-// nullopt with `why` set to the counter it is dropped under: "bad_cluster" (a coordinate or radius
-// that is not a finite number, or nobody in it) or "off_the_floor" (off the map, or an obstacle).
-std::optional<sim::Cell> observed_cluster_cell(const sim::StationMap& map, double x_m, double y_m, double radius_m,
-                                               std::uint32_t people, const char** why);
 
 }  // namespace railsan::server

@@ -20,23 +20,15 @@
 
 #include <fastdds/dds/topic/IContentFilter.hpp>
 
+#include "protocol/messages.h"
+
 namespace railsan::dds {
 
-enum class GuardDrop : int {
-  kMalformed,     // too short, or not plain CDR: no agent id can be read
-  kNotThisAgent,  // another agent's id
-  kCount
-};
-inline constexpr int kGuardDropKinds = static_cast<int>(GuardDrop::kCount);
-const char* name_of(GuardDrop d);
-
-// The agent id of a serialized agent-keyed sample (AgentHello, AgentAction, AgentResult,
-// AgentTelemetry: the key is the first member): the 4-byte encapsulation, then the id, in the
-// byte order the encapsulation names. nullopt for anything but plain CDR of at least 8 bytes.
-std::optional<std::uint32_t> agent_id_of(const std::uint8_t* data, std::size_t length);
-
-// Whether a sample of `length` bytes at `data` may enter agent `agent_id`'s reader, or why not.
-std::optional<GuardDrop> admit(const std::uint8_t* data, std::size_t length, std::uint32_t agent_id);
+// The decision itself is the wire's (protocol/messages.h: admit); the guard runs it on Fast DDS's
+// receive thread and counts it.
+using protocol::GuardDrop;
+using protocol::kGuardDropKinds;
+using protocol::name_of;
 
 // What one reader saw: how often its guard decided (a sample the reader could not take yet is sent
 // again and decided again, so this counts deliveries, not distinct samples), what the guard

@@ -236,7 +236,7 @@ fdds::DataReaderQos reader_qos(const TopicQos& q);
 
 // The partition an agent's messages travel in, both ways: its results from the server, and its
 // hello, actions and telemetry to it (DDS-Security permissions grant agent k this one only).
-inline std::string agent_partition(std::uint32_t agent_id) { return "agent/" + std::to_string(agent_id); }
+using protocol::agent_partition;
 // The server reads every agent's partition.
 inline constexpr const char* kAnyAgentPartition = "agent/*";
 

@@ -24,6 +24,7 @@
 #include "crowd_sim.h"
 #include "dds/node.h"
 #include "mapio/map_loader.h"
+#include "protocol/wire.h"
 #include "wifi/updates.h"
 #include "wifi/wifi.h"
 #include "wifi_options.h"
@@ -97,29 +98,12 @@ class Updater {
         return false;
       }
     }
-    msg::ClusterObservation c;
-    c.seq(u.seq);
-    c.time_s(u.time_s);
-    c.source(source_);
-    for (const wifi::Cluster& k : u.clusters) {
-      msg::ObservedCluster m;
-      m.x_m(k.x_m);
-      m.y_m(k.y_m);
-      m.radius_m(k.radius_m);
-      m.people(k.people);
-      c.clusters().push_back(m);
-    }
-    msg::PeopleObservation po;
-    po.seq(u.seq);
-    po.time_s(u.time_s);
-    for (const wifi::Position& p : u.people) {
-      msg::PersonPosition m;
-      m.anon_id(p.anon_id);
-      m.x_m(p.x_m);
-      m.y_m(p.y_m);
-      m.accuracy_m(p.accuracy_m);
-      po.people().push_back(m);
-    }
+    protocol::ClusterObservation clusters{u.seq, u.time_s, source_, {}};
+    for (const wifi::Cluster& k : u.clusters) clusters.clusters.push_back({k.x_m, k.y_m, k.radius_m, k.people});
+    protocol::PeopleObservation people{u.seq, u.time_s, {}};
+    for (const wifi::Position& p : u.people) people.people.push_back({p.anon_id, p.x_m, p.y_m, p.accuracy_m});
+    msg::ClusterObservation c = protocol::to_msg(clusters);
+    msg::PeopleObservation po = protocol::to_msg(people);
     people_.write(po);
     clusters_.write(c);
     spdlog::info("wifi: update {} at {:.0f} s: {} people in {} clusters", u.seq, u.time_s, u.people.size(), u.clusters.size());

@@ -1,9 +1,9 @@
 // railsan/agent_action as the server reads it: the sample's bytes, deserialized by
-// AgentActionPubSubType, made into a server::ActionSample as the server's reader does, and offered
+// AgentActionPubSubType, made into a server::ActionSample by protocol::from_msg as the server does, and offered
 // to the LockstepCoordinator of an open step (run kRunId, episode 2, step 17, team [1, 3]) whose
 // AgentRegistry knows agents 1 and 3: it is taken or rejected with a reason.
 #include "lockstep.h"
-#include "protocol/codec.h"
+#include "protocol/wire.h"
 #include "wire_support.h"
 
 using namespace railsan;
@@ -26,8 +26,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   server::LockstepCoordinator step;
   step.begin(fuzz::kRunId, fuzz::kEpisode, fuzz::kStep, {1, fuzz::kAgentId});
-  const server::ActionSample sample{a.agent_id(), a.run_id(), a.episode(), a.step(), static_cast<int>(a.action()),
-                                    fuzz::kOwner};
+  const server::ActionSample sample{protocol::from_msg(a), fuzz::kOwner};
   const auto r = step.offer(sample, registry);
   const auto actions = step.actions();
   if (!r && (!actions[1] || sample.action < 0 || sample.action > 7)) __builtin_trap();

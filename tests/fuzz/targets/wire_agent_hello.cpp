@@ -1,9 +1,9 @@
 // railsan/agent_hello as the server reads it: the sample's bytes, deserialized by
-// AgentHelloPubSubType, made into a server::Hello as the server's reader does, and offered to the
+// AgentHelloPubSubType, made into a server::Hello by protocol::from_msg as the server's reader does, and offered to the
 // AgentRegistry of a server on the Termini map (its run id, map size and hash), which accepts it or
 // names a Rejection. Then the same hello from another participant (a duplicate, or a restart).
 #include "lockstep.h"
-#include "protocol/codec.h"
+#include "protocol/wire.h"
 #include "wire_support.h"
 
 using namespace railsan;
@@ -15,9 +15,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (!fuzz::deserialize<msg::AgentHelloPubSubType>(data, size, h)) return 0;
   server::AgentRegistry registry(protocol::kProtocolVersion, fuzz::kRunId, static_cast<std::uint32_t>(map->rows()),
                                  static_cast<std::uint32_t>(map->cols()), hash, 1);
-  server::Hello hello{h.agent_id(), h.protocol(), h.incarnation(), h.policy(), h.run_id(),
-                      h.map_rows(), h.map_cols(), h.map_hash(), fuzz::kOwner, h.footprint_radius_cells(),
-                      h.speed_cells()};
+  server::Hello hello{protocol::from_msg(h), fuzz::kOwner};
   const auto first = registry.offer(hello);
   if (!first) {
     const server::AgentInfo* info = registry.find(h.agent_id());

@@ -1,9 +1,9 @@
 // The samples an agent reads from the network, deserialized by their generated PubSubTypes: the
 // first byte picks the type (0 station_map, 1 heatmap, 2 episode_control, 3 agent_result, modulo
-// 4), the rest is the sample's bytes. The station map and heatmap then go through the decoders the
-// agent applies (protocol::unpack_free_mask with the agent's size limit and map hash check,
-// protocol::dequantize_priority), which throw protocol::DecodeError on bad data.
-#include "protocol/codec.h"
+// 4), the rest is the sample's bytes. Each is mapped by protocol::from_msg, and goes through the
+// checks the agent applies (the station map's size, mask and hash in from_msg, a frame's size and
+// robots, a team member's body); the decoders throw protocol::DecodeError on bad data.
+#include "protocol/wire.h"
 #include "wire_support.h"
 
 using namespace railsan;
@@ -17,31 +17,36 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       case 0: {
         msg::StationMap m;
         if (!fuzz::deserialize<msg::StationMapPubSubType>(bytes, n, m)) return 0;
-        if (m.rows() < 1 || m.cols() < 1 || m.rows() > static_cast<std::uint32_t>(sim::kMaxMapSide) ||
-            m.cols() > static_cast<std::uint32_t>(sim::kMaxMapSide)) {
-          return 0;  // the agent refuses it (DecodeError) before decoding
+        const protocol::StationMapSample map = protocol::from_msg(m);  // DecodeError unless it all holds
+        if (!map.map || map.map->rows() != static_cast<int>(m.rows()) || protocol::map_hash(*map.map) != m.map_hash()) {
+          __builtin_trap();
         }
-        sim::StationMap map;
-        map.free = protocol::unpack_free_mask(m.free_bits(), static_cast<int>(m.rows()), static_cast<int>(m.cols()));
-        map.resolution_m = m.resolution_m();
-        (void)(protocol::map_hash(map) == m.map_hash());
         break;
       }
       case 1: {
-        msg::HeatmapFrame f;
-        if (!fuzz::deserialize<msg::HeatmapFramePubSubType>(bytes, n, f)) return 0;
-        const cv::Mat1f p = protocol::dequantize_priority(f.priority_q(), static_cast<int>(f.rows()), static_cast<int>(f.cols()));
-        if (p.rows != static_cast<int>(f.rows())) __builtin_trap();
+        msg::HeatmapFrame m;
+        if (!fuzz::deserialize<msg::HeatmapFramePubSubType>(bytes, n, m)) return 0;
+        const protocol::HeatmapFrame f = protocol::from_msg(std::move(m));
+        const cv::Mat1f p = protocol::dequantize_priority(f.priority_q, static_cast<int>(f.rows), static_cast<int>(f.cols));
+        if (p.rows != static_cast<int>(f.rows)) __builtin_trap();
+        // The agent's checks against its map (a 6 x 8 station) and a team of two.
+        static const sim::StationMap station{cv::Mat1b(6, 8, std::uint8_t{1}), 1.0, 0.0, 0.0, 0.0, "fuzz"};
+        if (!protocol::frame_size_error(f, station)) (void)protocol::frame_robots_error(f, station, 2);
         break;
       }
       case 2: {
-        msg::EpisodeControl c;
-        if (!fuzz::deserialize<msg::EpisodeControlPubSubType>(bytes, n, c)) return 0;
+        msg::EpisodeControl m;
+        if (!fuzz::deserialize<msg::EpisodeControlPubSubType>(bytes, n, m)) return 0;
+        const protocol::EpisodeControl c = protocol::from_msg(m);
+        for (const protocol::TeamMember& t : c.team) {
+          if (!protocol::member_error(t) && !sim::valid_body(t.body)) __builtin_trap();
+        }
         break;
       }
       default: {
-        msg::AgentResult r;
-        if (!fuzz::deserialize<msg::AgentResultPubSubType>(bytes, n, r)) return 0;
+        msg::AgentResult m;
+        if (!fuzz::deserialize<msg::AgentResultPubSubType>(bytes, n, m)) return 0;
+        (void)protocol::from_msg(m);
         break;
       }
     }

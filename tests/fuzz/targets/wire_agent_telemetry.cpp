@@ -7,7 +7,7 @@
 #include <fmt/format.h>
 
 #include "lockstep.h"
-#include "protocol/codec.h"
+#include "protocol/wire.h"
 #include "wire_support.h"
 
 using namespace railsan;
@@ -17,8 +17,9 @@ std::string csv_number(double v) { return std::isfinite(v) ? fmt::format("{:.9g}
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  msg::AgentTelemetry t;
-  if (!fuzz::deserialize<msg::AgentTelemetryPubSubType>(data, size, t)) return 0;
+  msg::AgentTelemetry m;
+  if (!fuzz::deserialize<msg::AgentTelemetryPubSubType>(data, size, m)) return 0;
+  const protocol::AgentTelemetry t = protocol::from_msg(m);
   server::AgentRegistry registry(protocol::kProtocolVersion, fuzz::kRunId, 6, 8, 42, 1);
   server::Hello h;
   h.agent_id = fuzz::kAgentId;
@@ -32,14 +33,14 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (registry.offer(h)) __builtin_trap();
   static const std::set<std::uint32_t> played{1, fuzz::kEpisode};
   std::set<std::pair<std::uint32_t, std::uint32_t>> seen;
-  const server::AgentInfo* info = registry.find(t.agent_id());
+  const server::AgentInfo* info = registry.find(t.agent_id);
   const bool known = info && info->owner == fuzz::kOwner;
-  const bool fresh = known && t.run_id() == fuzz::kRunId && played.count(t.episode()) &&
-                     seen.insert({t.episode(), t.agent_id()}).second;
+  const bool fresh = known && t.run_id == fuzz::kRunId && played.count(t.episode) &&
+                     seen.insert({t.episode, t.agent_id}).second;
   if (fresh) {
-    const std::string row = fmt::format("{},{},{},{},{},{},{},{},{}\n", t.episode(), t.agent_id(), t.step(),
-                                        csv_number(t.episode_return()), csv_number(t.epsilon()), csv_number(t.loss()),
-                                        csv_number(t.mean_q()), t.env_steps(), t.train_steps());
+    const std::string row = fmt::format("{},{},{},{},{},{},{},{},{}\n", t.episode, t.agent_id, t.step,
+                                        csv_number(t.episode_return), csv_number(t.epsilon), csv_number(t.loss),
+                                        csv_number(t.mean_q), t.env_steps, t.train_steps);
     if (row.find('\n') != row.size() - 1) __builtin_trap();
   }
   return 0;

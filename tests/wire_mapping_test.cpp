@@ -1,0 +1,217 @@
+// The wire in one place (protocol/wire.h, protocol/messages.h): each message's mapping to and
+// from its generated type, field by field, and the checks of what comes off the wire, with
+// expectations written out by hand.
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "protocol/wire.h"
+#include "sim_test_support.h"
+
+namespace railsan::protocol {
+namespace {
+using test::drawn_map;
+
+TEST(WireMapping, AResultPutsTheCleanedRectanglesRowAndColumnInTheirFields) {
+  const AgentResult r{7, 99, 3, 12, {4, 9}, true, true, cv::Rect(8, 3, 3, 2), 1.25, -2.0, false};
+  const msg::AgentResult m = to_msg(r);
+  EXPECT_EQ(m.agent_id(), 7u);
+  EXPECT_EQ(m.run_id(), 99u);
+  EXPECT_EQ(m.episode(), 3u);
+  EXPECT_EQ(m.step(), 12u);
+  EXPECT_EQ(m.row(), 4);
+  EXPECT_EQ(m.col(), 9);
+  EXPECT_EQ(m.cleaned_row(), 3);   // cv::Rect's y
+  EXPECT_EQ(m.cleaned_col(), 8);   // its x
+  EXPECT_EQ(m.cleaned_rows(), 2);  // its height
+  EXPECT_EQ(m.cleaned_cols(), 3);  // its width
+  EXPECT_EQ(m.cp(), 1.25);
+  EXPECT_EQ(m.reward(), -2.0);
+  const AgentResult back = from_msg(m);
+  EXPECT_EQ(back.position.row, 4);
+  EXPECT_EQ(back.position.col, 9);
+  EXPECT_EQ(back.cleaned, cv::Rect(8, 3, 3, 2));
+  EXPECT_TRUE(back.moved && back.acted && !back.done);
+}
+
+TEST(WireMapping, AnActionTravelsAsOneOctet) {
+  const msg::AgentAction m = to_msg(AgentAction{5, 1, 2, 30, 6});
+  EXPECT_EQ(m.action(), 6);
+  msg::AgentAction hostile = m;
+  hostile.action(200);  // not one of the 8: the coordinator decides (bad_action), not the mapping
+  const AgentAction a = from_msg(hostile);
+  EXPECT_EQ(a.action, 200);
+  EXPECT_EQ(a.agent_id, 5u);
+  EXPECT_EQ(a.step, 30u);
+}
+
+TEST(WireMapping, AnEpisodeStartCarriesEveryMembersCellAndBody) {
+  EpisodeControl c;
+  c.run_id = 11;
+  c.event = EpisodeEvent::kStart;
+  c.episode = 4;
+  c.seed = 0x1234567890ULL;
+  c.max_steps = 400;
+  c.footprint_radius_cells = 1;
+  c.team = {{2, 0, {5, 6}, {1, 1}}, {8, 1, {7, 3}, {2, 3}}};
+  const msg::EpisodeControl m = to_msg(c);
+  EXPECT_EQ(m.event(), msg::EPISODE_START);
+  ASSERT_EQ(m.team().size(), 2u);
+  EXPECT_EQ(m.team()[1].agent_id(), 8u);
+  EXPECT_EQ(m.team()[1].robot_index(), 1u);
+  EXPECT_EQ(m.team()[1].row(), 7);
+  EXPECT_EQ(m.team()[1].col(), 3);
+  EXPECT_EQ(m.team()[1].footprint_radius_cells(), 2);
+  EXPECT_EQ(m.team()[1].speed_cells(), 3);
+  const EpisodeControl back = from_msg(m);
+  EXPECT_EQ(back.event, EpisodeEvent::kStart);
+  EXPECT_EQ(back.seed, 0x1234567890ULL);
+  ASSERT_EQ(back.team.size(), 2u);
+  EXPECT_EQ(back.team[0].start.row, 5);
+  EXPECT_EQ(back.team[1].body, (sim::RobotBody{2, 3}));
+}
+
+TEST(WireMapping, AnEventOutsideTheEnumIsUnknownAndCannotBeWritten) {
+  msg::EpisodeControl m;
+  m.event(static_cast<msg::EpisodeEvent>(7));
+  EXPECT_EQ(from_msg(m).event, EpisodeEvent::kUnknown);
+  EXPECT_EQ(from_msg(m).event_value, 7);
+  m.event(msg::RUN_END);
+  EXPECT_EQ(from_msg(m).event, EpisodeEvent::kRunEnd);
+  EpisodeControl c;
+  c.event = EpisodeEvent::kUnknown;
+  EXPECT_THROW(to_msg(c), std::invalid_argument);
+}
+
+TEST(WireMapping, AFrameKeepsItsValuesAndTheTeamsCells) {
+  HeatmapFrame f;
+  f.run_id = 1;
+  f.episode = 2;
+  f.step = 3;
+  f.rows = 1;
+  f.cols = 3;
+  f.priority_q = {0, 32768, 65535};
+  f.done = true;
+  f.robots = {{0, 2}, {0, 0}};
+  const msg::HeatmapFrame m = to_msg(f);
+  EXPECT_EQ(m.priority_q(), (std::vector<std::uint16_t>{0, 32768, 65535}));
+  ASSERT_EQ(m.robots().size(), 2u);
+  EXPECT_EQ(m.robots()[0].col(), 2);
+  msg::HeatmapFrame copy = m;
+  const HeatmapFrame back = from_msg(std::move(copy));
+  EXPECT_EQ(back.priority_q, f.priority_q);
+  ASSERT_EQ(back.robots.size(), 2u);
+  EXPECT_EQ(back.robots[0], (sim::Cell{0, 2}));
+  EXPECT_TRUE(back.done);
+}
+
+TEST(WireMapping, HelloTelemetryAndClustersGoBothWays) {
+  const AgentHello h{3, kProtocolVersion, 77, "greedy", 9, 10, 20, 0xabc, -1, 2};
+  const AgentHello h2 = from_msg(to_msg(h));
+  EXPECT_EQ(h2.policy, "greedy");
+  EXPECT_EQ(h2.incarnation, 77u);
+  EXPECT_EQ(h2.map_cols, 20u);
+  EXPECT_EQ(h2.footprint_radius_cells, -1);
+  EXPECT_EQ(h2.speed_cells, 2);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const AgentTelemetry t2 = from_msg(to_msg(AgentTelemetry{3, 9, 4, 180, nan, 0.5, 12.5, nan, 1000, 20}));
+  EXPECT_TRUE(std::isnan(t2.loss));
+  EXPECT_EQ(t2.epsilon, 0.5);
+  EXPECT_EQ(t2.episode_return, 12.5);
+  EXPECT_EQ(t2.train_steps, 20u);
+  const ClusterObservation o2 = from_msg(to_msg(ClusterObservation{5, 60.0, "simulated", {{1.5, 2.5, 3.0, 4}}}));
+  EXPECT_EQ(o2.seq, 5u);
+  EXPECT_EQ(o2.source, "simulated");
+  ASSERT_EQ(o2.clusters.size(), 1u);
+  EXPECT_EQ(o2.clusters[0].people, 4u);
+  const PeopleObservation p2 = from_msg(to_msg(PeopleObservation{5, 60.0, {{"ab12", 1.0, 2.0, 0.5}}}));
+  ASSERT_EQ(p2.people.size(), 1u);
+  EXPECT_EQ(p2.people[0].anon_id, "ab12");
+  EXPECT_EQ(p2.people[0].accuracy_m, 0.5);
+}
+
+TEST(WireMapping, AStationMapDecodesOnlyWhenItsProtocolSizeMaskAndHashHold) {
+  auto map = drawn_map({"..#", "#.."});
+  const msg::StationMap good = to_msg(*map, 42);
+  EXPECT_EQ(good.protocol(), kProtocolVersion);
+  EXPECT_EQ(good.free_bits(), (std::vector<std::uint8_t>{0b00110011}));  // cells 0, 1, 4, 5 free (bit i = cell i)
+  const StationMapSample s = from_msg(good);
+  EXPECT_EQ(s.run_id, 42u);
+  EXPECT_EQ(s.map_hash, map_hash(*map));
+  EXPECT_EQ(s.map->rows(), 2);
+  EXPECT_FALSE(s.map->is_free({0, 2}));
+  EXPECT_TRUE(s.map->is_free({1, 2}));
+
+  msg::StationMap other = good;
+  other.protocol(kProtocolVersion + 1);
+  EXPECT_THROW(from_msg(other), DecodeError);
+  msg::StationMap empty = good;
+  empty.rows(0);
+  EXPECT_THROW(from_msg(empty), DecodeError);
+  msg::StationMap huge = good;
+  huge.cols(sim::kMaxMapSide + 1);
+  EXPECT_THROW(from_msg(huge), DecodeError);
+  msg::StationMap short_mask = good;
+  short_mask.free_bits({});
+  EXPECT_THROW(from_msg(short_mask), DecodeError);
+  msg::StationMap forged = good;
+  forged.map_hash(good.map_hash() ^ 1);
+  EXPECT_THROW(from_msg(forged), DecodeError);
+}
+
+TEST(WireChecks, AFrameMustFitTheMapAndNameTheTeamsCellsOnIt) {
+  auto map = drawn_map({"...", "..."});
+  HeatmapFrame f;
+  f.rows = 2;
+  f.cols = 3;
+  f.priority_q.assign(6, 0);
+  f.robots = {{0, 0}, {1, 2}};
+  EXPECT_EQ(frame_size_error(f, *map), std::nullopt);
+  EXPECT_EQ(frame_robots_error(f, *map, 2), std::nullopt);
+  f.priority_q.pop_back();
+  EXPECT_EQ(frame_size_error(f, *map), "a heatmap of 2 x 3 with 5 values (the map is 2 x 3)");
+  f.priority_q.push_back(0);
+  f.rows = 3;
+  f.cols = 2;  // transposed: as many values, another map
+  EXPECT_NE(frame_size_error(f, *map), std::nullopt);
+  EXPECT_EQ(frame_robots_error(f, *map, 3), "a heatmap whose 2 robot cells do not match the team of 3 on the map");
+  f.robots[1] = {2, 0};  // off the map
+  EXPECT_NE(frame_robots_error(f, *map, 2), std::nullopt);
+}
+
+TEST(WireChecks, ATeamMembersBodyMustBeOneTheSimulationAllows) {
+  EXPECT_EQ(member_error({1, 0, {0, 0}, {sim::kMaxFootprintRadius, sim::kMaxSpeedCells}}), std::nullopt);
+  EXPECT_EQ(member_error({1, 0, {0, 0}, {-1, 1}}), "a body of footprint -1, speed 1");
+  EXPECT_NE(member_error({1, 0, {0, 0}, {1, 0}}), std::nullopt);
+  EXPECT_NE(member_error({1, 0, {0, 0}, {1, sim::kMaxSpeedCells + 1}}), std::nullopt);
+}
+
+TEST(WireChecks, AHelloCountsOnlyInItsOwnAgentsPartition) {
+  EXPECT_EQ(agent_partition(12), "agent/12");
+  EXPECT_TRUE(written_in_own_partition({"agent/discovery", "agent/12"}, 12));
+  EXPECT_FALSE(written_in_own_partition({"agent/1"}, 12));
+  EXPECT_FALSE(written_in_own_partition({"agent/*"}, 12));
+  EXPECT_FALSE(written_in_own_partition({}, 12));
+}
+
+TEST(WireChecks, AClusterIsFoldedOnAFreeCellOrDroppedWithItsReason) {
+  // Resolution 1 m, origin (0, 0): x = col + 0.5, y = (rows - 1 - row) + 0.5 is the centre of a cell.
+  auto map = drawn_map({"..#", "..."});
+  const char* why = nullptr;
+  EXPECT_EQ(observed_cluster_cell(*map, {0.5, 0.5, 1.0, 3}, &why), (sim::Cell{1, 0}));
+  EXPECT_EQ(observed_cluster_cell(*map, {2.5, 1.5, 1.0, 3}, &why), std::nullopt);  // the obstacle at (0, 2)
+  EXPECT_STREQ(why, "off_the_floor");
+  EXPECT_EQ(observed_cluster_cell(*map, {10.5, 0.5, 1.0, 3}, &why), std::nullopt);
+  EXPECT_STREQ(why, "off_the_floor");
+  EXPECT_EQ(observed_cluster_cell(*map, {0.5, 0.5, 1.0, 0}, &why), std::nullopt);
+  EXPECT_STREQ(why, "bad_cluster");
+  EXPECT_EQ(observed_cluster_cell(*map, {std::nan(""), 0.5, 1.0, 2}, &why), std::nullopt);
+  EXPECT_STREQ(why, "bad_cluster");
+}
+
+}  // namespace
+}  // namespace railsan::protocol
