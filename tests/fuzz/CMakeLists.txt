@@ -31,9 +31,9 @@ railsan_fuzzer(team_file railsan_team_file)
 
 # The network: the CDR bytes of one DDS sample of each type the server reads, deserialized by the
 # generated PubSubType and handled as the server handles it; and the types an agent reads.
-railsan_fuzzer(wire_agent_hello railsan_wire railsan_server_core railsan_mapio)
-railsan_fuzzer(wire_agent_action railsan_wire railsan_server_core railsan_mapio)
-railsan_fuzzer(wire_agent_telemetry railsan_wire railsan_server_core railsan_mapio)
+railsan_fuzzer(wire_agent_hello railsan_wire railsan_lockstep railsan_mapio)
+railsan_fuzzer(wire_agent_action railsan_wire railsan_lockstep railsan_mapio)
+railsan_fuzzer(wire_agent_telemetry railsan_wire railsan_lockstep railsan_mapio)
 railsan_fuzzer(wire_cluster_observation railsan_wire railsan_mapio)
 railsan_fuzzer(wire_agent_side railsan_wire)
 

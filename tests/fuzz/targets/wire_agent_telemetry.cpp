@@ -1,6 +1,6 @@
 // railsan/agent_telemetry as the server reads it: the sample's bytes, deserialized by
 // AgentTelemetryPubSubType; the server counts a row only from a registered agent's own participant,
-// of its run, for an episode it played (the checks of Server::on_telemetry, repeated here: they are
+// of its run, for an episode it played (the checks of ServerCore::on_telemetry, repeated here: they are
 // member state), and writes the numbers as telemetry.csv does (non-finite values as empty fields).
 #include <set>
 
