@@ -142,25 +142,22 @@ struct Session {
              dds::Security{opt.security_dir, opt.identity.empty() ? dds::agent_identity(opt.id) : opt.identity}),
         // In this robot's own partition: the server takes a hello for agent k only from there,
         // and with DDS-Security only agent k's permissions allow writing in it.
-        hello(node, dds::kAgentHelloTopic, dds::agent_partition(opt.id)),
-        action(node, dds::kAgentActionTopic, dds::agent_partition(opt.id)),
-        telemetry(node, dds::kAgentTelemetryTopic, dds::agent_partition(opt.id)) {}
+        hello(node, dds::agent_partition(opt.id)),
+        action(node, dds::agent_partition(opt.id)),
+        telemetry(node, dds::agent_partition(opt.id)) {}
 
   // Samples are handled right on Fast DDS's listener threads (one mutex keeps them in turn): a
   // hop to another thread per step would cost more than the policy itself.
   void start_readers(std::uint32_t id, SampleSink& sink) {
-    map = std::make_unique<dds::Reader<msg::StationMap>>(node, dds::kStationMapTopic, [&sink](msg::StationMap&& m, const auto& info) {
+    map = node.reader<dds::topics::StationMap>([&sink](msg::StationMap&& m, const auto& info) {
       sink.map(std::move(m), dds::participant_key(info));
     });
-    control = std::make_unique<dds::Reader<msg::EpisodeControl>>(
-        node, dds::kEpisodeControlTopic, [&sink](msg::EpisodeControl&& c, const auto&) { sink.control(std::move(c)); });
-    frame = std::make_unique<dds::Reader<msg::HeatmapFrame>>(
-        node, dds::kHeatmapTopic, [&sink](msg::HeatmapFrame&& f, const auto&) { sink.frame(std::move(f)); });
+    control = node.reader<dds::topics::EpisodeControl>([&sink](msg::EpisodeControl&& c, const auto&) { sink.control(std::move(c)); });
+    frame = node.reader<dds::topics::Heatmap>([&sink](msg::HeatmapFrame&& f, const auto&) { sink.frame(std::move(f)); });
     // Only this robot's results: they travel in its own partition, so it never receives (or sees)
     // the other robots'. The guard admits its own id only, so that a writer naming other ids in
     // this partition cannot fill the reader's instances (issue 16).
-    result = std::make_unique<dds::Reader<msg::AgentResult>>(
-        node, dds::kAgentResultTopic, [&sink](msg::AgentResult&& r, const auto&) { sink.result(std::move(r)); },
+    result = node.reader<dds::topics::AgentResult>([&sink](msg::AgentResult&& r, const auto&) { sink.result(std::move(r)); },
         dds::agent_partition(id), dds::Guarded{id, [id](dds::GuardDrop d, std::uint32_t other) {
           static std::atomic<std::uint64_t> refused{0};
           const std::uint64_t n = ++refused;
@@ -176,13 +173,13 @@ struct Session {
     map.reset();
   }
   dds::Node node;
-  dds::Writer<msg::AgentHello> hello;
-  dds::Writer<msg::AgentAction> action;
-  dds::Writer<msg::AgentTelemetry> telemetry;
-  std::unique_ptr<dds::Reader<msg::StationMap>> map;
-  std::unique_ptr<dds::Reader<msg::EpisodeControl>> control;
-  std::unique_ptr<dds::Reader<msg::HeatmapFrame>> frame;
-  std::unique_ptr<dds::Reader<msg::AgentResult>> result;
+  dds::Writer<dds::topics::AgentHello> hello;
+  dds::Writer<dds::topics::AgentAction> action;
+  dds::Writer<dds::topics::AgentTelemetry> telemetry;
+  std::unique_ptr<dds::Reader<dds::topics::StationMap>> map;
+  std::unique_ptr<dds::Reader<dds::topics::EpisodeControl>> control;
+  std::unique_ptr<dds::Reader<dds::topics::Heatmap>> frame;
+  std::unique_ptr<dds::Reader<dds::topics::AgentResult>> result;
 };
 
 AgentIdentity identity_of(const AgentOptions& opt) {

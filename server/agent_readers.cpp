@@ -1,22 +1,22 @@
 #include "agent_readers.h"
 
 namespace railsan::server {
+namespace topics = dds::topics;
 
 namespace {
 bool agent_topic(const std::string& topic) {
-  return topic == dds::kAgentHelloTopic || topic == dds::kAgentActionTopic || topic == dds::kAgentTelemetryTopic;
+  return topic == topics::AgentHello::kName || topic == topics::AgentAction::kName ||
+         topic == topics::AgentTelemetry::kName;
 }
 }  // namespace
 
 AgentReaders::AgentReaders(dds::Node& node, Callbacks callbacks) : node_(node), callbacks_(std::move(callbacks)) {
   constexpr std::uint32_t kNoAgent = 0xffffffffu;
   auto none = [] { return dds::Guarded{kNoAgent, {}}; };
-  hello_presence_ = std::make_unique<dds::Reader<msg::AgentHello>>(
-      node_, dds::kAgentHelloTopic, [](msg::AgentHello&&, const auto&) {}, kDiscoveryPartition, none());
-  action_presence_ = std::make_unique<dds::Reader<msg::AgentAction>>(
-      node_, dds::kAgentActionTopic, [](msg::AgentAction&&, const auto&) {}, kDiscoveryPartition, none());
-  telemetry_presence_ = std::make_unique<dds::Reader<msg::AgentTelemetry>>(
-      node_, dds::kAgentTelemetryTopic, [](msg::AgentTelemetry&&, const auto&) {}, kDiscoveryPartition, none());
+  hello_presence_ = node_.reader<topics::AgentHello>([](msg::AgentHello&&, const auto&) {}, kDiscoveryPartition, none());
+  action_presence_ = node_.reader<topics::AgentAction>([](msg::AgentAction&&, const auto&) {}, kDiscoveryPartition, none());
+  telemetry_presence_ =
+      node_.reader<topics::AgentTelemetry>([](msg::AgentTelemetry&&, const auto&) {}, kDiscoveryPartition, none());
 }
 
 std::optional<AgentReaders::Refusal> AgentReaders::writer_seen(const dds::Node::DiscoveredWriter& writer) {
@@ -63,19 +63,16 @@ void AgentReaders::open(std::uint32_t k) {
     return dds::Guarded{k, [this, topic](dds::GuardDrop d, std::uint32_t named) { callbacks_.on_drop(topic, d, named); }};
   };
   Set s;
-  s.hello = std::make_unique<dds::Reader<msg::AgentHello>>(node_, dds::kAgentHelloTopic, callbacks_.hello, partition,
-                                                           guard(dds::kAgentHelloTopic));
-  s.action = std::make_unique<dds::Reader<msg::AgentAction>>(node_, dds::kAgentActionTopic, callbacks_.action, partition,
-                                                             guard(dds::kAgentActionTopic));
-  s.telemetry = std::make_unique<dds::Reader<msg::AgentTelemetry>>(node_, dds::kAgentTelemetryTopic, callbacks_.telemetry,
-                                                                   partition, guard(dds::kAgentTelemetryTopic));
+  s.hello = node_.reader<topics::AgentHello>(callbacks_.hello, partition, guard(topics::AgentHello::kName));
+  s.action = node_.reader<topics::AgentAction>(callbacks_.action, partition, guard(topics::AgentAction::kName));
+  s.telemetry = node_.reader<topics::AgentTelemetry>(callbacks_.telemetry, partition, guard(topics::AgentTelemetry::kName));
   sets_.emplace(k, std::move(s));
 }
 
 void AgentReaders::close(std::map<std::uint32_t, Set>::iterator it) {
-  closed_counts_[dds::kAgentHelloTopic] += it->second.hello->counts();
-  closed_counts_[dds::kAgentActionTopic] += it->second.action->counts();
-  closed_counts_[dds::kAgentTelemetryTopic] += it->second.telemetry->counts();
+  closed_counts_[topics::AgentHello::kName] += it->second.hello->counts();
+  closed_counts_[topics::AgentAction::kName] += it->second.action->counts();
+  closed_counts_[topics::AgentTelemetry::kName] += it->second.telemetry->counts();
   sets_.erase(it);
 }
 
@@ -83,9 +80,9 @@ dds::ReaderCounts AgentReaders::counts(const std::string& topic) const {
   dds::ReaderCounts c;
   if (auto it = closed_counts_.find(topic); it != closed_counts_.end()) c = it->second;
   for (const auto& [k, s] : sets_) {
-    if (topic == dds::kAgentHelloTopic) c += s.hello->counts();
-    if (topic == dds::kAgentActionTopic) c += s.action->counts();
-    if (topic == dds::kAgentTelemetryTopic) c += s.telemetry->counts();
+    if (topic == topics::AgentHello::kName) c += s.hello->counts();
+    if (topic == topics::AgentAction::kName) c += s.action->counts();
+    if (topic == topics::AgentTelemetry::kName) c += s.telemetry->counts();
   }
   return c;
 }

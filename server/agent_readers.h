@@ -31,9 +31,9 @@ class AgentReaders {
 
   enum class Refusal { kParticipantLimit, kSetLimit };
   struct Callbacks {
-    dds::Reader<msg::AgentHello>::Callback hello;
-    dds::Reader<msg::AgentAction>::Callback action;
-    dds::Reader<msg::AgentTelemetry>::Callback telemetry;
+    dds::Reader<dds::topics::AgentHello>::Callback hello;
+    dds::Reader<dds::topics::AgentAction>::Callback action;
+    dds::Reader<dds::topics::AgentTelemetry>::Callback telemetry;
     // A sample refused by a guard (a Fast DDS thread): its topic, why, the id it named.
     std::function<void(const char* topic, dds::GuardDrop, std::uint32_t)> on_drop;
   };
@@ -53,9 +53,9 @@ class AgentReaders {
 
  private:
   struct Set {
-    std::unique_ptr<dds::Reader<msg::AgentHello>> hello;
-    std::unique_ptr<dds::Reader<msg::AgentAction>> action;
-    std::unique_ptr<dds::Reader<msg::AgentTelemetry>> telemetry;
+    std::unique_ptr<dds::Reader<dds::topics::AgentHello>> hello;
+    std::unique_ptr<dds::Reader<dds::topics::AgentAction>> action;
+    std::unique_ptr<dds::Reader<dds::topics::AgentTelemetry>> telemetry;
     std::set<std::string> writers_from;  // participants with a writer in the partition
   };
   void open(std::uint32_t agent_id);
@@ -67,9 +67,9 @@ class AgentReaders {
   // tells a client only of the writers of topics it reads, so without these the server would never
   // hear of an agent's writers and never open its readers. They admit no sample (their guard's id
   // is no agent's) and hold no instance.
-  std::unique_ptr<dds::Reader<msg::AgentHello>> hello_presence_;
-  std::unique_ptr<dds::Reader<msg::AgentAction>> action_presence_;
-  std::unique_ptr<dds::Reader<msg::AgentTelemetry>> telemetry_presence_;
+  std::unique_ptr<dds::Reader<dds::topics::AgentHello>> hello_presence_;
+  std::unique_ptr<dds::Reader<dds::topics::AgentAction>> action_presence_;
+  std::unique_ptr<dds::Reader<dds::topics::AgentTelemetry>> telemetry_presence_;
   std::map<std::uint32_t, Set> sets_;
   std::map<std::string, std::set<std::uint32_t>> partitions_of_;  // participant -> agent partitions it writes in
   std::map<std::string, dds::ReaderCounts> closed_counts_;         // topic -> counts of closed sets

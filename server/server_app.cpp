@@ -63,9 +63,9 @@ class Server final : public ServerPort {
         keep_samples_(opt.keep_samples),
         node_(opt.domain, "railsan-server", [this](const std::string& owner) { events_.push(LostEvent{owner}); },
               dds::Security{opt.security_dir, "server"}),
-        map_writer_(node_, dds::kStationMapTopic),
-        frame_writer_(node_, dds::kHeatmapTopic, {}, opt.keep_samples),
-        control_writer_(node_, dds::kEpisodeControlTopic),
+        map_writer_(node_),
+        frame_writer_(node_, {}, opt.keep_samples),
+        control_writer_(node_),
         // The agents write in their own partitions (agent/<id>); the server reads each agent's
         // with readers of its own (agent_readers.h). Actions are offered right on the listener
         // thread, and the main thread is woken once per step, when the last one arrives: one
@@ -84,12 +84,11 @@ class Server final : public ServerPort {
               events_.push(TelemetryEvent{protocol::from_msg(t), dds::participant_key(info)});
             },
             [this](const char* topic, dds::GuardDrop d, std::uint32_t id) {
-              core_.on_guard_drop(topic, std::string_view(topic) == dds::kAgentTelemetryTopic, d, id);
+              core_.on_guard_drop(topic, std::string_view(topic) == dds::topics::AgentTelemetry::kName, d, id);
             }}) {
     node_.on_writer_discovered([this](dds::Node::DiscoveredWriter w) { events_.push(WriterSeen{std::move(w)}); });
     if (opt.crowd == CrowdKind::wifi) {
-      clusters_reader_ = std::make_unique<dds::Reader<msg::ClusterObservation>>(
-          node_, dds::kClustersTopic,
+      clusters_reader_ = node_.reader<dds::topics::Clusters>(
           [this](msg::ClusterObservation&& o, const auto&) { core_.on_clusters(protocol::from_msg(o)); });
     }
   }
@@ -119,9 +118,9 @@ class Server final : public ServerPort {
   void agent_joined(std::uint32_t agent_id) override { result_writer(agent_id); }
   void flush_control(int timeout_ms) override { control_writer_.flush(timeout_ms); }
   nlohmann::json transport_counts() const override {
-    return {{"agent_hello", counts_json(agent_readers_.counts(dds::kAgentHelloTopic))},
-            {"agent_action", counts_json(agent_readers_.counts(dds::kAgentActionTopic))},
-            {"agent_telemetry", counts_json(agent_readers_.counts(dds::kAgentTelemetryTopic))},
+    return {{"agent_hello", counts_json(agent_readers_.counts(dds::topics::AgentHello::kName))},
+            {"agent_action", counts_json(agent_readers_.counts(dds::topics::AgentAction::kName))},
+            {"agent_telemetry", counts_json(agent_readers_.counts(dds::topics::AgentTelemetry::kName))},
             {"agent_reader_sets", agent_readers_.open_sets()}};
   }
 
@@ -167,10 +166,10 @@ class Server final : public ServerPort {
   }
 
   // Each agent's results go to its own partition (created when it first joins).
-  dds::Writer<msg::AgentResult>& result_writer(std::uint32_t agent_id) {
+  dds::Writer<dds::topics::AgentResult>& result_writer(std::uint32_t agent_id) {
     auto& w = result_writers_[agent_id];
     if (!w) {
-      w = std::make_unique<dds::Writer<msg::AgentResult>>(node_, dds::kAgentResultTopic, dds::agent_partition(agent_id),
+      w = std::make_unique<dds::Writer<dds::topics::AgentResult>>(node_, dds::agent_partition(agent_id),
                                                           keep_samples_);
     }
     return *w;
@@ -183,11 +182,11 @@ class Server final : public ServerPort {
   dds::EventQueue<Event> events_;
   // DDS entities last: destroyed first, before the state their callbacks touch.
   dds::Node node_;
-  dds::Writer<msg::StationMap> map_writer_;
-  dds::Writer<msg::HeatmapFrame> frame_writer_;
-  std::map<std::uint32_t, std::unique_ptr<dds::Writer<msg::AgentResult>>> result_writers_;  // one per agent partition
-  dds::Writer<msg::EpisodeControl> control_writer_;
-  std::unique_ptr<dds::Reader<msg::ClusterObservation>> clusters_reader_;  // --crowd wifi
+  dds::Writer<dds::topics::StationMap> map_writer_;
+  dds::Writer<dds::topics::Heatmap> frame_writer_;
+  std::map<std::uint32_t, std::unique_ptr<dds::Writer<dds::topics::AgentResult>>> result_writers_;  // one per agent partition
+  dds::Writer<dds::topics::EpisodeControl> control_writer_;
+  std::unique_ptr<dds::Reader<dds::topics::Clusters>> clusters_reader_;  // --crowd wifi
   AgentReaders agent_readers_;
 };
 

@@ -47,6 +47,8 @@ railsan_process_test(policy_conformance_test 300)
 target_link_libraries(policy_conformance_test PRIVATE railsan_runner railsan_dqn railsan_mapio)
 railsan_test(agent_guard_test agent_guard_test.cpp)
 target_link_libraries(agent_guard_test PRIVATE railsan_dds)
+railsan_test(topics_test topics_test.cpp)
+target_link_libraries(topics_test PRIVATE railsan_dds)
 railsan_test(domain_probe_test domain_probe_test.cpp)
 target_link_libraries(domain_probe_test PRIVATE railsan_dds)
 # Whose files in /dev/shm are whose, beside processes that are not the test's.

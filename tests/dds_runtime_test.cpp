@@ -297,10 +297,10 @@ class LateObserver {
     EXPECT_NE(participant_, nullptr);
     type_ = dds::fdds::TypeSupport(new msg::HeatmapFramePubSubType());
     type_.register_type(participant_);
-    auto* topic = participant_->create_topic(dds::kHeatmapTopic, type_.get_type_name(), dds::fdds::TOPIC_QOS_DEFAULT);
+    auto* topic = participant_->create_topic(dds::topics::Heatmap::kName, type_.get_type_name(), dds::fdds::TOPIC_QOS_DEFAULT);
     subscriber_ = participant_->create_subscriber(dds::fdds::SUBSCRIBER_QOS_DEFAULT);
     deep_ = subscriber_->create_datareader_with_profile(topic, "railsan_observer_reader");
-    shallow_ = subscriber_->create_datareader(topic, dds::reader_qos(dds::qos_for(dds::kHeatmapTopic)));
+    shallow_ = subscriber_->create_datareader(topic, dds::reader_qos(dds::topics::Heatmap::kQos));
     EXPECT_NE(deep_, nullptr);
     EXPECT_NE(shallow_, nullptr);
     if (deep_) {
@@ -445,22 +445,22 @@ class Intruder {
   static constexpr std::uint32_t kIds[] = {0, 50, 51, 52, 53, 54, 55, 60, 77};
   explicit Intruder(int domain)
       : node_(domain, "intruder"),
-        frame_(node_, dds::kHeatmapTopic),
-        control_(node_, dds::kEpisodeControlTopic),
-        map_reader_(node_, dds::kStationMapTopic,
+        frame_(node_),
+        control_(node_),
+        map_reader_(node_,
                     [this](msg::StationMap&& m, const auto&) {
                       std::lock_guard<std::mutex> lock(mutex_);
                       map_ = m;
                     }),
-        control_reader_(node_, dds::kEpisodeControlTopic, [this](msg::EpisodeControl&& c, const auto&) {
+        control_reader_(node_, [this](msg::EpisodeControl&& c, const auto&) {
           std::lock_guard<std::mutex> lock(mutex_);
           if (c.event() == msg::EPISODE_START) starts_.push_back(c);
         }) {
     for (std::uint32_t id : kIds) {
       const std::string partition = dds::agent_partition(id);
-      hello_[id] = std::make_unique<dds::Writer<msg::AgentHello>>(node_, dds::kAgentHelloTopic, partition);
-      action_[id] = std::make_unique<dds::Writer<msg::AgentAction>>(node_, dds::kAgentActionTopic, partition);
-      telemetry_[id] = std::make_unique<dds::Writer<msg::AgentTelemetry>>(node_, dds::kAgentTelemetryTopic, partition);
+      hello_[id] = std::make_unique<dds::Writer<dds::topics::AgentHello>>(node_, partition);
+      action_[id] = std::make_unique<dds::Writer<dds::topics::AgentAction>>(node_, partition);
+      telemetry_[id] = std::make_unique<dds::Writer<dds::topics::AgentTelemetry>>(node_, partition);
     }
   }
 
@@ -567,13 +567,13 @@ class Intruder {
   std::optional<msg::StationMap> map_;
   std::vector<msg::EpisodeControl> starts_;
   dds::Node node_;
-  dds::Writer<msg::HeatmapFrame> frame_;
-  dds::Writer<msg::EpisodeControl> control_;
-  dds::Reader<msg::StationMap> map_reader_;
-  dds::Reader<msg::EpisodeControl> control_reader_;
-  std::map<std::uint32_t, std::unique_ptr<dds::Writer<msg::AgentHello>>> hello_;
-  std::map<std::uint32_t, std::unique_ptr<dds::Writer<msg::AgentAction>>> action_;
-  std::map<std::uint32_t, std::unique_ptr<dds::Writer<msg::AgentTelemetry>>> telemetry_;
+  dds::Writer<dds::topics::Heatmap> frame_;
+  dds::Writer<dds::topics::EpisodeControl> control_;
+  dds::Reader<dds::topics::StationMap> map_reader_;
+  dds::Reader<dds::topics::EpisodeControl> control_reader_;
+  std::map<std::uint32_t, std::unique_ptr<dds::Writer<dds::topics::AgentHello>>> hello_;
+  std::map<std::uint32_t, std::unique_ptr<dds::Writer<dds::topics::AgentAction>>> action_;
+  std::map<std::uint32_t, std::unique_ptr<dds::Writer<dds::topics::AgentTelemetry>>> telemetry_;
 };
 
 TEST_F(DdsRuntime, HostileMessagesAreRejectedCountedAndTheRunGoesOn) {

@@ -81,14 +81,14 @@ class Probe {
  public:
   Probe(int domain, const dds::Security& security, std::uint32_t as_agent)
       : node_(domain, "probe", {}, security),
-        hello_(node_, dds::kAgentHelloTopic, dds::agent_partition(as_agent)),
-        action_(node_, dds::kAgentActionTopic, dds::agent_partition(as_agent)),
-        maps_(node_, dds::kStationMapTopic,
+        hello_(node_, dds::agent_partition(as_agent)),
+        action_(node_, dds::agent_partition(as_agent)),
+        maps_(node_,
               [this](msg::StationMap&& m, const auto&) {
                 std::lock_guard<std::mutex> lock(mutex_);
                 map_ = m;
               }),
-        frames_(node_, dds::kHeatmapTopic, [this](msg::HeatmapFrame&&, const auto&) { ++frames_seen_; }) {}
+        frames_(node_, [this](msg::HeatmapFrame&&, const auto&) { ++frames_seen_; }) {}
 
   std::optional<msg::StationMap> map() {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -127,10 +127,10 @@ class Probe {
   std::optional<msg::StationMap> map_;
   std::atomic<int> frames_seen_{0};
   dds::Node node_;
-  dds::Writer<msg::AgentHello> hello_;
-  dds::Writer<msg::AgentAction> action_;
-  dds::Reader<msg::StationMap> maps_;
-  dds::Reader<msg::HeatmapFrame> frames_;
+  dds::Writer<dds::topics::AgentHello> hello_;
+  dds::Writer<dds::topics::AgentAction> action_;
+  dds::Reader<dds::topics::StationMap> maps_;
+  dds::Reader<dds::topics::Heatmap> frames_;
 };
 
 // A secured fleet plays; next to it, a participant without certificates and one whose certificate
@@ -225,14 +225,14 @@ TEST_F(Security, AnAgentsPermissionsAllowOnlyItsOwnPartitionAndTopics) {
       << read_file(dir_ / "agent1.log");
 
   dds::Node node(domain, "agent-0-probe", {}, dds::Security{pki(), "agent-0"});
-  EXPECT_NO_THROW(dds::Writer<msg::AgentAction>(node, dds::kAgentActionTopic, dds::agent_partition(0)));
-  EXPECT_THROW(dds::Writer<msg::AgentAction>(node, dds::kAgentActionTopic, dds::agent_partition(1)), std::runtime_error);
-  EXPECT_THROW(dds::Writer<msg::AgentAction>(node, dds::kAgentActionTopic), std::runtime_error);
-  EXPECT_THROW(dds::Writer<msg::HeatmapFrame>(node, dds::kHeatmapTopic), std::runtime_error);
-  EXPECT_THROW(dds::Writer<msg::StationMap>(node, dds::kStationMapTopic), std::runtime_error);
-  EXPECT_THROW(dds::Writer<msg::AgentResult>(node, dds::kAgentResultTopic, dds::agent_partition(0)), std::runtime_error);
+  EXPECT_NO_THROW(dds::Writer<dds::topics::AgentAction>(node, dds::agent_partition(0)));
+  EXPECT_THROW(dds::Writer<dds::topics::AgentAction>(node, dds::agent_partition(1)), std::runtime_error);
+  EXPECT_THROW(dds::Writer<dds::topics::AgentAction>{node}, std::runtime_error);
+  EXPECT_THROW(dds::Writer<dds::topics::Heatmap>{node}, std::runtime_error);
+  EXPECT_THROW(dds::Writer<dds::topics::StationMap>{node}, std::runtime_error);
+  EXPECT_THROW(dds::Writer<dds::topics::AgentResult>(node, dds::agent_partition(0)), std::runtime_error);
   // ... nor read another robot's results.
-  EXPECT_THROW(dds::Reader<msg::AgentResult>(node, dds::kAgentResultTopic, [](msg::AgentResult&&, const auto&) {},
+  EXPECT_THROW(dds::Reader<dds::topics::AgentResult>(node, [](msg::AgentResult&&, const auto&) {},
                                              dds::agent_partition(1)),
                std::runtime_error);
 }

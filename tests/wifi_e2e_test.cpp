@@ -31,12 +31,12 @@ class Listener {
  public:
   explicit Listener(int domain)
       : node_(domain, "wifi-test-listener", [](const std::string&) {}),
-        clusters_(node_, dds::kClustersTopic,
+        clusters_(node_,
                   [this](msg::ClusterObservation&& o, const auto&) {
                     std::lock_guard<std::mutex> lock(mutex_);
                     if (!last_ || o.seq() > last_->seq()) last_ = std::move(o);
                   }),
-        people_(node_, dds::kPeopleTopic, [this](msg::PeopleObservation&& o, const auto&) {
+        people_(node_, [this](msg::PeopleObservation&& o, const auto&) {
           std::lock_guard<std::mutex> lock(mutex_);
           for (const auto& p : o.people()) ids_.insert(p.anon_id());
         }) {}
@@ -54,8 +54,8 @@ class Listener {
   std::optional<msg::ClusterObservation> last_;
   std::set<std::string> ids_;
   dds::Node node_;
-  dds::Reader<msg::ClusterObservation> clusters_;
-  dds::Reader<msg::PeopleObservation> people_;
+  dds::Reader<dds::topics::Clusters> clusters_;
+  dds::Reader<dds::topics::People> people_;
 };
 
 class WifiE2e : public ::testing::Test {
@@ -161,7 +161,7 @@ TEST_F(WifiE2e, HostileClusterSamplesAreDroppedAndCounted) {
   std::unique_ptr<Process> agent;
   {
     dds::Node node(domain_ + 1, "wifi-test-intruder", [](const std::string&) {});
-    dds::Writer<msg::ClusterObservation> w(node, dds::kClustersTopic);
+    dds::Writer<dds::topics::Clusters> w(node);
     auto cluster = [](double x, double y, std::uint32_t people) {
       msg::ObservedCluster c;
       c.x_m(x);

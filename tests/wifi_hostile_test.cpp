@@ -593,7 +593,7 @@ TEST_F(RailsanWifi, TheShippedSampleGivesTheSameClustersAsBefore) {
   std::mutex mutex;
   std::map<std::uint64_t, std::string> updates;
   dds::Node node(domain, "wifi-golden-listener", [](const std::string&) {});
-  dds::Reader<msg::ClusterObservation> reader(node, dds::kClustersTopic, [&](msg::ClusterObservation&& o, const auto&) {
+  dds::Reader<dds::topics::Clusters> reader(node, [&](msg::ClusterObservation&& o, const auto&) {
     char line[160];
     std::snprintf(line, sizeof line, "update %llu at %.17g: %zu clusters\n", static_cast<unsigned long long>(o.seq()), o.time_s(),
                   o.clusters().size());

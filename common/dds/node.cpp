@@ -1,7 +1,5 @@
 #include "dds/node.h"
 
-#include "dds/checked_type.h"
-
 #include <algorithm>
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
@@ -12,23 +10,6 @@
 namespace railsan::dds {
 namespace rtps = eprosima::fastrtps::rtps;
 using eprosima::fastrtps::Duration_t;
-
-TopicQos qos_for(const std::string& topic) {
-  // Everything is RELIABLE: lockstep needs every frame, result and action. TRANSIENT_LOCAL where a
-  // late joiner must catch up without asking: the map, episode control, hellos, the last clusters.
-  if (topic == kStationMapTopic) return {true, true, 1, 1};
-  if (topic == kEpisodeControlTopic) return {true, true, 8, 16};
-  if (topic == kAgentHelloTopic) return {true, true, 1, 16};
-  if (topic == kClustersTopic) return {true, true, 1, 4};
-  // Frames, results and actions are TRANSIENT_LOCAL with a small depth too: a reader matched a moment
-  // after a sample was written (discovery is per endpoint) still gets the latest one.
-  if (topic == kHeatmapTopic) return {true, true, 2, 2};
-  if (topic == kAgentResultTopic) return {true, true, 1, 16};
-  if (topic == kAgentActionTopic) return {true, true, 1, 16};
-  if (topic == kAgentTelemetryTopic) return {true, false, 16, 64};
-  if (topic == kPeopleTopic) return {true, false, 4, 8};  // a stream: a late reader needs no old positions
-  throw std::invalid_argument("no QoS for topic " + topic);
-}
 
 namespace {
 // Keyed topics hold one instance per agent: Fast DDS's default limit of 10 instances would silently
@@ -93,23 +74,6 @@ std::string participant_key(const fdds::SampleInfo& info) {
   return participant_key(rtps::iHandle2GUID(info.publication_handle).guidPrefix);
 }
 
-namespace {
-// Checked: a sample that Fast CDR refuses is dropped instead of aborting the process (checked_type.h).
-fdds::TypeSupport type_for(const std::string& topic) {
-  using namespace railsan::msg;
-  if (topic == kStationMapTopic) return fdds::TypeSupport(new Checked<StationMapPubSubType>());
-  if (topic == kHeatmapTopic) return fdds::TypeSupport(new Checked<HeatmapFramePubSubType>());
-  if (topic == kAgentResultTopic) return fdds::TypeSupport(new Checked<AgentResultPubSubType>());
-  if (topic == kAgentActionTopic) return fdds::TypeSupport(new Checked<AgentActionPubSubType>());
-  if (topic == kEpisodeControlTopic) return fdds::TypeSupport(new Checked<EpisodeControlPubSubType>());
-  if (topic == kAgentHelloTopic) return fdds::TypeSupport(new Checked<AgentHelloPubSubType>());
-  if (topic == kAgentTelemetryTopic) return fdds::TypeSupport(new Checked<AgentTelemetryPubSubType>());
-  if (topic == kClustersTopic) return fdds::TypeSupport(new Checked<ClusterObservationPubSubType>());
-  if (topic == kPeopleTopic) return fdds::TypeSupport(new Checked<PeopleObservationPubSubType>());
-  throw std::invalid_argument("unknown topic " + topic);
-}
-}  // namespace
-
 // Hands each guarded topic its AgentGuard: the filter expression is the guard's number. The class
 // name carries this participant's key, so that no remote participant has a factory of that name:
 // the guard always runs here, on the reader's side, never in a writer that someone else built.
@@ -134,8 +98,8 @@ class Node::GuardFactory : public fdds::IContentFilterFactory {
   Node& node_;
 };
 
-fdds::ContentFilteredTopic* Node::guarded_topic(const std::string& topic_name, AgentGuard* guard) {
-  fdds::Topic* related = topic(topic_name);
+fdds::ContentFilteredTopic* Node::guarded_topic(fdds::Topic* related, AgentGuard* guard) {
+  const std::string topic_name = related->get_name();
   if (!guard_factory_) {
     guard_factory_ = std::make_unique<GuardFactory>(*this);
     guard_class_ = "RAILSAN_AGENT_GUARD_" + key();
@@ -212,12 +176,12 @@ Node::~Node() {
   fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
 }
 
-fdds::Topic* Node::topic(const std::string& name) {
+fdds::Topic* Node::topic(const char* name, const std::function<fdds::TypeSupport()>& make_type) {
   if (auto it = topics_.find(name); it != topics_.end()) return it->second;
-  fdds::TypeSupport type = type_for(name);
+  fdds::TypeSupport type = make_type();
   type.register_type(participant_);
   fdds::Topic* t = participant_->create_topic(name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
-  if (!t) throw std::runtime_error("cannot create DDS topic " + name);
+  if (!t) throw std::runtime_error(std::string("cannot create DDS topic ") + name);
   types_.emplace(name, type);
   topics_.emplace(name, t);
   return t;

@@ -1,6 +1,6 @@
 #pragma once
-// One DDS participant of a railsan process, its topics, and typed writers and readers with the QoS
-// of docs/dds.md. Incoming samples are handed to callbacks on Fast DDS's threads; railsan's
+// One DDS participant of a railsan process, its topics, and writers and readers bound to a topic
+// (dds/topics.h: its name, type and QoS). Incoming samples are handed to callbacks on Fast DDS's threads; railsan's
 // processes push them into an EventQueue and handle them on their main thread.
 #include <atomic>
 #include <condition_variable>
@@ -31,31 +31,11 @@
 
 #include "dds/agent_guard.h"
 #include "dds/security.h"
-#include "railsanPubSubTypes.h"
+#include "dds/topics.h"
 
 namespace railsan::dds {
 
 namespace fdds = eprosima::fastdds::dds;
-
-// Topic names: one place.
-inline constexpr const char* kStationMapTopic = "railsan/station_map";
-inline constexpr const char* kHeatmapTopic = "railsan/heatmap";
-inline constexpr const char* kAgentResultTopic = "railsan/agent_result";
-inline constexpr const char* kAgentActionTopic = "railsan/agent_action";
-inline constexpr const char* kEpisodeControlTopic = "railsan/episode_control";
-inline constexpr const char* kAgentHelloTopic = "railsan/agent_hello";
-inline constexpr const char* kAgentTelemetryTopic = "railsan/agent_telemetry";
-inline constexpr const char* kClustersTopic = "railsan/clusters";
-inline constexpr const char* kPeopleTopic = "railsan/people";
-
-// The QoS of each topic (docs/dds.md explains the choices).
-struct TopicQos {
-  bool reliable = true;
-  bool transient_local = false;
-  int writer_depth = 1;  // KEEP_LAST, per instance on keyed topics: what a late joiner catches up on
-  int reader_depth = 1;  // KEEP_LAST at the reader: samples of one key arriving together are all kept
-};
-TopicQos qos_for(const std::string& topic);
 
 // Participant liveliness: a process that dies without saying goodbye is noticed after the lease
 // (1.5 s), and a live one is announced every 100 ms, so that 15 announcements in a row must be lost
@@ -81,13 +61,15 @@ std::string participant_key(const eprosima::fastrtps::rtps::GuidPrefix_t& prefix
 
 class Node;
 
+// A writer of topic T (a dds::topics trait): it writes T's message type only.
 template <class T>
 class Writer {
  public:
+  using Message = typename T::Type;
   // `partition`: publish only to readers of that partition (agent results: "agent/<id>").
-  // `depth` > 0: keep that many samples (per instance) instead of the QoS table's.
-  Writer(Node& node, const std::string& topic, const std::string& partition = {}, int depth = 0);
-  bool write(T& sample) { return writer_->write(&sample); }
+  // `depth` > 0: keep that many samples (per instance) instead of the topic's.
+  explicit Writer(Node& node, const std::string& partition = {}, int depth = 0);
+  bool write(Message& sample) { return writer_->write(&sample); }
   // Waits until every matched reliable reader acknowledged what was written (bounded).
   bool flush(int timeout_ms) {
     return writer_->wait_for_acknowledgments(duration_ms(timeout_ms)) ==
@@ -107,12 +89,13 @@ struct Guarded {
   AgentGuard::OnDrop on_drop;  // called on a Fast DDS thread for every refused sample
 };
 
+// A reader of topic T (a dds::topics trait).
 template <class T>
 class Reader : private fdds::DataReaderListener {
  public:
-  using Callback = std::function<void(T&&, const fdds::SampleInfo&)>;
-  Reader(Node& node, const std::string& topic, Callback on_sample, const std::string& partition = {},
-         std::optional<Guarded> guarded = std::nullopt);
+  using Message = typename T::Type;
+  using Callback = std::function<void(Message&&, const fdds::SampleInfo&)>;
+  Reader(Node& node, Callback on_sample, const std::string& partition = {}, std::optional<Guarded> guarded = std::nullopt);
   ~Reader() override;
   Reader(const Reader&) = delete;
   Reader& operator=(const Reader&) = delete;
@@ -162,7 +145,21 @@ class Node : private fdds::DomainParticipantListener {
   // The default publisher and subscriber, or those of a partition (created on first use).
   fdds::Publisher* publisher(const std::string& partition = {});
   fdds::Subscriber* subscriber(const std::string& partition = {});
-  fdds::Topic* topic(const std::string& name);  // creates it on first use, typed by its name
+  // Topic T, created on first use with T's type.
+  template <class T>
+  fdds::Topic* topic() {
+    return topic(T::kName, [] { return fdds::TypeSupport(new typename T::PubSubType()); });
+  }
+  // A writer and a reader of topic T (Writer<T>, Reader<T>).
+  template <class T>
+  Writer<T> writer(const std::string& partition = {}, int depth = 0) {
+    return Writer<T>(*this, partition, depth);
+  }
+  template <class T>
+  std::unique_ptr<Reader<T>> reader(typename Reader<T>::Callback on_sample, const std::string& partition = {},
+                                    std::optional<Guarded> guarded = std::nullopt) {
+    return std::make_unique<Reader<T>>(*this, std::move(on_sample), partition, std::move(guarded));
+  }
   std::string key() const;
   const Security& security() const { return security_; }
 
@@ -181,10 +178,11 @@ class Node : private fdds::DomainParticipantListener {
 
   // A content-filtered view of `topic` that admits what `guard` admits (one per guarded reader),
   // and its removal once the reader is gone.
-  fdds::ContentFilteredTopic* guarded_topic(const std::string& topic, AgentGuard* guard);
+  fdds::ContentFilteredTopic* guarded_topic(fdds::Topic* topic, AgentGuard* guard);
   void release_guarded_topic(fdds::ContentFilteredTopic* topic, AgentGuard* guard);
 
  private:
+  fdds::Topic* topic(const char* name, const std::function<fdds::TypeSupport()>& make_type);
   void on_participant_discovery(fdds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override;
   void on_publisher_discovery(fdds::DomainParticipant*, eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override;
   Security security_;
@@ -244,11 +242,11 @@ inline constexpr const char* kAnyAgentPartition = "agent/*";
 std::string refusal(const Node& node, const char* verb, const std::string& topic, const std::string& partition);
 
 template <class T>
-Writer<T>::Writer(Node& node, const std::string& topic, const std::string& partition, int depth) {
-  TopicQos q = qos_for(topic);
+Writer<T>::Writer(Node& node, const std::string& partition, int depth) {
+  TopicQos q = T::kQos;
   if (depth > 0) q.writer_depth = depth;
-  writer_ = node.publisher(partition)->create_datawriter(node.topic(topic), writer_qos(q));
-  if (!writer_) throw std::runtime_error(refusal(node, "writer", topic, partition));
+  writer_ = node.publisher(partition)->create_datawriter(node.template topic<T>(), writer_qos(q));
+  if (!writer_) throw std::runtime_error(refusal(node, "writer", T::kName, partition));
 }
 
 template <class T>
@@ -259,11 +257,11 @@ std::size_t Writer<T>::matched() const {
 }
 
 template <class T>
-Reader<T>::Reader(Node& node, const std::string& topic, Callback on_sample, const std::string& partition,
-                  std::optional<Guarded> guarded)
+Reader<T>::Reader(Node& node, Callback on_sample, const std::string& partition, std::optional<Guarded> guarded)
     : node_(node), on_sample_(std::move(on_sample)), partition_(partition) {
-  fdds::TopicDescription* description = node.topic(topic);
-  fdds::DataReaderQos qos = reader_qos(qos_for(topic));
+  fdds::Topic* topic = node.template topic<T>();
+  fdds::TopicDescription* description = topic;
+  fdds::DataReaderQos qos = reader_qos(T::kQos);
   if (guarded) {
     guard_ = std::make_unique<AgentGuard>(guarded->agent_id, std::move(guarded->on_drop));
     filtered_ = node.guarded_topic(topic, guard_.get());
@@ -272,7 +270,7 @@ Reader<T>::Reader(Node& node, const std::string& topic, Callback on_sample, cons
     qos.resource_limits().max_samples = qos.resource_limits().max_samples_per_instance;
   }
   reader_ = node.subscriber(partition)->create_datareader(description, qos, this);
-  if (!reader_) throw std::runtime_error(refusal(node, "reader", topic, partition));
+  if (!reader_) throw std::runtime_error(refusal(node, "reader", T::kName, partition));
 }
 
 template <class T>
@@ -303,7 +301,7 @@ Reader<T>::~Reader() {
 template <class T>
 void Reader<T>::on_data_available(fdds::DataReader* reader) {
   ++active_;
-  T sample;
+  Message sample;
   fdds::SampleInfo info;
   while (!closing_.load() &&
          reader->take_next_sample(&sample, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {

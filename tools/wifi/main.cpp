@@ -58,8 +58,8 @@ class Updater {
       : o_(o),
         source_(std::move(source)),
         node_(o.domain, "railsan-wifi", [](const std::string&) {}, dds::Security{o.security_dir, "wifi"}),
-        clusters_(node_, dds::kClustersTopic),
-        people_(node_, dds::kPeopleTopic),
+        clusters_(node_),
+        people_(node_),
         stream_(o.update_s, o.window_s, o.link_m, [this](const wifi::Update& u) { return publish(u); }) {}
 
   void add(const wifi::Position& p) { stream_.add(p); }
@@ -119,8 +119,8 @@ class Updater {
   std::chrono::steady_clock::time_point wall_start_;
   std::uint64_t reported_skipped_ = 0;
   dds::Node node_;
-  dds::Writer<msg::ClusterObservation> clusters_;
-  dds::Writer<msg::PeopleObservation> people_;
+  dds::Writer<dds::topics::Clusters> clusters_;
+  dds::Writer<dds::topics::People> people_;
   wifi::UpdateStream stream_;
 };
 
