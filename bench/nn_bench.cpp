@@ -13,32 +13,32 @@
 namespace {
 using namespace railsan::nn;
 
-Network paper_network(railsan::sim::Rng& rng) {
+Network paper_network(railsan::base::Rng& rng) {
   return railsan::dqn::build_network(railsan::dqn::paper_preset(), {2, 100, 172}, rng);
 }
-Network fast_network(railsan::sim::Rng& rng) {
+Network fast_network(railsan::base::Rng& rng) {
   const railsan::dqn::DqnConfig c = railsan::dqn::fast_preset();
   return railsan::dqn::build_network(c, {4, 2 * c.window_half + 1, 2 * c.window_half + 1}, rng);
 }
 
-Matrix random_batch(int batch, int size, railsan::sim::Rng& rng) {
+Matrix random_batch(int batch, int size, railsan::base::Rng& rng) {
   Matrix x(batch, size);
   for (Eigen::Index i = 0; i < x.size(); ++i) x.data()[i] = static_cast<float>(rng.uniform01());
   return x;
 }
 
-template <Network (*Make)(railsan::sim::Rng&)>
+template <Network (*Make)(railsan::base::Rng&)>
 void Inference(benchmark::State& state) {
-  railsan::sim::Rng rng(1);
+  railsan::base::Rng rng(1);
   Network net = Make(rng);
   const Matrix x = random_batch(1, net.input_shape().size(), rng);
   for (auto _ : state) benchmark::DoNotOptimize(net.forward(x));
   state.counters["params"] = static_cast<double>(net.parameter_count());
 }
 // Acting without learning, as DqnPolicy does in evaluation: the large dense layer in half precision.
-template <Network (*Make)(railsan::sim::Rng&)>
+template <Network (*Make)(railsan::base::Rng&)>
 void InferenceHalf(benchmark::State& state) {
-  railsan::sim::Rng rng(1);
+  railsan::base::Rng rng(1);
   Network net = Make(rng);
   if (net.set_half_inference(true) == 0) {
     state.SkipWithError("no dense layer in half precision (no F16C/AVX2, or none large enough)");
@@ -47,9 +47,9 @@ void InferenceHalf(benchmark::State& state) {
   const Matrix x = random_batch(1, net.input_shape().size(), rng);
   for (auto _ : state) benchmark::DoNotOptimize(net.forward(x));
 }
-template <Network (*Make)(railsan::sim::Rng&)>
+template <Network (*Make)(railsan::base::Rng&)>
 void TrainStep(benchmark::State& state) {
-  railsan::sim::Rng rng(2);
+  railsan::base::Rng rng(2);
   Network net = Make(rng);
   Adam adam(net.params(), AdamConfig{});
   const auto batch = static_cast<int>(state.range(0));

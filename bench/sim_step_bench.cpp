@@ -41,7 +41,7 @@ void ServerStep(benchmark::State& state) {
   const sim::SimConfig config = bench_config();
   std::uint64_t seed = 1;
   auto episode = std::make_unique<sim::Episode>(map, config, 8, seed);
-  sim::Rng rng(7);
+  base::Rng rng(7);
   std::vector<sim::Action> actions(8);
   for (auto _ : state) {
     if (episode->done()) {

@@ -1,9 +1,12 @@
 # One library per part. Dependencies flow one way:
 #   runner -> recorder (render, runlog, config), policy registry (policy, dqn), protocol
-#   dds (generated IDL types, participants, QoS) -> protocol -> sim -> OpenCV core/imgproc
+#   dds (generated IDL types, participants, QoS) -> protocol -> sim -> base, OpenCV core/imgproc
+#   dqn -> nn -> base (not sim)
+add_subdirectory(base)
 add_subdirectory(sim)
 add_subdirectory(mapio)
 add_subdirectory(config)
+add_subdirectory(grid)
 add_subdirectory(policy)
 add_subdirectory(render)
 add_subdirectory(runlog)

@@ -11,7 +11,7 @@
 #include "checkpoint/checkpoint.h"
 #include "protocol/codec.h"
 #include "scratch_dir.h"
-#include "sim/rng.h"
+#include "base/rng.h"
 #include "sim_test_support.h"
 
 namespace railsan::checkpoint {
@@ -68,7 +68,7 @@ class World {
   float reward() { return rng_.uniform01() < 0.3 ? static_cast<float>(rng_.uniform01()) : -2.0f; }
 
  private:
-  sim::Rng rng_;
+  base::Rng rng_;
 };
 
 // Plays n steps: act (exploring), observe a transition. Returns the actions taken and the losses.

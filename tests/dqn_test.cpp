@@ -35,7 +35,7 @@ TEST(ReplayBuffer, SamplesUniformlyAndRepeatablyForASeed) {
     t.action = i;
     replay.add(t);
   }
-  sim::Rng a(5), b(5);
+  base::Rng a(5), b(5);
   std::array<int, 4> counts{};
   for (int k = 0; k < 100; ++k) {
     const auto sa = replay.sample(10, a);
@@ -121,7 +121,7 @@ TEST(Presets, ThePaperNetworkAndTheFastOne) {
   EXPECT_DOUBLE_EQ(paper.learning_rate, 2.5e-4);
   EXPECT_EQ(paper.train_every, 4);
   EXPECT_EQ(paper.target_sync_every * paper.train_every, 10'000);  // 10^4 environment steps
-  sim::Rng rng(1);
+  base::Rng rng(1);
   nn::Network net = build_network(paper, {2, 100, 172}, rng);
   EXPECT_EQ(net.output_shape(), (nn::Shape{8, 1, 1}));
   // 32*2*64+32 + 64*32*16+64 + 64*64*9+64 + 64*9*18*512+512 + 512*8+8
@@ -143,7 +143,7 @@ TEST(DqnLearner, LearnsTheBetterActionOfAOneStepTask) {
   c.epsilon = {1.0, 1.0, 1};  // always explore while learning: every action is tried
   DqnLearner learner(c, build_encoder(c, map, 1), 42);
   const cv::Mat1f empty(1, 9, 0.0f);
-  sim::Rng pick(3);
+  base::Rng pick(3);
   for (int i = 0; i < 1500; ++i) {
     const sim::Cell cell{0, static_cast<int>(pick.below(9))};
     const RawObservation o = obs_of(empty, cell);

@@ -13,7 +13,7 @@
 #include <gtest/gtest.h>
 
 #include "sim/episode.h"
-#include "sim/rng.h"
+#include "base/rng.h"
 #include "sim_test_support.h"
 
 namespace railsan::test {
@@ -70,7 +70,7 @@ class ActionScript {
   }
 
  private:
-  sim::Rng rng_;
+  base::Rng rng_;
 };
 
 // Plays `steps` steps of `script` (fewer if the episode ends).

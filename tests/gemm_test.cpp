@@ -8,7 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "nn/gemm.h"
-#include "sim/rng.h"
+#include "base/rng.h"
 
 namespace railsan::nn::gemm {
 namespace {
@@ -37,7 +37,7 @@ enum class Layout { kRowMajor, kColumnMajor, kScattered };
 
 // (outer, depth) row-major (depth contiguous), column-major (outer contiguous), or rows and
 // columns placed in a random order with gaps, so that neither direction is contiguous.
-Scattered make_operand(int outer, int depth, Layout layout, sim::Rng& rng) {
+Scattered make_operand(int outer, int depth, Layout layout, base::Rng& rng) {
   Scattered s;
   std::vector<Offset> rows(static_cast<std::size_t>(outer)), cols(static_cast<std::size_t>(depth));
   std::iota(rows.begin(), rows.end(), 0);
@@ -69,7 +69,7 @@ TEST(MatrixProduct, EveryKernelMatchesATripleLoopOnAndOffTheBlockEdges) {
         for (const bool accumulate : {false, true}) {
           SCOPED_TRACE(testing::Message() << name(k) << " " << sz.m << "x" << sz.n << "x" << sz.d << " layouts "
                                           << layouts << (accumulate ? " +=" : " ="));
-          sim::Rng rng(static_cast<std::uint64_t>(sz.m * 1000 + sz.n * 10 + sz.d));
+          base::Rng rng(static_cast<std::uint64_t>(sz.m * 1000 + sz.n * 10 + sz.d));
           const Scattered a = make_operand(sz.m, sz.d, static_cast<Layout>(layouts / 3), rng);
           const Scattered b = make_operand(sz.n, sz.d, static_cast<Layout>(layouts % 3), rng);
           std::vector<float> c(static_cast<std::size_t>(sz.m) * sz.n);
@@ -95,7 +95,7 @@ TEST(MatrixProduct, ProductsThatShareAnAddressAllAddIntoIt) {
   // of one row stay distinct (as col2im's do); rows collide.
   KernelGuard guard;
   const int M = 20, N = 23, D = 37;
-  sim::Rng rng(5);
+  base::Rng rng(5);
   const Scattered a = make_operand(M, D, Layout::kRowMajor, rng), b = make_operand(N, D, Layout::kScattered, rng);
   std::vector<Offset> rows(M), cols(N);
   for (int m = 0; m < M; ++m) rows[m] = m;

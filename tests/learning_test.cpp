@@ -42,7 +42,7 @@ TEST(Learning, ATrainedDqnTeamBeatsARandomTeamOnHeldOutSeeds) {
   std::vector<std::unique_ptr<policy::Policy>> team;
   for (int k = 0; k < o.robots; ++k) {
     team.push_back(std::make_unique<dqn::DqnPolicy>(dqn::small_preset(), o.map, o.config.cleaning.footprint_radius_cells,
-                                                    sim::derive_seed(7, static_cast<std::uint64_t>(k))));
+                                                    base::derive_seed(7, static_cast<std::uint64_t>(k))));
   }
   o.policy = "dqn";
   o.episodes = kTrainEpisodes;

@@ -10,7 +10,7 @@
 namespace railsan::nn {
 namespace {
 
-Matrix random_matrix(int rows, int cols, sim::Rng& rng, float scale = 1.0f) {
+Matrix random_matrix(int rows, int cols, base::Rng& rng, float scale = 1.0f) {
   Matrix m(rows, cols);
   for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = scale * standard_normal(rng);
   return m;
@@ -23,7 +23,7 @@ double probe(Layer& layer, const Matrix& x, const Matrix& r) {
 
 // Checks dL/dx and dL/dparams from backward() against central differences (in float, so h is
 // not tiny and the tolerance is relative).
-void check_gradients(Layer& layer, Matrix x, sim::Rng& rng) {
+void check_gradients(Layer& layer, Matrix x, base::Rng& rng) {
   const Shape out = layer.output_shape();
   const Matrix r = random_matrix(static_cast<int>(x.rows()), out.size(), rng);
   for (Param* p : layer.params()) p->grad.setZero();
@@ -59,7 +59,7 @@ void check_gradients(Layer& layer, Matrix x, sim::Rng& rng) {
 }
 
 TEST(Conv2dLayer, OutputSizeFollowsKernelStrideAndPadding) {
-  sim::Rng rng(1);
+  base::Rng rng(1);
   // The paper network on the 2 x 100 x 172 state: 8x8/4 -> 24 x 42, 4x4/2 -> 11 x 20, 3x3/1 -> 9 x 18.
   Conv2d c1({2, 100, 172}, 32, 8, 4, 0, rng);
   EXPECT_EQ(c1.output_shape(), (Shape{32, 24, 42}));
@@ -81,7 +81,7 @@ TEST(Conv2dLayer, ForwardEqualsADirectConvolution) {
   for (const Case cs : {Case{3, 2, 1}, Case{3, 1, 1}, Case{3, 1, 2}, Case{4, 3, 2}, Case{2, 1, 0}, Case{5, 4, 0},
                         Case{8, 4, 0}}) {  // the last overhangs the 7 x 6 input: zeros beyond it
     SCOPED_TRACE(testing::Message() << "kernel " << cs.kernel << " stride " << cs.stride << " padding " << cs.padding);
-    sim::Rng rng(2);
+    base::Rng rng(2);
     const Shape in{2, 7, 6};
     Conv2d conv(in, 3, cs.kernel, cs.stride, cs.padding, rng);
     Param& b = *conv.params()[1];
@@ -109,7 +109,7 @@ TEST(Conv2dLayer, ForwardEqualsADirectConvolution) {
 }
 
 TEST(Conv2dLayer, GradientsMatchFiniteDifferences) {
-  sim::Rng rng(3);
+  base::Rng rng(3);
   Conv2d conv({2, 7, 6}, 3, 3, 2, 1, rng);
   check_gradients(conv, random_matrix(2, 2 * 7 * 6, rng), rng);
   Conv2d strided({1, 9, 9}, 2, 4, 2, 0, rng);
@@ -121,7 +121,7 @@ TEST(Conv2dLayer, GradientsMatchFiniteDifferences) {
 }
 
 TEST(LinearLayer, ForwardIsXWtPlusBAndGradientsMatch) {
-  sim::Rng rng(4);
+  base::Rng rng(4);
   Linear lin(5, 3, rng);
   Param& w = *lin.params()[0];
   Param& b = *lin.params()[1];
@@ -145,7 +145,7 @@ TEST(ReluLayer, ZeroesNegativesAndPassesGradientOnlyWherePositive) {
   Matrix g(1, 4);
   g << 1.0f, 2.0f, 3.0f, 4.0f;
   EXPECT_EQ(relu.backward(g), (Matrix(1, 4) << 0.0f, 0.0f, 3.0f, 4.0f).finished());
-  sim::Rng rng(5);
+  base::Rng rng(5);
   Matrix away = random_matrix(3, 10, rng);
   for (Eigen::Index i = 0; i < away.size(); ++i) away.data()[i] += away.data()[i] > 0 ? 0.2f : -0.2f;  // off the kink
   ReLU wide({1, 1, 10});
@@ -155,7 +155,7 @@ TEST(ReluLayer, ZeroesNegativesAndPassesGradientOnlyWherePositive) {
 TEST(FlattenLayer, KeepsValuesAndReportsAFlatShape) {
   Flatten f({3, 4, 5});
   EXPECT_EQ(f.output_shape(), (Shape{60, 1, 1}));
-  sim::Rng rng(6);
+  base::Rng rng(6);
   const Matrix x = random_matrix(2, 60, rng);
   EXPECT_EQ(f.forward(x), x);
   EXPECT_EQ(f.backward(x), x);
@@ -165,7 +165,7 @@ TEST(FlattenLayer, KeepsValuesAndReportsAFlatShape) {
 // here on purpose: finite differences across a ReLU kink are wrong by construction (seen with one
 // seed in six), and ReLU has its own check above, away from the kink.
 TEST(LayerGradients, BackwardParamsGivesBackwardsParameterGradientsExactly) {
-  sim::Rng rng(21);
+  base::Rng rng(21);
   Conv2d conv({3, 9, 11}, 5, 3, 2, 1, rng);
   Linear lin(17, 6, rng);
   for (Layer* layer : std::initializer_list<Layer*>{&conv, &lin}) {
@@ -187,7 +187,7 @@ TEST(LayerGradients, BackwardParamsGivesBackwardsParameterGradientsExactly) {
 
 TEST(NetworkGradients, TheChainRuleThroughAConvAndLinearStackMatchesFiniteDifferences) {
   for (std::uint64_t seed : {7, 8, 13}) {
-    sim::Rng rng(seed);
+    base::Rng rng(seed);
     Network net({2, 12, 14});
     net.conv(4, 4, 2, 0, rng).conv(4, 3, 1, 1, rng).flatten().linear(6, rng).linear(8, rng);
     EXPECT_EQ(net.output_shape(), (Shape{8, 1, 1}));
@@ -215,7 +215,7 @@ TEST(NetworkGradients, TheChainRuleThroughAConvAndLinearStackMatchesFiniteDiffer
 }
 
 TEST(Initialisation, HeNormalAndTheSameSeedGivesTheSameNetwork) {
-  sim::Rng a(11), b(11), c(12);
+  base::Rng a(11), b(11), c(12);
   Linear la(1000, 200, a), lb(1000, 200, b), lc(1000, 200, c);
   EXPECT_EQ(la.params()[0]->value, lb.params()[0]->value);
   EXPECT_NE(la.params()[0]->value, lc.params()[0]->value);
@@ -277,7 +277,7 @@ TEST(AdamOptimiser, AStepWithoutABackwardSinceTheLastIsAZeroGradientStep) {
 }
 
 TEST(AdamOptimiser, TheBackwardAfterAStepWritesTheGradientInsteadOfAddingToIt) {
-  sim::Rng rng(31);
+  base::Rng rng(31);
   Linear lin(5, 3, rng);
   Conv2d conv({1, 4, 4}, 2, 3, 1, 0, rng);
   for (Layer* layer : std::initializer_list<Layer*>{&lin, &conv}) {
@@ -312,7 +312,7 @@ TEST(AdamOptimiser, TheBackwardAfterAStepWritesTheGradientInsteadOfAddingToIt) {
 
 TEST(Training, AdamAndHuberFitASmallRegression) {
   // y = (sum of the inputs, their difference): a 2-layer net gets the loss 10x down.
-  sim::Rng rng(21);
+  base::Rng rng(21);
   Network net({4, 1, 1});
   net.linear(16, rng).relu().linear(2, rng);
   Adam adam(net.params(), AdamConfig{1e-2});
@@ -336,7 +336,7 @@ TEST(Training, AdamAndHuberFitASmallRegression) {
 }
 
 TEST(HalfInference, ASingleStateThroughHalfWeightsStaysCloseAndFollowsEveryWeightChange) {
-  sim::Rng rng(51);
+  base::Rng rng(51);
   Linear lin(1000, 37, rng);
   if (!lin.set_half_inference(true)) GTEST_SKIP() << "no F16C/AVX2 on this CPU";
   ASSERT_TRUE(lin.set_half_inference(false));
@@ -373,7 +373,7 @@ TEST(HalfInference, ASingleStateThroughHalfWeightsStaysCloseAndFollowsEveryWeigh
   close_to_float(after, exact_after);
   // So must a target sync (copy_parameters_from) into a network that acts in half precision.
   Network a({1, 1, 1000}), b({1, 1, 1000});
-  sim::Rng ra(1), rb(2);
+  base::Rng ra(1), rb(2);
   a.flatten().linear(37, ra);
   b.flatten().linear(37, rb);
   EXPECT_EQ(a.set_half_inference(true, 1000), 1);
@@ -386,7 +386,7 @@ TEST(HalfInference, ASingleStateThroughHalfWeightsStaysCloseAndFollowsEveryWeigh
 }
 
 TEST(TargetSync, CopyParametersMakesTheNetworksAgree) {
-  sim::Rng a(1), b(2);
+  base::Rng a(1), b(2);
   Network main_net({3, 1, 1}), target({3, 1, 1});
   main_net.linear(5, a).relu().linear(2, a);
   target.linear(5, b).relu().linear(2, b);

@@ -9,7 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "mapio/map_loader.h"
-#include "policy/grid_paths.h"
+#include "grid/grid_paths.h"
 #include "policy/planner_policy.h"
 #include "policy/sweep_policy.h"
 #include "sim/episode.h"
@@ -18,6 +18,9 @@
 
 namespace railsan::policy {
 namespace {
+using grid::DistanceField;
+using grid::kUnreachable;
+using grid::wander;
 using sim::Action;
 using sim::Cell;
 using test::drawn_map;
@@ -267,7 +270,7 @@ TEST(PlannerPolicy, TheSameObservationGivesTheSameActionWhateverTheSeed) {
                               "....................",
                               "...................."});
   cv::Mat1f s(8, 20, 0.0f);
-  sim::Rng fill(7);
+  base::Rng fill(7);
   for (int r = 0; r < 8; ++r)
     for (int c = 0; c < 20; ++c)
       if (map->free(r, c) && fill.bernoulli(0.2)) s(r, c) = static_cast<float>(fill.uniform01());

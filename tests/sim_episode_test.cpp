@@ -10,6 +10,7 @@
 
 namespace railsan::sim {
 namespace {
+using base::Rng;
 using test::drawn_map;
 using test::open_map;
 

@@ -89,7 +89,7 @@ DqnConfig preset(const std::string& name) { return presets().at(name); }
 
 std::vector<std::string> preset_names() { return presets().names(); }
 
-nn::Network build_network(const DqnConfig& config, nn::Shape input, sim::Rng& rng) {
+nn::Network build_network(const DqnConfig& config, nn::Shape input, base::Rng& rng) {
   nn::Network net(input);
   if (config.preset == "paper") {
     net.conv(32, 8, 4, 0, rng).relu().conv(64, 4, 2, 0, rng).relu().conv(64, 3, 1, 0, rng).relu().flatten();
@@ -135,7 +135,7 @@ std::vector<float> td_targets(const nn::Matrix& q_next_target, const nn::Matrix&
 namespace {
 // Main and target networks start from the same weights: the same stream of the learner's seed.
 nn::Network initial_network(const DqnConfig& config, nn::Shape input, std::uint64_t seed) {
-  sim::Rng init(sim::derive_seed(seed, 1));
+  base::Rng init(base::derive_seed(seed, 1));
   return build_network(config, input, init);
 }
 }  // namespace

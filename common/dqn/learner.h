@@ -11,7 +11,7 @@
 #include "dqn/encoder.h"
 #include "dqn/replay.h"
 #include "nn/network.h"
-#include "sim/rng.h"
+#include "base/rng.h"
 
 namespace railsan::dqn {
 
@@ -60,7 +60,7 @@ DqnConfig preset(const std::string& name);  // presets().at(name)
 std::vector<std::string> preset_names();    // presets().names()
 
 // Builds the preset's network for an encoder's input shape.
-nn::Network build_network(const DqnConfig& config, nn::Shape input, sim::Rng& rng);
+nn::Network build_network(const DqnConfig& config, nn::Shape input, base::Rng& rng);
 std::unique_ptr<Encoder> build_encoder(const DqnConfig& config, std::shared_ptr<const sim::StationMap> map,
                                        int footprint_radius_cells);
 
@@ -95,7 +95,7 @@ class DqnLearner {
   // For checkpoints (common/checkpoint): the rest of the learner's state.
   ReplayBuffer& replay() { return replay_; }
   nn::Adam& optimizer() { return adam_; }
-  sim::Rng& rng() { return rng_; }
+  base::Rng& rng() { return rng_; }
   void restore_counters(long env_steps, long train_steps, double last_loss, double last_mean_q) {
     env_steps_ = env_steps;
     train_steps_ = train_steps;
@@ -108,7 +108,7 @@ class DqnLearner {
 
   DqnConfig config_;
   std::unique_ptr<Encoder> encoder_;
-  sim::Rng rng_;
+  base::Rng rng_;
   nn::Network main_;
   nn::Network target_;
   nn::Adam adam_;

@@ -24,7 +24,7 @@ const Transition& ReplayBuffer::at(std::size_t i) const {
   return items_[(items_.size() < capacity_ ? i : (next_ + i) % capacity_)];
 }
 
-std::vector<const Transition*> ReplayBuffer::sample(std::size_t n, sim::Rng& rng) const {
+std::vector<const Transition*> ReplayBuffer::sample(std::size_t n, base::Rng& rng) const {
   if (items_.empty() || n == 0) throw std::invalid_argument("sample needs n >= 1 and a non-empty buffer");
   std::vector<const Transition*> out(n);
   for (auto& p : out) p = &items_[rng.below(items_.size())];

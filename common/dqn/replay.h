@@ -7,7 +7,7 @@
 #include <memory>
 #include <vector>
 
-#include "sim/rng.h"
+#include "base/rng.h"
 #include "sim/station_map.h"
 
 namespace railsan::dqn {
@@ -35,7 +35,7 @@ class ReplayBuffer {
   // The i-th oldest transition (0 = oldest kept).
   const Transition& at(std::size_t i) const;
   // n transitions drawn uniformly with replacement (n >= 1, the buffer not empty).
-  std::vector<const Transition*> sample(std::size_t n, sim::Rng& rng) const;
+  std::vector<const Transition*> sample(std::size_t n, base::Rng& rng) const;
 
   // Slot-level access for checkpoints: restore(slots, next_slot) rebuilds a buffer that samples
   // exactly as this one does. restore throws std::invalid_argument for an impossible layout.

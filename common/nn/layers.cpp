@@ -13,11 +13,11 @@
 
 namespace railsan::nn {
 
-float standard_normal(sim::Rng& rng) { return static_cast<float>(rng.standard_normal()); }
+float standard_normal(base::Rng& rng) { return static_cast<float>(rng.standard_normal()); }
 
 namespace {
 // He initialisation: N(0, 2 / fan_in), suited to ReLU networks.
-Matrix he_normal(int rows, int cols, int fan_in, sim::Rng& rng) {
+Matrix he_normal(int rows, int cols, int fan_in, base::Rng& rng) {
   Matrix m(rows, cols);
   const float sd = std::sqrt(2.0f / static_cast<float>(fan_in));
   for (int i = 0; i < m.size(); ++i) m.data()[i] = sd * standard_normal(rng);
@@ -25,7 +25,7 @@ Matrix he_normal(int rows, int cols, int fan_in, sim::Rng& rng) {
 }
 }  // namespace
 
-Conv2d::Conv2d(Shape in, int out_channels, int kernel, int stride, int padding, sim::Rng& rng)
+Conv2d::Conv2d(Shape in, int out_channels, int kernel, int stride, int padding, base::Rng& rng)
     : in_(in), kernel_(kernel), stride_(stride), padding_(padding) {
   if (kernel <= 0 || stride <= 0 || padding < 0 || out_channels <= 0) {
     throw std::invalid_argument("Conv2d: kernel, stride and channels must be positive, padding >= 0");
@@ -171,7 +171,7 @@ void Conv2d::from_working(const float* working, float* image) const {
   }
 }
 
-Linear::Linear(int in, int out, sim::Rng& rng) : in_(in), out_(out) {
+Linear::Linear(int in, int out, base::Rng& rng) : in_(in), out_(out) {
   if (in <= 0 || out <= 0) throw std::invalid_argument("Linear: sizes must be positive");
   weight_ = {he_normal(out, in, in, rng), Matrix::Zero(out, in), "linear.weight"};
   bias_ = {Matrix::Zero(1, out), Matrix::Zero(1, out), "linear.bias"};

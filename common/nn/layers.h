@@ -14,7 +14,7 @@
 #include <Eigen/Core>
 
 #include "nn/gemm.h"
-#include "sim/rng.h"
+#include "base/rng.h"
 
 namespace railsan::nn {
 
@@ -58,7 +58,7 @@ class Layer {
 
 class Conv2d final : public Layer {
  public:
-  Conv2d(Shape in, int out_channels, int kernel, int stride, int padding, sim::Rng& rng);
+  Conv2d(Shape in, int out_channels, int kernel, int stride, int padding, base::Rng& rng);
   Shape output_shape() const override { return out_; }
   Matrix forward(const Matrix& x) override;
   Matrix backward(const Matrix& dy) override;
@@ -94,7 +94,7 @@ class Conv2d final : public Layer {
 
 class Linear final : public Layer {
  public:
-  Linear(int in, int out, sim::Rng& rng);
+  Linear(int in, int out, base::Rng& rng);
   Shape output_shape() const override { return {out_, 1, 1}; }
   Matrix forward(const Matrix& x) override;
   Matrix backward(const Matrix& dy) override;
@@ -153,6 +153,6 @@ class Flatten final : public Layer {
 };
 
 // Draws N(0, 1) values from the simulation's generator (Box-Muller), for He initialisation.
-float standard_normal(sim::Rng& rng);
+float standard_normal(base::Rng& rng);
 
 }  // namespace railsan::nn

@@ -7,7 +7,7 @@
 
 namespace railsan::nn {
 
-Network& Network::conv(int out_channels, int kernel, int stride, int padding, sim::Rng& rng) {
+Network& Network::conv(int out_channels, int kernel, int stride, int padding, base::Rng& rng) {
   layers_.push_back(std::make_unique<Conv2d>(output_shape(), out_channels, kernel, stride, padding, rng));
   return *this;
 }
@@ -19,7 +19,7 @@ Network& Network::flatten() {
   layers_.push_back(std::make_unique<Flatten>(output_shape()));
   return *this;
 }
-Network& Network::linear(int out, sim::Rng& rng) {
+Network& Network::linear(int out, base::Rng& rng) {
   layers_.push_back(std::make_unique<Linear>(output_shape().size(), out, rng));
   return *this;
 }

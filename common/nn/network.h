@@ -12,10 +12,10 @@ class Network {
  public:
   explicit Network(Shape input) : input_(input) {}
   // Layers are added in order; each takes the previous output's shape.
-  Network& conv(int out_channels, int kernel, int stride, int padding, sim::Rng& rng);
+  Network& conv(int out_channels, int kernel, int stride, int padding, base::Rng& rng);
   Network& relu();
   Network& flatten();
-  Network& linear(int out, sim::Rng& rng);
+  Network& linear(int out, base::Rng& rng);
 
   // Keeps every layer's input until the next forward (for backward); an rvalue input is moved in.
   Matrix forward(const Matrix& x);

@@ -1,6 +1,6 @@
 #pragma once
 #include "policy/policy.h"
-#include "sim/rng.h"
+#include "base/rng.h"
 
 namespace railsan::policy {
 
@@ -17,7 +17,7 @@ class GreedyPolicy final : public Policy {
 
  private:
   int view_radius_cells_;
-  sim::Rng rng_;
+  base::Rng rng_;
   int heading_ = -1;
 };
 

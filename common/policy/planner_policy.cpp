@@ -57,7 +57,7 @@ int PlannerPolicy::best_region(bool skip_claimed) const {
   for (int k = 0; k < static_cast<int>(regions_.size()); ++k) {
     if (skip_claimed && claimed_[k]) continue;
     const int steps = paths_.steps_to(regions_[k].target);
-    if (steps == kUnreachable) continue;
+    if (steps == grid::kUnreachable) continue;
     const double score = regions_[k].value / (1.0 + steps);
     if (best < 0 || score > best_score) {  // strict: ties keep the earlier block
       best = k;
@@ -69,7 +69,7 @@ int PlannerPolicy::best_region(bool skip_claimed) const {
 
 sim::Action PlannerPolicy::act(const Observation& obs) {
   survey_regions(obs);
-  if (regions_.empty()) return wander(obs.map, obs.self, heading_, rng_);
+  if (regions_.empty()) return grid::wander(obs.map, obs.self, heading_, rng_);
 
   // A caller that does not publish the team (or an inconsistent one) leaves this robot alone.
   int self = obs.self_index;
@@ -92,7 +92,7 @@ sim::Action PlannerPolicy::act(const Observation& obs) {
     if (pick >= 0) claimed_[pick] = true;
     if (i == self) mine = pick;
   }
-  if (mine < 0) return wander(obs.map, obs.self, heading_, rng_);  // all priority is out of reach
+  if (mine < 0) return grid::wander(obs.map, obs.self, heading_, rng_);  // all priority is out of reach
 
   const sim::Cell target = regions_[mine].target;
   std::optional<sim::Action> step;
@@ -113,7 +113,7 @@ sim::Action PlannerPolicy::act(const Observation& obs) {
     paths_.compute(obs.map, std::span(&target, 1), obs.self);
     step = paths_.first_step_from(obs.self);
   }
-  if (!step) return wander(obs.map, obs.self, heading_, rng_);
+  if (!step) return grid::wander(obs.map, obs.self, heading_, rng_);
   heading_ = static_cast<int>(*step);
   return *step;
 }

@@ -6,9 +6,9 @@
 
 #include <opencv2/core.hpp>
 
-#include "policy/grid_paths.h"
+#include "grid/grid_paths.h"
 #include "policy/policy.h"
-#include "sim/rng.h"
+#include "base/rng.h"
 
 namespace railsan::policy {
 
@@ -48,7 +48,7 @@ class PlannerPolicy final : public Policy {
   // when skip_claimed.
   int best_region(bool skip_claimed) const;
 
-  sim::Rng rng_;
+  base::Rng rng_;
   int heading_ = -1;
   // Per-step scratch, kept to avoid allocations.
   cv::Mat1d footprint_priority_;  // Eq. (1) for a footprint centred on each cell
@@ -57,7 +57,7 @@ class PlannerPolicy final : public Policy {
   std::vector<int> block_of_col_;
   std::vector<bool> claimed_;
   std::vector<sim::Cell> team_;
-  DistanceField paths_;
+  grid::DistanceField paths_;
 };
 
 }  // namespace railsan::policy

@@ -1,6 +1,6 @@
 #pragma once
 #include "policy/policy.h"
-#include "sim/rng.h"
+#include "base/rng.h"
 
 namespace railsan::policy {
 
@@ -14,7 +14,7 @@ class RandomPolicy final : public Policy {
   std::string_view name() const override { return "random"; }
 
  private:
-  sim::Rng rng_;
+  base::Rng rng_;
 };
 
 }  // namespace railsan::policy

@@ -96,11 +96,11 @@ sim::Action SweepPolicy::act(const Observation& obs) {
     next_ = 0;
     skip_reached();
   }
-  if (next_ == n) return wander(obs.map, obs.self, heading_, rng_);  // nothing to go to
+  if (next_ == n) return grid::wander(obs.map, obs.self, heading_, rng_);  // nothing to go to
 
   paths_.compute(obs.map, std::span(&waypoints_[next_], 1), obs.self);
   const std::optional<sim::Action> step = paths_.first_step_from(obs.self);
-  if (!step) return wander(obs.map, obs.self, heading_, rng_);
+  if (!step) return grid::wander(obs.map, obs.self, heading_, rng_);
   heading_ = static_cast<int>(*step);
   return *step;
 }

@@ -5,9 +5,9 @@
 #include <cstddef>
 #include <vector>
 
-#include "policy/grid_paths.h"
+#include "grid/grid_paths.h"
 #include "policy/policy.h"
-#include "sim/rng.h"
+#include "base/rng.h"
 
 namespace railsan::policy {
 
@@ -56,14 +56,14 @@ class SweepPolicy final : public Policy {
   };
   void plan(const Observation& obs, const PlanKey& key);
 
-  sim::Rng rng_;
+  base::Rng rng_;
   int heading_ = -1;
   bool planned_ = false;
   PlanKey key_;
-  DistanceField reachable_;         // from where the robot stood when the plan was made
+  grid::DistanceField reachable_;         // from where the robot stood when the plan was made
   std::vector<sim::Cell> waypoints_;  // reachable ones only, in sweep order
   std::size_t next_ = 0;            // the first waypoint not reached yet
-  DistanceField paths_;             // per-step scratch: steps to the next waypoint
+  grid::DistanceField paths_;             // per-step scratch: steps to the next waypoint
 };
 
 }  // namespace railsan::policy

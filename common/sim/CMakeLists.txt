@@ -5,4 +5,4 @@ add_library(railsan_sim
   crowd.cpp
   episode.cpp)
 target_include_directories(railsan_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
-target_link_libraries(railsan_sim PUBLIC OpenCV::imgproc fmt::fmt PRIVATE railsan_warnings)
+target_link_libraries(railsan_sim PUBLIC railsan_base OpenCV::imgproc fmt::fmt PRIVATE railsan_warnings)

@@ -10,7 +10,7 @@
 
 #include <opencv2/core.hpp>
 
-#include "sim/rng.h"
+#include "base/rng.h"
 #include "sim/sim_config.h"
 #include "sim/station_map.h"
 
@@ -59,7 +59,7 @@ class Crowd {
  private:
   CrowdConfig config_;
   cv::Mat1f stamp_;
-  Rng rng_;
+  base::Rng rng_;
   std::vector<Cluster> clusters_;
   double reduction_ = 0.0;  // share of clusters absent since the last update
 };

@@ -17,7 +17,7 @@ std::shared_ptr<const StationMap> checked(std::shared_ptr<const StationMap> map,
 }
 }  // namespace
 
-std::vector<Cell> random_start_cells(const StationMap& map, int robots, Rng& rng) {
+std::vector<Cell> random_start_cells(const StationMap& map, int robots, base::Rng& rng) {
   if (robots < 0) throw std::invalid_argument("the number of robots must be >= 0");
   if (static_cast<std::size_t>(robots) > map.free_cells()) {
     throw std::invalid_argument(
@@ -46,7 +46,7 @@ void validate_body(const RobotBody& body, int robot) {
 namespace {
 std::vector<Cell> random_starts(const std::shared_ptr<const StationMap>& map, int robots, std::uint64_t seed) {
   if (!map) throw std::invalid_argument("no station map");
-  Rng rng(derive_seed(seed, kStartStream));
+  base::Rng rng(base::derive_seed(seed, kStartStream));
   return random_start_cells(*map, robots, rng);
 }
 }  // namespace
@@ -70,7 +70,7 @@ Episode::Episode(std::shared_ptr<const StationMap> map, const SimConfig& config,
       config_(config),
       seed_(seed),
       kernel_(spreading_kernel(config.spreading.sigma_cells)),
-      crowd_(*map_, config, derive_seed(seed, kClusterStream)),
+      crowd_(*map_, config, base::derive_seed(seed, kClusterStream)),
       priority_(map_->rows(), map_->cols(), 0.0f),
       wake_(map_->rows(), map_->cols(), static_cast<unsigned char>(0)),
       robots_(std::move(starts)),

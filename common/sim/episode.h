@@ -152,6 +152,6 @@ class Episode {
 };
 
 // Distinct random free cells for a team, drawn from `rng` (throws if the map has too few).
-std::vector<Cell> random_start_cells(const StationMap& map, int robots, Rng& rng);
+std::vector<Cell> random_start_cells(const StationMap& map, int robots, base::Rng& rng);
 
 }  // namespace railsan::sim

@@ -718,6 +718,43 @@ class RecordingReader {
     for (const auto& obs : *observations) observation(obs, line);
   }
 
+  // The observation's fix in whichever form it has (v2: location; v3: the latest of locations[],
+  // or latestRecord), and `where` it was found.
+  std::optional<Refusal> locate(const json& obs, Fix& fix, const char*& where) {
+    auto refuse = [](Reject reason, std::string message) { return std::optional<Refusal>(Refusal{reason, std::move(message)}); };
+    if (const auto location = obs.find("location"); location != obs.end()) {  // v2
+      if (location->is_object()) fix = read_location(*location);
+      else if (!location->is_null()) return refuse(Reject::malformed, "location is not an object");
+      fix.time = json_field(obs, "seenEpoch");
+      if (fix.time.kind == JsonNumber::absent) {
+        const auto seen = obs.find("seenTime");
+        if (seen != obs.end() && seen->is_string()) {
+          const auto t = parse_iso8601(seen->get_ref<const std::string&>());
+          fix.time = t ? JsonNumber{JsonNumber::value, *t} : JsonNumber{JsonNumber::bad};
+        }
+      }
+    } else if (const auto locations = obs.find("locations"); locations != obs.end() && locations->is_array() &&
+                                                            !locations->empty()) {  // v3
+      where = "locations[]";
+      bool have = false;
+      for (const auto& entry : *locations) {
+        if (!entry.is_object()) return refuse(Reject::malformed, "an entry of locations is not an object");
+        Fix candidate = read_location(entry);
+        if (candidate.time.kind != JsonNumber::value) {
+          return refuse(Reject::malformed, "an entry of locations has no time (ISO 8601 UTC or seconds)");
+        }
+        if (!have || candidate.time.v > fix.time.v) fix = candidate;
+        have = true;
+      }
+    } else if (const auto latest = obs.find("latestRecord"); latest != obs.end() && latest->is_object()) {  // v3
+      where = "latestRecord";
+      fix = read_location(*latest);
+    } else {
+      return refuse(Reject::no_location, "no location, locations or latestRecord");
+    }
+    return std::nullopt;
+  }
+
   // Reads one observation and hands it to consider(); returns why if it was not used.
   std::optional<Refusal> read_observation(const json& obs, std::uint64_t) {
     auto refuse = [](Reject reason, std::string message) { return std::optional<Refusal>(Refusal{reason, std::move(message)}); };
@@ -732,36 +769,7 @@ class RecordingReader {
 
       Fix fix;
       const char* where = "location";
-      if (const auto location = obs.find("location"); location != obs.end()) {  // v2
-        if (location->is_object()) fix = read_location(*location);
-        else if (!location->is_null()) return refuse(Reject::malformed, "location is not an object");
-        fix.time = json_field(obs, "seenEpoch");
-        if (fix.time.kind == JsonNumber::absent) {
-          const auto seen = obs.find("seenTime");
-          if (seen != obs.end() && seen->is_string()) {
-            const auto t = parse_iso8601(seen->get_ref<const std::string&>());
-            fix.time = t ? JsonNumber{JsonNumber::value, *t} : JsonNumber{JsonNumber::bad};
-          }
-        }
-      } else if (const auto locations = obs.find("locations"); locations != obs.end() && locations->is_array() &&
-                                                              !locations->empty()) {  // v3
-        where = "locations[]";
-        bool have = false;
-        for (const auto& entry : *locations) {
-          if (!entry.is_object()) return refuse(Reject::malformed, "an entry of locations is not an object");
-          Fix candidate = read_location(entry);
-          if (candidate.time.kind != JsonNumber::value) {
-            return refuse(Reject::malformed, "an entry of locations has no time (ISO 8601 UTC or seconds)");
-          }
-          if (!have || candidate.time.v > fix.time.v) fix = candidate;
-          have = true;
-        }
-      } else if (const auto latest = obs.find("latestRecord"); latest != obs.end() && latest->is_object()) {  // v3
-        where = "latestRecord";
-        fix = read_location(*latest);
-      } else {
-        return refuse(Reject::no_location, "no location, locations or latestRecord");
-      }
+      if (auto refused = locate(obs, fix, where)) return refused;
 
       // Parsing first: a field of the wrong type is a malformed record whatever else it says.
       const std::pair<const JsonNumber*, const char*> fields[] = {

@@ -1,7 +1,7 @@
 # railsan-wifi: the WiFi side (recordings, the simulated crowd) publishing over DDS.
 add_library(railsan_crowd_sim STATIC crowd_sim.cpp)
 target_include_directories(railsan_crowd_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(railsan_crowd_sim PUBLIC railsan_wifi railsan_policy railsan_sim PRIVATE yaml-cpp fmt::fmt railsan_warnings)
+target_link_libraries(railsan_crowd_sim PUBLIC railsan_wifi railsan_grid railsan_sim PRIVATE yaml-cpp fmt::fmt railsan_warnings)
 
 # Its options, declared once: railsan-wifi parses them, `railsan run --crowd wifi` writes them (to_argv).
 add_library(railsan_wifi_options STATIC wifi_options.cpp)

@@ -14,8 +14,8 @@
 #include <string>
 #include <vector>
 
-#include "policy/grid_paths.h"
-#include "sim/rng.h"
+#include "grid/grid_paths.h"
+#include "base/rng.h"
 #include "sim/station_map.h"
 
 namespace railsan::wifi {
@@ -125,9 +125,9 @@ class CrowdSimulator {
 
   std::shared_ptr<const sim::StationMap> map_;
   std::vector<Place> places_;
-  std::vector<policy::DistanceField> fields_;  // per place: steps to it
+  std::vector<grid::DistanceField> fields_;  // per place: steps to it
   CrowdProfile profile_;
-  sim::Rng rng_;
+  base::Rng rng_;
   double now_s_ = 0.0;
   double next_train_s_ = 0.0;
   std::vector<TrainEvent> timetable_;  // sorted by time; empty: the fixed headway

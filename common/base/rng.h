@@ -1,5 +1,5 @@
 #pragma once
-// Deterministic random numbers for the simulation. The standard library's distributions are
+// Deterministic random numbers for the simulation, the learners and the tools. The standard library's distributions are
 // implementation-defined, so "same seed, same episode, bit for bit" needs our own: xoshiro256**
 // seeded through splitmix64, with distributions built from raw 64-bit draws.
 #include <array>
@@ -7,7 +7,7 @@
 #include <cstddef>
 #include <cstdint>
 
-namespace railsan::sim {
+namespace railsan::base {
 
 // Mixes a 64-bit value (splitmix64 finaliser); also used to derive independent seeds.
 constexpr std::uint64_t mix64(std::uint64_t x) {
@@ -85,4 +85,4 @@ class Rng {
   std::uint64_t s_[4]{};
 };
 
-}  // namespace railsan::sim
+}  // namespace railsan::base

@@ -1,10 +1,10 @@
-#include "policy/grid_paths.h"
+#include "grid/grid_paths.h"
 
 #include <array>
 
 #include "sim/rules.h"
 
-namespace railsan::policy {
+namespace railsan::grid {
 
 void DistanceField::compute(const sim::StationMap& map, std::span<const sim::Cell> sources,
                             std::optional<sim::Cell> until) {
@@ -76,7 +76,7 @@ std::optional<sim::Action> DistanceField::first_step_from(sim::Cell from) const 
   return best;
 }
 
-sim::Action wander(const sim::StationMap& map, sim::Cell from, int& heading, sim::Rng& rng) {
+sim::Action wander(const sim::StationMap& map, sim::Cell from, int& heading, base::Rng& rng) {
   if (heading >= 0 && !(sim::apply_move(map, from, static_cast<sim::Action>(heading)) == from))
     return static_cast<sim::Action>(heading);
   std::array<int, sim::kActionCount> moving{};
@@ -89,4 +89,4 @@ sim::Action wander(const sim::StationMap& map, sim::Cell from, int& heading, sim
   return static_cast<sim::Action>(heading);
 }
 
-}  // namespace railsan::policy
+}  // namespace railsan::grid

@@ -1,5 +1,6 @@
 #pragma once
-// Shortest paths on the station grid, shared by the path-following policies (planner, sweep).
+// Shortest paths on the station grid, shared by the path-following policies (planner, sweep) and
+// the simulated crowd of railsan-wifi (tools/wifi/crowd_sim).
 // Moves are exactly sim::apply_move's: one cell in any of the 8 directions, allowed when the
 // destination is free (so a diagonal may pass between two obstacles that touch at a corner), each
 // costing one step. Between free cells that makes every path reversible, so the steps from a
@@ -8,11 +9,11 @@
 #include <span>
 #include <vector>
 
+#include "base/rng.h"
 #include "sim/actions.h"
-#include "sim/rng.h"
 #include "sim/station_map.h"
 
-namespace railsan::policy {
+namespace railsan::grid {
 
 inline constexpr int kUnreachable = -1;
 
@@ -51,6 +52,6 @@ class DistanceField {
 // The fallback move when a path-following policy has nowhere to go (like greedy on clean floor):
 // keep `heading` while it moves the robot, otherwise turn to a random move that does. `heading` is
 // the policy's state, -1 before its first move.
-sim::Action wander(const sim::StationMap& map, sim::Cell from, int& heading, sim::Rng& rng);
+sim::Action wander(const sim::StationMap& map, sim::Cell from, int& heading, base::Rng& rng);
 
-}  // namespace railsan::policy
+}  // namespace railsan::grid

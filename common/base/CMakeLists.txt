@@ -1,0 +1,3 @@
+# What every library may use and that depends on nothing of railsan: the deterministic RNG.
+add_library(railsan_base INTERFACE)
+target_include_directories(railsan_base INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/..)
