@@ -130,3 +130,11 @@ if(NOT RAILSAN_SANITIZE)
   add_test(NAME BehaviourUnchanged COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/behaviour/check.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY})
   set_tests_properties(BehaviourUnchanged PROPERTIES TIMEOUT 900)
 endif()
+
+# Small rooms (docs/architecture.md): no function over 80 lines, no process source file over 500.
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME CodeSizes COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/sizes/check.py
+           --files-in server agent tools -- server agent tools common
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+endif()
