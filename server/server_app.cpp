@@ -116,7 +116,10 @@ class Server final : public ServerPort {
     control_writer_.write(m);
   }
   void agent_joined(std::uint32_t agent_id) override { result_writer(agent_id); }
-  void flush_control(int timeout_ms) override { control_writer_.flush(timeout_ms); }
+  void flush_writes(int timeout_ms) override {
+    frame_writer_.flush(timeout_ms);  // a matched observer still repairing its frames gets them
+    control_writer_.flush(timeout_ms);
+  }
   nlohmann::json transport_counts() const override {
     return {{"agent_hello", counts_json(agent_readers_.counts(dds::topics::AgentHello::kName))},
             {"agent_action", counts_json(agent_readers_.counts(dds::topics::AgentAction::kName))},

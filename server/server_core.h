@@ -49,8 +49,9 @@ class ServerPort {
   virtual void publish_control(const protocol::EpisodeControl& control) = 0;
   // An agent joined: its results' way out is made before its first episode.
   virtual void agent_joined(std::uint32_t agent_id) = 0;
-  // The end of the run: the agents must hear RUN_END before the port goes away (bounded).
-  virtual void flush_control(int timeout_ms) = 0;
+  // The end of the run: the agents must hear RUN_END, and a matched observer the last frames,
+  // before the port goes away (bounded by timeout_ms per writer).
+  virtual void flush_writes(int timeout_ms) = 0;
   // The transport's own counts for summary.json ("dds").
   virtual nlohmann::json transport_counts() const = 0;
 };

@@ -86,7 +86,7 @@ void ServerCore::finish(const runner::RunResult& result) {
                                        {"p99", percentile(round_trip_us_, 0.99)},
                                        {"n", round_trip_us_.size()}};
   folder_->write_summary(summary);
-  port_->flush_control(2000);  // the agents hear RUN_END before the participant goes away
+  port_->flush_writes(2000);  // the agents hear RUN_END, observers the last frames, before the participant goes away
   std::uint64_t rejected_total = 0;
   {
     std::lock_guard<std::mutex> lock(state_mutex_);

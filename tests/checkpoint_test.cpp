@@ -122,15 +122,81 @@ TEST(Checkpoint, FullRoundTripRestoresEveryPartOfTheLearner) {
   EXPECT_EQ(flat(b->main_network()), flat(a->main_network()));
   EXPECT_EQ(flat(b->target_network()), flat(a->target_network()));
   EXPECT_NE(flat(a->target_network()), flat(a->main_network()));  // the target lags: both really stored
-  EXPECT_EQ(b->optimizer().steps(), a->optimizer().steps());
-  for (std::size_t i = 0; i < a->optimizer().first_moments().size(); ++i) {
-    EXPECT_EQ(b->optimizer().first_moments()[i], a->optimizer().first_moments()[i]);
-    EXPECT_EQ(b->optimizer().second_moments()[i], a->optimizer().second_moments()[i]);
+  const auto sa = a->snapshot(true), sb = b->snapshot(true);
+  EXPECT_GT(sa.adam_steps, 0);
+  EXPECT_EQ(sb.adam_steps, sa.adam_steps);
+  ASSERT_EQ(sb.adam_m.size(), sa.adam_m.size());
+  for (std::size_t i = 0; i < sa.adam_m.size(); ++i) {
+    EXPECT_EQ(sb.adam_m[i], sa.adam_m[i]);
+    EXPECT_EQ(sb.adam_v[i], sa.adam_v[i]);
   }
-  EXPECT_EQ(b->rng().state(), a->rng().state());
+  EXPECT_EQ(sb.rng, sa.rng);
   EXPECT_EQ(b->env_steps(), a->env_steps());
   EXPECT_EQ(b->train_steps(), a->train_steps());
   EXPECT_EQ(b->last_loss(), a->last_loss());
+}
+
+// The learner owns its state: snapshot() gives every part, restore() takes it back whole or not at all.
+TEST(LearnerState, RestoreOfASnapshotContinuesExactlyAndABadOneChangesNothing) {
+  auto a = learner(1);
+  World wa(9);
+  play(*a, wa, 90);
+  const DqnLearner::State saved = a->snapshot(true);
+  ASSERT_EQ(saved.main.size(), a->main_network().params().size());
+  EXPECT_EQ(saved.env_steps, 90);
+  EXPECT_EQ(saved.train_steps, a->train_steps());
+  EXPECT_NE(saved.rng, (std::array<std::uint64_t, 4>{}));
+
+  // Another learner given the snapshot acts exactly as the first: the same weights and the same
+  // exploration stream (its replay is not part of the state: checkpoint::save_replay keeps that).
+  auto b = learner(2);
+  b->restore(saved);
+  World w(4);
+  std::vector<int> acts_a, acts_b;
+  for (int i = 0; i < 60; ++i) {
+    const dqn::RawObservation o = w.next();
+    acts_a.push_back(a->act(o, true));
+    acts_b.push_back(b->act(o, true));
+  }
+  EXPECT_EQ(acts_b, acts_a);
+  EXPECT_EQ(b->snapshot(true).rng, a->snapshot(true).rng);
+
+  // A tensor of another shape, a missing tensor, an all-zero random state, negative counters:
+  // refused, naming the part, and the learner keeps what it had.
+  auto c = learner(3);
+  const std::vector<float> before = flat(c->main_network());
+  auto refused = [&](DqnLearner::State s, const std::string& what) {
+    try {
+      c->restore(std::move(s));
+      ADD_FAILURE() << "restored a state with " << what;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+    EXPECT_EQ(flat(c->main_network()), before);
+    EXPECT_EQ(c->env_steps(), 0);
+  };
+  DqnLearner::State s = saved;
+  s.main[0] = nn::Matrix(s.main[0].rows() + 1, s.main[0].cols());
+  refused(s, "main tensor 0");
+  s = saved;
+  s.adam_v.pop_back();
+  refused(s, "adam_v holds");
+  s = saved;
+  s.rng = {};
+  refused(s, "random state");
+  s = saved;
+  s.env_steps = -1;
+  refused(s, "negative step counters");
+
+  // Weights only: the target becomes a copy of main and Adam starts afresh.
+  DqnLearner::State weights = a->snapshot(false);
+  EXPECT_TRUE(weights.target.empty());
+  EXPECT_TRUE(weights.adam_m.empty());
+  c->restore(weights);
+  EXPECT_EQ(flat(c->main_network()), flat(a->main_network()));
+  EXPECT_EQ(flat(c->target_network()), flat(a->main_network()));
+  EXPECT_EQ(c->snapshot(true).adam_steps, 0);
+  EXPECT_EQ(c->env_steps(), a->env_steps());
 }
 
 TEST(Checkpoint, ResumedLearnerTakesTheSameNextActionsAndLossesAsTheOriginal) {
@@ -188,7 +254,7 @@ TEST(Checkpoint, WeightsOnlyIsSmallerAndActsTheSameGreedily) {
   load(dir / "weights.ckpt", *b, kFootprint);
   EXPECT_EQ(flat(b->main_network()), flat(a->main_network()));
   EXPECT_EQ(flat(b->target_network()), flat(a->main_network()));  // the target starts as main
-  EXPECT_EQ(b->optimizer().steps(), 0);
+  EXPECT_EQ(b->snapshot(true).adam_steps, 0);
   EXPECT_EQ(b->env_steps(), a->env_steps());  // so exploration goes on where it was
   World wa(4), wb(4);
   for (int i = 0; i < 50; ++i) {
@@ -211,7 +277,7 @@ void expect_refused(const std::filesystem::path& file, const std::string& expect
                     int footprint = kFootprint) {
   auto b = learner(5, c);
   const auto before = flat(b->main_network());
-  const auto rng_before = b->rng().state();
+  const auto rng_before = b->snapshot(true).rng;
   try {
     load(file, *b, footprint);
     ADD_FAILURE() << "loaded " << file << " without an error";
@@ -221,7 +287,7 @@ void expect_refused(const std::filesystem::path& file, const std::string& expect
     EXPECT_NE(what.find(file.filename().string()), std::string::npos) << "the error names the file: " << what;
   }
   EXPECT_EQ(flat(b->main_network()), before);
-  EXPECT_EQ(b->rng().state(), rng_before);
+  EXPECT_EQ(b->snapshot(true).rng, rng_before);
   EXPECT_EQ(b->env_steps(), 0);
 }
 

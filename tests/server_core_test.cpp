@@ -137,7 +137,7 @@ class FakePort : public ServerPort {
     if (on_control) on_control(c);
   }
   void agent_joined(std::uint32_t id) override { joined.push_back(id); }
-  void flush_control(int) override {}
+  void flush_writes(int) override {}
   nlohmann::json transport_counts() const override { return {{"fake", true}}; }
 
   int maps = 0;

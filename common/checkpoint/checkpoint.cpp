@@ -61,26 +61,20 @@ pb::Hyperparameters hyperparameters_of(dqn::DqnLearner& learner, int footprint_r
   return h;
 }
 
-void put_tensors(const std::vector<nn::Matrix*>& values, google::protobuf::RepeatedPtrField<pb::Tensor>* out) {
+void put_tensors(const std::vector<nn::Matrix>& values, google::protobuf::RepeatedPtrField<pb::Tensor>* out) {
   for (std::size_t i = 0; i < values.size(); ++i) {
     pb::Tensor* t = out->Add();
     t->set_name(fmt::format("p{}", i));
-    t->add_shape(values[i]->rows());
-    t->add_shape(values[i]->cols());
-    t->mutable_values()->Add(values[i]->data(), values[i]->data() + values[i]->size());
+    t->add_shape(values[i].rows());
+    t->add_shape(values[i].cols());
+    t->mutable_values()->Add(values[i].data(), values[i].data() + values[i].size());
   }
-}
-
-std::vector<nn::Matrix*> values_of(nn::Network& net) {
-  std::vector<nn::Matrix*> v;
-  for (nn::Param* p : net.params()) v.push_back(&p->value);
-  return v;
 }
 
 // Checks a stored tensor list against the expected shapes; returns the matrices to assign.
 std::vector<nn::Matrix> take_tensors(const fs::path& file, const char* part,
                                      const google::protobuf::RepeatedPtrField<pb::Tensor>& stored,
-                                     const std::vector<nn::Matrix*>& expected) {
+                                     const std::vector<nn::Matrix>& expected) {
   if (static_cast<std::size_t>(stored.size()) != expected.size()) {
     throw CheckpointError(fmt::format("{}: {} holds {} tensors, the network has {}", file.string(), part, stored.size(),
                                       expected.size()));
@@ -88,7 +82,7 @@ std::vector<nn::Matrix> take_tensors(const fs::path& file, const char* part,
   std::vector<nn::Matrix> out;
   for (std::size_t i = 0; i < expected.size(); ++i) {
     const pb::Tensor& t = stored[static_cast<int>(i)];
-    const nn::Matrix& e = *expected[i];
+    const nn::Matrix& e = expected[i];
     if (t.shape_size() != 2 || t.shape(0) != e.rows() || t.shape(1) != e.cols() ||
         t.values_size() != static_cast<int>(e.size())) {
       throw CheckpointError(fmt::format("{}: {} tensor {} has shape [{}] and {} values, the network expects {} x {}",
@@ -151,21 +145,19 @@ void save(const fs::path& file, dqn::DqnLearner& learner, int footprint_radius_c
   p->set_created_at(utc_now());
 
   pb::Learner* l = c.mutable_learner();
-  put_tensors(values_of(learner.main_network()), l->mutable_main());
+  const dqn::DqnLearner::State state = learner.snapshot(content == Content::full);
+  put_tensors(state.main, l->mutable_main());
   if (content == Content::full) {
-    put_tensors(values_of(learner.target_network()), l->mutable_target());
-    std::vector<nn::Matrix*> m, v;
-    for (auto& x : learner.optimizer().first_moments()) m.push_back(&x);
-    for (auto& x : learner.optimizer().second_moments()) v.push_back(&x);
-    put_tensors(m, l->mutable_adam_m());
-    put_tensors(v, l->mutable_adam_v());
-    l->set_adam_steps(learner.optimizer().steps());
-    for (std::uint64_t w : learner.rng().state()) l->add_rng_state(w);
+    put_tensors(state.target, l->mutable_target());
+    put_tensors(state.adam_m, l->mutable_adam_m());
+    put_tensors(state.adam_v, l->mutable_adam_v());
+    l->set_adam_steps(state.adam_steps);
+    for (std::uint64_t w : state.rng) l->add_rng_state(w);
   }
-  l->set_env_steps(learner.env_steps());
-  l->set_train_steps(learner.train_steps());
-  l->set_last_loss(learner.last_loss());
-  l->set_last_mean_q(learner.last_mean_q());
+  l->set_env_steps(state.env_steps);
+  l->set_train_steps(state.train_steps);
+  l->set_last_loss(state.last_loss);
+  l->set_last_mean_q(state.last_mean_q);
   write_framed(file, framing::kCheckpointFile, kSchemaVersion, c);
 }
 
@@ -184,45 +176,32 @@ Provenance load(const fs::path& file, dqn::DqnLearner& learner, int footprint_ra
   }
   const pb::Learner& l = c.learner();
   const bool full = l.target_size() > 0;
-  std::vector<nn::Matrix> main = take_tensors(file, "main", l.main(), values_of(learner.main_network()));
-  std::vector<nn::Matrix> target, m, v;
-  std::array<std::uint64_t, 4> rng{};
+  const dqn::DqnLearner::State shapes = learner.snapshot(true);  // what each stored tensor must match
+  dqn::DqnLearner::State state;
+  state.main = take_tensors(file, "main", l.main(), shapes.main);
   if (full) {
-    target = take_tensors(file, "target", l.target(), values_of(learner.target_network()));
-    std::vector<nn::Matrix*> em, ev;
-    for (auto& x : learner.optimizer().first_moments()) em.push_back(&x);
-    for (auto& x : learner.optimizer().second_moments()) ev.push_back(&x);
-    m = take_tensors(file, "adam_m", l.adam_m(), em);
-    v = take_tensors(file, "adam_v", l.adam_v(), ev);
+    state.target = take_tensors(file, "target", l.target(), shapes.target);
+    state.adam_m = take_tensors(file, "adam_m", l.adam_m(), shapes.adam_m);
+    state.adam_v = take_tensors(file, "adam_v", l.adam_v(), shapes.adam_v);
     if (l.rng_state_size() != 4 || (l.rng_state(0) | l.rng_state(1) | l.rng_state(2) | l.rng_state(3)) == 0) {
       throw CheckpointError(fmt::format("{}: the random state must be four words, not all zero", file.string()));
     }
-    for (int i = 0; i < 4; ++i) rng[static_cast<std::size_t>(i)] = l.rng_state(i);
+    for (int i = 0; i < 4; ++i) state.rng[static_cast<std::size_t>(i)] = l.rng_state(i);
     if (l.adam_steps() < 0) throw CheckpointError(fmt::format("{}: negative optimiser step count", file.string()));
+    state.adam_steps = l.adam_steps();
   } else if (l.adam_m_size() || l.adam_v_size() || l.rng_state_size()) {
     throw CheckpointError(fmt::format("{}: optimiser state without a target network", file.string()));
   }
   if (l.env_steps() < 0 || l.train_steps() < 0) throw CheckpointError(fmt::format("{}: negative step counters", file.string()));
-
-  // Everything checked: only now does the learner change.
-  auto mains = values_of(learner.main_network());
-  for (std::size_t i = 0; i < mains.size(); ++i) *mains[i] = std::move(main[i]);
-  learner.main_network().parameters_changed();
-  if (full) {
-    auto targets = values_of(learner.target_network());
-    for (std::size_t i = 0; i < targets.size(); ++i) *targets[i] = std::move(target[i]);
-    learner.target_network().parameters_changed();
-    for (std::size_t i = 0; i < m.size(); ++i) learner.optimizer().first_moments()[i] = std::move(m[i]);
-    for (std::size_t i = 0; i < v.size(); ++i) learner.optimizer().second_moments()[i] = std::move(v[i]);
-    learner.optimizer().set_steps(l.adam_steps());
-    learner.rng().set_state(rng);
-  } else {
-    learner.target_network().copy_parameters_from(learner.main_network());
-    for (auto& x : learner.optimizer().first_moments()) x.setZero();
-    for (auto& x : learner.optimizer().second_moments()) x.setZero();
-    learner.optimizer().set_steps(0);
+  state.env_steps = l.env_steps();
+  state.train_steps = l.train_steps();
+  state.last_loss = l.last_loss();
+  state.last_mean_q = l.last_mean_q();
+  try {
+    learner.restore(std::move(state));
+  } catch (const std::invalid_argument& e) {
+    throw CheckpointError(fmt::format("{}: {}", file.string(), e.what()));
   }
-  learner.restore_counters(l.env_steps(), l.train_steps(), l.last_loss(), l.last_mean_q());
   return provenance_of(c.provenance());
 }
 

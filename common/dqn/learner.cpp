@@ -2,6 +2,8 @@
 
 #include <stdexcept>
 
+#include <fmt/format.h>
+
 namespace railsan::dqn {
 
 DqnConfig paper_preset() {
@@ -206,6 +208,87 @@ double DqnLearner::train_step() {
   last_loss_ = loss.value;
   last_mean_q_ = static_cast<double>(q.mean());
   return last_loss_;
+}
+
+namespace {
+
+std::vector<nn::Matrix> values_of(nn::Network& net) {
+  std::vector<nn::Matrix> v;
+  for (nn::Param* p : net.params()) v.push_back(p->value);
+  return v;
+}
+
+// A restored tensor list must be this learner's: as many tensors, each of the same shape.
+void require_shapes(const char* part, const std::vector<nn::Matrix>& got, const std::vector<nn::Matrix>& want) {
+  if (got.size() != want.size()) {
+    throw std::invalid_argument(fmt::format("{} holds {} tensors, the learner has {}", part, got.size(), want.size()));
+  }
+  for (std::size_t i = 0; i < want.size(); ++i) {
+    if (got[i].rows() != want[i].rows() || got[i].cols() != want[i].cols()) {
+      throw std::invalid_argument(fmt::format("{} tensor {} is {} x {}, the learner's is {} x {}", part, i,
+                                              got[i].rows(), got[i].cols(), want[i].rows(), want[i].cols()));
+    }
+  }
+}
+
+void assign(nn::Network& net, std::vector<nn::Matrix>& values) {
+  auto params = net.params();
+  for (std::size_t i = 0; i < params.size(); ++i) params[i]->value = std::move(values[i]);
+  net.parameters_changed();
+}
+
+}  // namespace
+
+DqnLearner::State DqnLearner::snapshot(bool full) {
+  State s;
+  s.main = values_of(main_);
+  if (full) {
+    s.target = values_of(target_);
+    s.adam_m = adam_.first_moments();
+    s.adam_v = adam_.second_moments();
+    s.adam_steps = adam_.steps();
+    s.rng = rng_.state();
+  }
+  s.env_steps = env_steps_;
+  s.train_steps = train_steps_;
+  s.last_loss = last_loss_;
+  s.last_mean_q = last_mean_q_;
+  return s;
+}
+
+void DqnLearner::restore(State s) {
+  const std::vector<nn::Matrix> shapes = values_of(main_);
+  require_shapes("main", s.main, shapes);
+  const bool full = !s.target.empty();
+  if (full) {
+    require_shapes("target", s.target, shapes);
+    require_shapes("adam_m", s.adam_m, shapes);
+    require_shapes("adam_v", s.adam_v, shapes);
+    if ((s.rng[0] | s.rng[1] | s.rng[2] | s.rng[3]) == 0) throw std::invalid_argument("the random state is all zero");
+    if (s.adam_steps < 0) throw std::invalid_argument("negative optimiser step count");
+  } else if (!s.adam_m.empty() || !s.adam_v.empty()) {
+    throw std::invalid_argument("optimiser state without a target network");
+  }
+  if (s.env_steps < 0 || s.train_steps < 0) throw std::invalid_argument("negative step counters");
+
+  // Everything checked: only now does the learner change.
+  assign(main_, s.main);
+  if (full) {
+    assign(target_, s.target);
+    adam_.first_moments() = std::move(s.adam_m);
+    adam_.second_moments() = std::move(s.adam_v);
+    adam_.set_steps(s.adam_steps);
+    rng_.set_state(s.rng);
+  } else {
+    target_.copy_parameters_from(main_);
+    for (auto& x : adam_.first_moments()) x.setZero();
+    for (auto& x : adam_.second_moments()) x.setZero();
+    adam_.set_steps(0);
+  }
+  env_steps_ = s.env_steps;
+  train_steps_ = s.train_steps;
+  last_loss_ = s.last_loss;
+  last_mean_q_ = s.last_mean_q;
 }
 
 }  // namespace railsan::dqn

@@ -2,6 +2,7 @@
 // One robot's Deep Q-learner: main and target networks, its own replay buffer, epsilon-greedy
 // actions on a schedule, a training step every `train_every` transitions, a target sync every
 // `target_sync_every` training steps, discount gamma, optionally Double DQN.
+#include <array>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -92,16 +93,25 @@ class DqnLearner {
   const ReplayBuffer& replay() const { return replay_; }
   const Encoder& encoder() const { return *encoder_; }
 
-  // For checkpoints (common/checkpoint): the rest of the learner's state.
-  ReplayBuffer& replay() { return replay_; }
-  nn::Adam& optimizer() { return adam_; }
-  base::Rng& rng() { return rng_; }
-  void restore_counters(long env_steps, long train_steps, double last_loss, double last_mean_q) {
-    env_steps_ = env_steps;
-    train_steps_ = train_steps;
-    last_loss_ = last_loss;
-    last_mean_q_ = last_mean_q;
-  }
+  // Everything the learner is beyond its config and encoder, as its owner defines it: what a
+  // checkpoint saves (common/checkpoint maps it to and from its file, and never reaches further in).
+  struct State {
+    std::vector<nn::Matrix> main;    // the online network's parameters, in Network::params() order
+    std::vector<nn::Matrix> target;  // empty: weights only (restore copies main, Adam starts afresh)
+    std::vector<nn::Matrix> adam_m, adam_v;
+    long adam_steps = 0;
+    std::array<std::uint64_t, 4> rng{};
+    long env_steps = 0, train_steps = 0;
+    double last_loss = 0.0, last_mean_q = 0.0;
+  };
+  // full: with the target network, the optimiser and the random state (an exact resume); otherwise
+  // the online weights and the counters only.
+  State snapshot(bool full);
+  // Throws std::invalid_argument, naming the part, when a tensor count or shape is not this
+  // learner's, the random state is all zero or a counter is negative; the learner is unchanged then.
+  void restore(State state);
+
+  ReplayBuffer& replay() { return replay_; }  // the replay file (checkpoint::save_replay) fills it
 
  private:
   nn::Matrix encode_batch(const std::vector<const RawObservation*>& obs) const;
