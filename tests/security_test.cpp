@@ -141,7 +141,10 @@ TEST_F(Security, OutsidersNeitherReadNorInjectAndAnAgentCannotPassForAnother) {
   ShmGuard shm;
   const int domain = test_domain(31);
   make_pki(dir_ / "other-pki", 3);  // a CA the fleet does not trust
-  auto s = server(domain, pki(), {"--agents", "2", "--episodes", "3", "--action-timeout-ms", "50", "--set",
+  // 50 ms keeps the outsiders' attempts short; scaled, so that slow sanitized agents still make
+  // the steps (more than 5% of them without actions fails the run with exit 3).
+  const std::string timeout_ms = std::to_string(scaled(std::chrono::milliseconds(50)).count());
+  auto s = server(domain, pki(), {"--agents", "2", "--episodes", "3", "--action-timeout-ms", timeout_ms, "--set",
                                   "episode.max_steps=150", "--set", "episode.goal_clean_fraction=1"});
   auto a0 = agent(domain, 0, pki()), a1 = agent(domain, 1, pki());
   {
