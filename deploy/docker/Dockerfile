@@ -10,16 +10,28 @@ ARG BASE=railsan/debian:bookworm
 
 FROM ${BASE} AS build
 ENV DEBIAN_FRONTEND=noninteractive
+# PREBUILT: a folder of the context holding the four binaries already built on a Debian 12 host
+# with the same packages and flags (tests/faults/run.sh passes build/bin after the test suite has
+# built and tested them). Then the build stage copies them instead of installing the toolchain and
+# compiling them again; the runtime stage is the same either way.
+ARG PREBUILT=
 COPY deploy/setup.sh /src/deploy/setup.sh
-RUN bash /src/deploy/setup.sh && rm -rf /var/lib/apt/lists/*
+RUN if [ -z "$PREBUILT" ]; then bash /src/deploy/setup.sh && rm -rf /var/lib/apt/lists/*; fi
 COPY . /src
 # RAILSAN_CPU: the instruction set (CMakeLists.txt); x86-64 runs on any x86-64 host.
 ARG RAILSAN_CPU=x86-64-v3
-RUN cmake -S /src -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release -DRAILSAN_CPU=${RAILSAN_CPU} \
-      -DRAILSAN_BUILD_TESTS=OFF -DRAILSAN_BUILD_BENCHMARKS=OFF >/dev/null \
- && cmake --build /build --target railsan railsan-server railsan-agent railsan-wifi \
- && mkdir -p /opt/railsan/bin /opt/railsan/share/deploy \
- && cp /build/bin/railsan /build/bin/railsan-server /build/bin/railsan-agent /build/bin/railsan-wifi /opt/railsan/bin/ \
+RUN mkdir -p /opt/railsan/bin /opt/railsan/share/deploy \
+ && if [ -n "$PREBUILT" ]; then \
+      for b in railsan railsan-server railsan-agent railsan-wifi; do \
+        [ -x "/src/$PREBUILT/$b" ] || { echo "PREBUILT=$PREBUILT has no executable $b" >&2; exit 1; }; \
+        cp "/src/$PREBUILT/$b" /opt/railsan/bin/; done; \
+    else \
+      cmake -S /src -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release -DRAILSAN_CPU=${RAILSAN_CPU} \
+        -DRAILSAN_BUILD_TESTS=OFF -DRAILSAN_BUILD_BENCHMARKS=OFF >/dev/null \
+      && cmake --build /build --target railsan railsan-server railsan-agent railsan-wifi \
+      && cp /build/bin/railsan /build/bin/railsan-server /build/bin/railsan-agent /build/bin/railsan-wifi \
+            /opt/railsan/bin/; \
+    fi \
  && cp -r /src/maps /src/teams /opt/railsan/share/ \
  && cp -r /src/deploy/fastdds /opt/railsan/share/deploy/
 

@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
 # The container fault tests: makes the Debian base image and the railsan image if needed (or always
 # with --rebuild), then runs tests/faults/faults.py with the remaining arguments. Without a Docker
-# engine it says so and exits 0: the faults are skipped, not passed.
+# engine it says so and exits 0: the faults are skipped, not passed. The image takes the binaries
+# from build/bin when they are newer than the sources (the ones the test suite just tested: about
+# 1.5 min instead of 9 for an image that compiles them); RAILSAN_FAULTS_COMPILE=1 makes the image
+# compile them itself, as a deployment's `docker build` does.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/../.." && pwd)
 image="${RAILSAN_IMAGE:-railsan:latest}"
@@ -16,11 +19,29 @@ for tool in docker-compose nsenter iptables python3; do
   command -v "$tool" >/dev/null || { echo "faults: $tool is missing (needed for the fault tests)" >&2; exit 1; }
 done
 
+# True when every named binary is in build/bin and newer than every tracked source file.
+all_built() {
+  local b newest
+  newest=$(git -C "$root" ls-files -z -- CMakeLists.txt cmake idl common server agent tools |
+    (cd "$root" && xargs -0 stat -c %Y 2>/dev/null) | sort -n | tail -1)
+  for b in "$@"; do
+    [[ -x "$root/build/bin/$b" ]] || return 1
+    (( $(stat -c %Y "$root/build/bin/$b") >= ${newest:-0} )) || return 1
+  done
+}
+
 bash "$root/deploy/docker/base-image.sh"
 if [[ $rebuild -eq 1 ]] || ! docker image inspect "$image" >/dev/null 2>&1; then
-  echo "faults: building $image (deploy/docker/Dockerfile)"
+  # The binaries the test suite built and tested go into the image (PREBUILT), when they are
+  # there and not older than any source file; otherwise the image compiles them itself.
+  prebuilt=()
+  bins=(railsan railsan-server railsan-agent railsan-wifi)
+  if [[ "${RAILSAN_FAULTS_COMPILE:-0}" != 1 ]] && all_built "${bins[@]}"; then
+    prebuilt=(--build-arg PREBUILT=build/bin)
+  fi
+  echo "faults: building $image (deploy/docker/Dockerfile${prebuilt:+, with the binaries of build/bin})"
   start=$(date +%s)
-  docker build -q -f "$root/deploy/docker/Dockerfile" -t "$image" "$root" >/dev/null
+  docker build -q "${prebuilt[@]}" -f "$root/deploy/docker/Dockerfile" -t "$image" "$root" >/dev/null
   echo "faults: built $image in $(( $(date +%s) - start )) s"
 fi
 exec python3 "$root/tests/faults/faults.py" "$@"
