@@ -8,7 +8,9 @@
 #include <string>
 #include <string_view>
 
-#include <CLI/CLI.hpp>
+namespace CLI {
+class App;
+}  // CLI11's header costs seconds per translation unit; the servers' cores include this one
 
 namespace railsan::app {
 
