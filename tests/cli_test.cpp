@@ -107,12 +107,15 @@ TEST_F(Cli, RunWritesAConsistentRunFolder) {
 }
 
 TEST_F(Cli, SameSeedSameResultsAcrossProcesses) {
-  const std::string common = " --robots 4 --episodes 1 --seed 77 --frame-every 0 --no-progress --out ";
+  // 100 steps: the default policy's robots act (no training step: learning starts after 1000
+  // transitions) as in a full episode, in a quarter of the time.
+  const std::string common = " --robots 4 --episodes 1 --seed 77 --set episode.max_steps=100 --frame-every 0 --no-progress --out ";
   ASSERT_EQ(run("run" + common + (dir_ / "a").string()).code, 0);
   ASSERT_EQ(run("run" + common + (dir_ / "b").string()).code, 0);
   EXPECT_EQ(slurp(dir_ / "a" / "steps.csv"), slurp(dir_ / "b" / "steps.csv"));
   EXPECT_EQ(slurp(dir_ / "a" / "episodes.csv"), slurp(dir_ / "b" / "episodes.csv"));
-  ASSERT_EQ(run("run --robots 4 --episodes 1 --seed 78 --frame-every 0 --no-progress --out " + (dir_ / "c").string()).code, 0);
+  ASSERT_EQ(run("run --robots 4 --episodes 1 --seed 78 --set episode.max_steps=100 --frame-every 0 --no-progress --out " +
+                (dir_ / "c").string()).code, 0);
   EXPECT_NE(slurp(dir_ / "a" / "steps.csv"), slurp(dir_ / "c" / "steps.csv"));
 }
 
@@ -163,7 +166,7 @@ TEST_F(Cli, ConfigOutputReadsBackToItself) {
 
 TEST_F(Cli, AnExistingRunIsNotOverwrittenWithoutForce) {
   const fs::path out = dir_ / "run";
-  const std::string args = "run --robots 2 --episodes 1 --frame-every 0 --no-progress --out " + out.string();
+  const std::string args = "run --robots 2 --episodes 1 --set episode.max_steps=50 --frame-every 0 --no-progress --out " + out.string();
   ASSERT_EQ(run(args).code, 0);
   const std::string before = slurp(out / "episodes.csv");
   const Result again = run(args + " --seed 9");
@@ -180,12 +183,12 @@ TEST_F(Cli, CtrlCStopsCleanlyAndKeepsFinishedEpisodes) {
   ASSERT_GE(pid, 0);
   if (pid == 0) {
     const std::string o = out.string();
-    execl(kRailsan.c_str(), "railsan", "run", "--robots", "8", "--episodes", "100000", "--frame-every", "0",
-          "--no-progress", "--log-level", "warn", "--out", o.c_str(), static_cast<char*>(nullptr));
+    execl(kRailsan.c_str(), "railsan", "run", "--robots", "8", "--episodes", "100000", "--set", "episode.max_steps=60",
+          "--frame-every", "0", "--no-progress", "--log-level", "warn", "--out", o.c_str(), static_cast<char*>(nullptr));
     _exit(127);
   }
-  // Wait until at least one episode is on disk (about 9 s in the Release build: eight learning
-  // agents), at most 60 s (times RAILSAN_TEST_TIME_SCALE).
+  // Wait until at least one episode is on disk (60 steps of eight learning agents: a few seconds
+  // in the Release build), at most 60 s (times RAILSAN_TEST_TIME_SCALE).
   const auto deadline = std::chrono::steady_clock::now() + railsan::test::scaled(std::chrono::seconds(60));
   while (lines(slurp(out / "episodes.csv")).size() < 2 && std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
