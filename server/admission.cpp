@@ -1,19 +1,12 @@
 // ServerCore: what comes in from the agents and railsan-wifi, and what becomes of it.
 #include "server_core.h"
 
-#include <cmath>
-
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include "protocol/codec.h"
 
 namespace railsan::server {
-namespace {
-// A CSV number; NaN (a value the policy does not have) as an empty field.
-std::string csv_number(double v) { return std::isfinite(v) ? fmt::format("{:.9g}", v) : std::string(); }
-}  // namespace
-
 void ServerCore::reject(Rejection r, const std::string& what) {
   std::lock_guard<std::mutex> lock(state_mutex_);
   const std::uint64_t n = rejections_.add(r);
@@ -123,14 +116,11 @@ void ServerCore::write_telemetry_row(const protocol::AgentTelemetry& t) {
     const auto path = std::filesystem::path(opt_.out) / "telemetry.csv";
     std::error_code ec;
     const bool append = resumed_ && std::filesystem::exists(path, ec);  // a resumed run goes on with its rows
-    telemetry_ = std::make_unique<std::ofstream>(path, append ? std::ios::app : std::ios::trunc);
-    if (!append) *telemetry_ << "episode,agent_id,steps,episode_return,epsilon,loss,mean_q,env_steps,train_steps\n";
-    if (!*telemetry_) spdlog::error("server: cannot write {}/telemetry.csv; telemetry is not recorded", opt_.out);
+    telemetry_ = std::make_unique<runlog::TelemetryFile>(path, append);
+    if (!telemetry_->ok()) spdlog::error("server: cannot write {}/telemetry.csv; telemetry is not recorded", opt_.out);
   }
-  *telemetry_ << t.episode << ',' << t.agent_id << ',' << t.step << ',' << csv_number(t.episode_return) << ','
-              << csv_number(t.epsilon) << ',' << csv_number(t.loss) << ',' << csv_number(t.mean_q) << ','
-              << t.env_steps << ',' << t.train_steps << '\n';
-  telemetry_->flush();
+  telemetry_->add({t.episode, t.agent_id, t.step, t.episode_return, t.epsilon, t.loss, t.mean_q, t.env_steps,
+                   t.train_steps});
 }
 
 // Keeps the newest observation's clusters as cells. A stale or repeated sample (seq not above the

@@ -81,23 +81,14 @@ sim::Episode ServerCore::restore_episode(const sim::EpisodeSnapshot& snapshot) {
   }
 }
 
-// The episode rows the run folder kept (a resumed run's summary covers every episode).
+// The episode rows the run folder kept (a resumed run's summary covers every episode). A row the
+// run was killed in the middle of writing is left out; anything else wrong with the file stops
+// the resume with an error naming the line.
 std::vector<runlog::EpisodeRow> ServerCore::finished_rows() const {
-  std::vector<runlog::EpisodeRow> rows;
-  std::ifstream in(std::filesystem::path(opt_.out) / "episodes.csv");
-  std::string line;
-  std::getline(in, line);  // the header
-  while (std::getline(in, line)) {
-    try {
-      const std::vector<std::string> f = runlog::parse_csv_line(line);
-      if (f.size() != 9) throw std::invalid_argument("not 9 fields");
-      rows.push_back({std::stoi(f[0]), std::stoull(f[1]), std::stoi(f[2]), f[3], std::stoi(f[4]), f[5] == "1",
-                      std::stod(f[6]), std::stod(f[7]), std::stod(f[8])});
-    } catch (const std::exception&) {
-      spdlog::warn("server: {}/episodes.csv: skipped a row that does not parse: {}", opt_.out, line);
-    }
-  }
-  return rows;
+  const auto file = std::filesystem::path(opt_.out) / "episodes.csv";
+  runlog::CsvRead<runlog::EpisodeRow> read = runlog::read_episodes(file, runlog::LastLine::may_be_cut_off);
+  if (read.dropped_line) spdlog::warn("server: {}:{}: left out a row cut off in the middle", file.string(), read.dropped_line);
+  return std::move(read.rows);
 }
 
 void ServerCore::restore_counters() {

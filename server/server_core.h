@@ -10,7 +10,6 @@
 #include <cstdint>
 #include <deque>
 #include <filesystem>
-#include <fstream>
 #include <functional>
 #include <map>
 #include <memory>
@@ -171,7 +170,7 @@ class ServerCore {
   std::string status_ = "starting";  // what the heartbeat says
   mutable std::mutex wifi_mutex_;
   WifiState wifi_;  // --crowd wifi: what railsan-wifi sent and what became of it
-  std::unique_ptr<std::ofstream> telemetry_;
+  std::unique_ptr<runlog::TelemetryFile> telemetry_;
 };
 
 }  // namespace railsan::server

@@ -156,7 +156,8 @@ TEST_F(Experiment, AnInterruptedExperimentResumesAndKeepsWhatWasFinished) {
   // A finished run whose rows were damaged afterwards: named, with the way out; nothing replayed.
   std::ofstream(out / "runs" / "greedy-2r" / "episodes.csv", std::ios::app) << "x,1,2,greedy,40,0,0.5,1,1\n";
   EXPECT_EQ(railsan(args, "damaged"), 1);
-  EXPECT_NE(err("damaged").find("greedy-2r: its results cannot be read (episodes.csv row 3: episode is 'x'"), std::string::npos)
+  EXPECT_NE(err("damaged").find("greedy-2r: its results cannot be read (" + (out / "runs" / "greedy-2r" / "episodes.csv").string() +
+                                 ":4: column 'episode' is 'x', not an integer)"), std::string::npos)
       << err("damaged");
 }
 

@@ -322,19 +322,22 @@ TEST(ServerCore, AnAgentLostMidStepIsNotWaitedForAndStaysOutOfTheEpisode) {
   EXPECT_EQ(core.rejections(Rejection::kNotInTeam), 1u);
 }
 
+// A run of agent 4 stopped (Ctrl-C) right after its first episode: a folder to resume.
+void interrupt_after_episode_1(const ServerOptions& o) {
+  std::atomic<bool> stop{false};
+  ServerCore core(o, stop, 0x1234);
+  FakePort port(core);
+  join(port, core, {4});
+  port.on_control = [&](const protocol::EpisodeControl& c) {
+    if (c.event == protocol::EpisodeEvent::kEnd) stop = true;
+  };
+  EXPECT_EQ(core.run(port), 130);
+}
+
 TEST(ServerCore, AResumedRunGoesOnAtTheNextEpisodeAndItsSummaryCoversBoth) {
   ScratchDir dir("server_core");
   ServerOptions o = options(dir, 1, 2);
-  {
-    std::atomic<bool> stop{false};
-    ServerCore core(o, stop, 0x1234);
-    FakePort port(core);
-    join(port, core, {4});
-    port.on_control = [&](const protocol::EpisodeControl& c) {
-      if (c.event == protocol::EpisodeEvent::kEnd) stop = true;  // Ctrl-C right after episode 1
-    };
-    EXPECT_EQ(core.run(port), 130);
-  }
+  interrupt_after_episode_1(o);
   o.resume = true;
   std::atomic<bool> stop{false};
   ServerCore core(o, stop, 0x5678);
@@ -379,6 +382,31 @@ TEST(ServerCore, TelemetryCountsOnceFromTheAgentItselfForAnEpisodePlayed) {
   const nlohmann::json s = summary_of(o);
   EXPECT_EQ(s["telemetry_rows"], 1);
   EXPECT_EQ(s["telemetry_rejected"], 3);
+}
+
+// A resumed run reads back the episodes its folder kept (for the summary); a row that does not
+// parse stops the resume with the file, line and column instead of a summary missing an episode.
+TEST(ServerCore, AResumeRefusesAnEpisodesFileWithARowThatDoesNotParse) {
+  ScratchDir dir("server_core");
+  ServerOptions o = options(dir, 1, 2);
+  interrupt_after_episode_1(o);
+  const std::filesystem::path file = std::filesystem::path(o.out) / "episodes.csv";
+  std::string text = read_file(file);
+  const std::size_t row = text.find('\n') + 1;
+  ASSERT_EQ(text.substr(row, 2), "1,");
+  text[row] = 'x';  // same length, so the saved sizes still fit the file
+  std::ofstream(file, std::ios::binary | std::ios::trunc) << text;
+  o.resume = true;
+  std::atomic<bool> stop{false};
+  ServerCore core(o, stop, 0x5678);
+  FakePort port(core);
+  join(port, core, {4});
+  try {
+    core.run(port);
+    ADD_FAILURE() << "resumed with an episodes.csv row that does not parse";
+  } catch (const std::exception& e) {
+    EXPECT_EQ(std::string(e.what()), file.string() + ":2: column 'episode' is 'x', not an integer");
+  }
 }
 
 }  // namespace

@@ -11,66 +11,13 @@ namespace {
 const char* const kRunFiles[] = {"episodes.csv", "steps.csv",  "timeline.csv",    "summary.json",
                                  "frames",       "telemetry.csv", "server-state.bin"};
 
-std::ofstream open_with_header(const fs::path& path, const char* header) {
+std::ofstream open_with_header(const fs::path& path, const std::string& header) {
   std::ofstream out(path, std::ios::trunc);
   if (!out) throw RunFolderError(fmt::format("{}: cannot create file", path.string()));
   out << header << '\n' << std::flush;  // a run that dies before its first episode still has headers
   return out;
 }
 }  // namespace
-
-std::string csv_field(std::string_view text) {
-  const bool plain = text.find_first_of(",\"\r\n") == std::string_view::npos &&
-                     (text.empty() || (text.front() != ' ' && text.back() != ' '));
-  if (plain) return std::string(text);
-  std::string out = "\"";
-  for (char c : text) {
-    if (c == '"') out += '"';
-    out += c;
-  }
-  return out + '"';
-}
-
-std::vector<std::string> parse_csv_line(std::string_view line) {
-  std::vector<std::string> fields(1);
-  bool quoted = false;
-  for (std::size_t i = 0; i < line.size(); ++i) {
-    const char c = line[i];
-    if (quoted) {
-      if (c != '"') {
-        fields.back() += c;
-      } else if (i + 1 < line.size() && line[i + 1] == '"') {
-        fields.back() += '"';
-        ++i;
-      } else {
-        quoted = false;
-      }
-    } else if (c == '"') {
-      quoted = true;
-    } else if (c == ',') {
-      fields.emplace_back();
-    } else {
-      fields.back() += c;
-    }
-  }
-  if (quoted) throw RunFolderError("a CSV line ends inside a quoted field");
-  return fields;
-}
-
-std::string to_csv(const EpisodeRow& r) {
-  return fmt::format("{},{},{},{},{},{},{:.6f},{:.6f},{:.6f}", r.episode, r.seed, r.robots, csv_field(r.policy), r.steps,
-                     r.reached_goal ? 1 : 0, r.clean_fraction, r.priority_left, r.total_reward);
-}
-
-std::string to_csv(const StepRow& r) {
-  return fmt::format("{},{},{},{},{},{},{},{:.6f},{:.6f},{:.6f},{:.6f},{}", r.episode, r.step, r.agent, r.action, r.row,
-                     r.col, r.moved ? 1 : 0, r.cp, r.reward, r.clean_fraction, r.priority_left, r.acted ? 1 : 0);
-}
-
-std::string to_csv(const TimelineRow& r) {
-  return fmt::format("{},{},{:.6f},{:.6f},{:.6f},{}", r.episode, r.step, r.clean_fraction, r.priority_left,
-                     r.team_reward, r.clusters_present);
-}
 
 void refuse_existing_run(const fs::path& dir) {
   for (const char* name : kRunFiles) {
@@ -173,5 +120,12 @@ void RunFolder::write_summary(const nlohmann::json& summary) const {
   fs::rename(tmp, dir_ / "summary.json", ec);
   if (ec) throw RunFolderError(fmt::format("{}: cannot write ({})", (dir_ / "summary.json").string(), ec.message()));
 }
+
+TelemetryFile::TelemetryFile(const fs::path& file, bool append)
+    : out_(file, append ? std::ios::app : std::ios::trunc) {
+  if (!append) out_ << kTelemetryHeader << '\n';
+}
+
+void TelemetryFile::add(const TelemetryRow& row) { out_ << to_csv(row) << '\n' << std::flush; }
 
 }  // namespace railsan::runlog

@@ -103,7 +103,7 @@ struct CellResult {
   std::vector<double> clean_curve, priority_curve;  // mean over episodes at steps 0..max_steps
 };
 
-// Reads a finished cell's episodes.csv and timeline.csv; throws naming the file, row and column.
+// Reads a finished cell's episodes.csv and timeline.csv; throws naming the file, line and column.
 CellResult read_cell(const fs::path& dir, const Cell& cell, int max_steps);
 
 // The experiment folder's episodes.csv, and summary.md with the plots of its kind.

@@ -11,6 +11,7 @@
 #include "experiment.h"
 #include "plot.h"
 #include "render/heatmap_image.h"
+#include "runlog/rows.h"
 
 namespace railsan::cli::experiment {
 namespace {
@@ -40,57 +41,34 @@ Stat stat_of(const std::vector<EpisodeResult>& eps, F value) {
 }
 std::string pm(const Stat& s, int decimals) { return fmt::format("{:.{}f} ± {:.{}f}", s.mean, decimals, s.sd, decimals); }
 
-// A field of a run's CSV file that must be a number; the error names the file, row and column.
-double field(const std::map<std::string, std::vector<std::string>>& cols, const char* column, std::size_t row,
-             const fs::path& file) {
-  const auto it = cols.find(column);
-  if (it == cols.end()) throw std::runtime_error(fmt::format("{} has no column {}", file.filename().string(), column));
-  const double v = row < it->second.size() ? plot::number(it->second[row]) : std::nan("");
-  if (!std::isfinite(v)) {
-    throw std::runtime_error(fmt::format("{} row {}: {} is '{}', not a number", file.filename().string(), row + 1, column,
-                                         row < it->second.size() ? it->second[row] : ""));
-  }
-  return v;
-}
-
 }  // namespace
 
 // Reads a finished cell's episodes.csv and timeline.csv. After an episode ends (98% reached), its
 // last state holds for the rest of the curve.
 CellResult read_cell(const fs::path& dir, const Cell& cell, int max_steps) {
   CellResult r{cell, {}, {}, {}};
-  const fs::path ep_file = dir / "episodes.csv", tl_file = dir / "timeline.csv";
-  const auto ep = plot::read_columns(ep_file);
-  const auto tl = plot::read_columns(tl_file);
+  const fs::path tl_file = dir / "timeline.csv";
   std::map<int, std::vector<std::pair<double, double>>> series;  // episode -> (clean, priority) by step
-  const std::size_t tl_rows = tl.count("episode") ? tl.at("episode").size() : 0;
-  for (std::size_t i = 0; i < tl_rows; ++i) {
-    const int e = static_cast<int>(field(tl, "episode", i, tl_file));
-    const int step = static_cast<int>(field(tl, "step", i, tl_file));
-    auto& s = series[e];
-    if (step != static_cast<int>(s.size())) {
-      throw std::runtime_error(fmt::format("{}: episode {} skips from step {} to {}", tl_file.string(), e,
-                                           static_cast<int>(s.size()) - 1, step));
+  for (const runlog::TimelineRow& t : runlog::read_timeline(tl_file).rows) {
+    auto& s = series[t.episode];
+    if (t.step != static_cast<int>(s.size())) {
+      throw std::runtime_error(fmt::format("{}: episode {} skips from step {} to {}", tl_file.string(), t.episode,
+                                           static_cast<int>(s.size()) - 1, t.step));
     }
-    s.emplace_back(field(tl, "clean_fraction", i, tl_file), field(tl, "priority_left", i, tl_file));
+    s.emplace_back(t.clean_fraction, t.priority_left);
   }
   const auto n_steps = static_cast<std::size_t>(max_steps) + 1;
   r.clean_curve.assign(n_steps, 0.0);
   r.priority_curve.assign(n_steps, 0.0);
-  const std::size_t ep_rows = ep.count("episode") ? ep.at("episode").size() : 0;
-  for (std::size_t i = 0; i < ep_rows; ++i) {
+  for (const runlog::EpisodeRow& row : runlog::read_episodes(dir / "episodes.csv").rows) {
     EpisodeResult e;
-    e.episode = static_cast<int>(field(ep, "episode", i, ep_file));
-    try {
-      e.seed = std::stoull(ep.at("seed").at(i));
-    } catch (const std::exception&) {
-      throw std::runtime_error(fmt::format("{} row {}: the seed is not a number", ep_file.filename().string(), i + 1));
-    }
-    e.steps = static_cast<int>(field(ep, "steps", i, ep_file));
-    e.reached = field(ep, "reached_goal", i, ep_file) == 1.0;
-    e.clean_fraction = field(ep, "clean_fraction", i, ep_file);
-    e.priority_left = field(ep, "priority_left", i, ep_file);
-    e.total_reward = field(ep, "total_reward", i, ep_file);
+    e.episode = row.episode;
+    e.seed = row.seed;
+    e.steps = row.steps;
+    e.reached = row.reached_goal;
+    e.clean_fraction = row.clean_fraction;
+    e.priority_left = row.priority_left;
+    e.total_reward = row.total_reward;
     const auto& s = series[e.episode];
     if (s.empty()) throw std::runtime_error(fmt::format("{}: no timeline for episode {}", dir.string(), e.episode));
     const auto at = [&](std::size_t t) { return s[std::min(t, s.size() - 1)]; };

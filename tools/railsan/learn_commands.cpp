@@ -19,6 +19,7 @@
 #include "commands.h"
 #include "learning_curve.h"
 #include "launcher.h"
+#include "runlog/rows.h"
 #include "team_file.h"
 #include "world_options.h"
 
@@ -50,12 +51,13 @@ std::vector<sim::RobotBody> team_bodies(const std::vector<sim::RobotBody>& asked
   return team->bodies;
 }
 
-// Finished episodes in a run folder (rows of episodes.csv).
+// Finished episodes in a run folder (rows of episodes.csv; none when the server never made it). A
+// row the server was killed in the middle of writing is not an episode finished.
 int count_episodes(const std::string& run_dir) {
-  std::ifstream in(fs::path(run_dir) / "episodes.csv");
-  int lines = 0;
-  for (std::string line; std::getline(in, line);) lines += !line.empty();
-  return lines > 0 ? lines - 1 : 0;
+  const fs::path file = fs::path(run_dir) / "episodes.csv";
+  std::error_code ec;
+  if (!fs::exists(file, ec)) return 0;
+  return static_cast<int>(runlog::read_episodes(file, runlog::LastLine::may_be_cut_off).rows.size());
 }
 
 std::string stamp() {

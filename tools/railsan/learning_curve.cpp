@@ -13,41 +13,39 @@
 
 #include "plot.h"
 #include "render/heatmap_image.h"
+#include "runlog/rows.h"
 
 namespace railsan::cli {
 namespace {
 namespace fs = std::filesystem;
-using plot::number;
 using plot::panel;
-using plot::read_columns;
 using plot::Series;
 
 }  // namespace
 
+// An interrupted run is plotted too: a row it was killed in the middle of writing is left out.
 void write_learning_curve(const std::string& run_dir, const std::string& png_path) {
   const fs::path dir(run_dir);
   if (!fs::exists(dir / "telemetry.csv")) throw std::runtime_error(fmt::format("{} has no telemetry.csv", run_dir));
-  const auto episodes = read_columns(dir / "episodes.csv");
-  const auto tel = read_columns(dir / "telemetry.csv");
+  const auto episodes = runlog::read_episodes(dir / "episodes.csv", runlog::LastLine::may_be_cut_off).rows;
+  const auto tel = runlog::read_telemetry(dir / "telemetry.csv", runlog::LastLine::may_be_cut_off).rows;
   const int width = 900, height = 190;
 
   Series steps{"team steps per episode", plot::colour(2), {}};
   Series clean{"", plot::colour(1), {}};
-  for (std::size_t i = 0; i < episodes.at("episode").size(); ++i) {
-    steps.points.emplace_back(number(episodes.at("episode")[i]), number(episodes.at("steps")[i]));
-  }
+  for (const auto& e : episodes) steps.points.emplace_back(e.episode, e.steps);
   // Per robot: return; and the team means of epsilon, loss and mean Q.
   std::map<int, Series> returns;
   std::map<double, std::vector<double>> eps, loss, q;
-  for (std::size_t i = 0; i < tel.at("episode").size(); ++i) {
-    const double e = number(tel.at("episode")[i]);
-    const int agent = static_cast<int>(number(tel.at("agent_id")[i]));
+  for (const auto& t : tel) {
+    const double e = t.episode;
+    const int agent = static_cast<int>(t.agent_id);
     auto [it, fresh] = returns.try_emplace(agent);
     if (fresh) it->second = {fmt::format("robot {}", agent), plot::colour(static_cast<std::size_t>(agent)), {}};
-    it->second.points.emplace_back(e, number(tel.at("episode_return")[i]));
-    eps[e].push_back(number(tel.at("epsilon")[i]));
-    loss[e].push_back(number(tel.at("loss")[i]));
-    q[e].push_back(number(tel.at("mean_q")[i]));
+    it->second.points.emplace_back(e, t.episode_return);
+    eps[e].push_back(t.epsilon);
+    loss[e].push_back(t.loss);
+    q[e].push_back(t.mean_q);
   }
   auto mean_series = [](const std::string& label, cv::Scalar colour, const std::map<double, std::vector<double>>& by_episode) {
     Series s{label, colour, {}};

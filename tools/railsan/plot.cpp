@@ -1,48 +1,12 @@
 #include "plot.h"
 
 #include <cmath>
-#include <fstream>
 #include <limits>
-#include <sstream>
-#include <stdexcept>
 
 #include <fmt/format.h>
 #include <opencv2/imgproc.hpp>
 
 namespace railsan::cli::plot {
-namespace fs = std::filesystem;
-
-// A CSV file as columns by header name (railsan's CSV files never quote).
-std::map<std::string, std::vector<std::string>> read_columns(const fs::path& file) {
-  std::ifstream in(file);
-  if (!in) throw std::runtime_error(fmt::format("cannot read {}", file.string()));
-  auto split = [](const std::string& line) {
-    std::vector<std::string> f;
-    std::stringstream ss(line);
-    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
-    if (!line.empty() && line.back() == ',') f.emplace_back();
-    return f;
-  };
-  std::string line;
-  if (!std::getline(in, line)) throw std::runtime_error(fmt::format("{} is empty", file.string()));
-  const std::vector<std::string> header = split(line);
-  std::map<std::string, std::vector<std::string>> cols;
-  while (std::getline(in, line)) {
-    if (line.empty()) continue;
-    const auto f = split(line);
-    for (std::size_t i = 0; i < header.size(); ++i) cols[header[i]].push_back(i < f.size() ? f[i] : "");
-  }
-  return cols;
-}
-
-double number(const std::string& s) {
-  if (s.empty()) return std::numeric_limits<double>::quiet_NaN();
-  try {
-    return std::stod(s);
-  } catch (const std::exception&) {
-    return std::numeric_limits<double>::quiet_NaN();
-  }
-}
 
 cv::Mat3b panel(const std::string& title, const std::vector<Series>& series, int width, int height,
                 const std::string& x_label) {

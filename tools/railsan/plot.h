@@ -1,8 +1,6 @@
 #pragma once
-// Small line charts and CSV reading for the pictures railsan writes next to its results
+// Small line charts for the pictures railsan writes next to its results
 // (learning curves, experiment plots). OpenCV drawing; no plotting library needed.
-#include <filesystem>
-#include <map>
 #include <string>
 #include <utility>
 #include <vector>
@@ -10,13 +8,6 @@
 #include <opencv2/core.hpp>
 
 namespace railsan::cli::plot {
-
-// A CSV file as columns by header name (railsan's CSV files never quote). Throws
-// std::runtime_error naming the file when it cannot be read or is empty.
-std::map<std::string, std::vector<std::string>> read_columns(const std::filesystem::path& file);
-
-// A CSV field as a number; NaN when empty or not a number.
-double number(const std::string& field);
 
 struct Series {
   std::string label;
