@@ -3,6 +3,7 @@
 // replay buffers, and team.json (preset, robots, station, seed, episodes played so far).
 #include <chrono>
 #include <cstdio>
+#include <exception>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -207,9 +208,14 @@ void add_train_command(CLI::App& app) {
       run_distributed(o->launch, !o->no_progress);
     } catch (const Exit&) {
       // Interrupted or failed: the agents saved what they learnt; count the episodes that finished.
-      team.episodes = before + count_episodes(o->launch.server.out);
-      write_team(dir, team);
-      write_learning_curve_of(o->launch.server.out);
+      // A run folder that cannot be read back is said, and the exit status stays the run's.
+      try {
+        team.episodes = before + count_episodes(o->launch.server.out);
+        write_team(dir, team);
+        write_learning_curve_of(o->launch.server.out);
+      } catch (const std::exception& err) {
+        spdlog::error("train: {} keeps {} episode(s) of training: {}", (dir / "team.json").string(), team.episodes, err.what());
+      }
       throw;
     }
     team.episodes = before + count_episodes(o->launch.server.out);
