@@ -7,13 +7,9 @@
 
 namespace CLI {
 class App;
-class Option;
 }
 
 namespace railsan::agent {
-
-// --dqn-preset as `railsan run` shows it too: declared here once.
-CLI::Option* add_dqn_preset_option(CLI::App& app, std::string& preset);
 
 struct AgentOptions {
   int domain = 0;
@@ -39,6 +35,10 @@ struct AgentOptions {
 
   // Every option of railsan-agent except --log-level (app::add_log_level_option).
   void add_to(CLI::App& app);
+  // Just the options named in `only`, as railsan-agent shows them: for the `railsan` commands that
+  // take some of the agent's options (run, train, eval). Throws std::logic_error naming an option
+  // railsan-agent does not have.
+  void add_to(CLI::App& app, const std::vector<std::string>& only);
   // The arguments (without the program) that parse back into these options.
   std::vector<std::string> to_argv() const;
   bool operator==(const AgentOptions&) const = default;

@@ -8,7 +8,6 @@
 
 namespace CLI {
 class App;
-class Option;
 }
 
 namespace railsan::server {
@@ -24,12 +23,6 @@ std::string_view to_string(CrowdKind c);
 // Throw std::invalid_argument naming the allowed values.
 Mode parse_mode(std::string_view text);
 CrowdKind parse_crowd_kind(std::string_view text);
-
-// Options that `railsan run` and `railsan train|eval` show exactly as railsan-server does: declared
-// here once, bound to wherever the command keeps the value.
-CLI::Option* add_episodes_option(CLI::App& app, int& episodes);
-CLI::Option* add_cell_px_option(CLI::App& app, int& cell_px);
-CLI::Option* add_force_option(CLI::App& app, bool& force);
 
 struct ServerOptions {
   int domain = 0;
@@ -69,6 +62,10 @@ struct ServerOptions {
 
   // Every option of railsan-server except --log-level (app::add_log_level_option).
   void add_to(CLI::App& app);
+  // Just the options named in `only`, as railsan-server shows them: for the `railsan` commands
+  // that take some of the server's options (run, train, eval). Throws std::logic_error naming an
+  // option railsan-server does not have.
+  void add_to(CLI::App& app, const std::vector<std::string>& only);
   // The arguments (without the program) that parse back into these options.
   std::vector<std::string> to_argv() const;
   bool operator==(const ServerOptions&) const = default;

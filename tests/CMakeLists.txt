@@ -65,7 +65,7 @@ railsan_test(agent_core_test agent_core_test.cpp)
 target_link_libraries(agent_core_test PRIVATE railsan_agent_core)
 # Each process's options: declared once, written back into the same options, as the launcher starts them.
 railsan_test(options_test options_test.cpp ${PROJECT_SOURCE_DIR}/tools/railsan/children.cpp)
-target_link_libraries(options_test PRIVATE railsan_server_options railsan_agent_options railsan_wifi_options railsan_sim CLI11::CLI11 fmt::fmt)
+target_link_libraries(options_test PRIVATE railsan_server_options railsan_agent_options railsan_wifi_options railsan_app railsan_sim CLI11::CLI11 fmt::fmt)
 target_include_directories(options_test PRIVATE ${PROJECT_SOURCE_DIR}/tools/railsan)
 railsan_test(lockstep_test lockstep_test.cpp)
 target_link_libraries(lockstep_test PRIVATE railsan_lockstep)

@@ -173,6 +173,86 @@ TEST(WifiOptions, WritesTheSubcommandFirstThenWhatDiffersFromTheDefaults) {
   EXPECT_EQ(o.to_argv(), expected);
 }
 
+// CLI11's message for a refused command line.
+template <typename Options>
+std::string refusal(const std::vector<std::string>& args) {
+  try {
+    (void)parse<Options>(args);
+  } catch (const CLI::ParseError& e) {
+    return e.what();
+  }
+  return "(accepted)";
+}
+
+TEST(DdsOptions, EveryOptionChangedParsesBackToTheSameOptions) {
+  cli::DdsOptions o;
+  o.transport = cli::Transport::discovery;
+  o.domain = 0;  // the default is -1 (pick one): 0 must be written
+  o.security_dir = "/pki dir";
+  ASSERT_NE(o, cli::DdsOptions{});
+  EXPECT_EQ(parse<cli::DdsOptions>(o.to_argv()), o);
+  const std::vector<std::string> expected{"--transport", "discovery", "--domain", "0", "--security", "/pki dir"};
+  EXPECT_EQ(o.to_argv(), expected);
+  EXPECT_TRUE(cli::DdsOptions{}.to_argv().empty());
+}
+
+TEST(DdsOptions, RefusesAValueOutsideItsRangeNamingTheOption) {
+  EXPECT_NE(refusal<cli::DdsOptions>({"--domain", "233"}).find("--domain"), std::string::npos);
+  EXPECT_NE(refusal<cli::DdsOptions>({"--domain", "-1"}).find("--domain"), std::string::npos);
+  EXPECT_NE(refusal<cli::DdsOptions>({"--transport", "tcp"}).find("--transport"), std::string::npos);
+  EXPECT_EQ(parse<cli::DdsOptions>({"--domain", "232"}).domain, 232);
+}
+
+// The options railsan run, train, eval and experiment take from railsan-server and railsan-agent.
+TEST(SharedOptions, ACommandTakesJustTheNamedOptionsWithTheProcesssHelpAndRange) {
+  CLI::App server_app{"server"}, agent_app{"agent"}, command{"command"};
+  server::ServerOptions server_full, server_part;
+  agent::AgentOptions agent_full, agent_part;
+  server_full.add_to(server_app);
+  agent_full.add_to(agent_app);
+  server_part.add_to(command, {"--seed", "--frame-every", "--mode", "--action-timeout-ms", "--tick-ms"});
+  agent_part.add_to(command, {"--checkpoint-every"});
+  std::vector<std::string> names;
+  for (const CLI::Option* o : command.get_options()) {
+    if (o->get_name() == "--help") continue;
+    names.push_back(o->get_name());
+    const CLI::App& owner = o->get_name() == "--checkpoint-every" ? agent_app : server_app;
+    EXPECT_EQ(o->get_description(), owner.get_option(o->get_name())->get_description()) << o->get_name();
+    EXPECT_EQ(o->get_default_str(), owner.get_option(o->get_name())->get_default_str()) << o->get_name();
+  }
+  const std::vector<std::string> expected{"--seed",    "--frame-every", "--mode", "--action-timeout-ms",
+                                          "--tick-ms", "--checkpoint-every"};
+  EXPECT_EQ(names, expected);  // in the order railsan-server declares them, and no others
+  std::vector<std::string> args{"9", "--checkpoint-every", "realtime", "--mode", "77", "--seed"};  // last first
+  command.parse(args);
+  EXPECT_EQ(server_part.seed, 77u);
+  EXPECT_EQ(server_part.mode, server::Mode::realtime);
+  EXPECT_EQ(agent_part.checkpoint_every, 9);
+  CLI::App other{"other"};
+  try {
+    server_part.add_to(other, {"--seed", "--checkpoint-every"});
+    ADD_FAILURE() << "--checkpoint-every is not railsan-server's";
+  } catch (const std::logic_error& e) {
+    EXPECT_NE(std::string(e.what()).find("--checkpoint-every"), std::string::npos) << e.what();
+  }
+}
+
+TEST(SharedOptions, RefuseAValueOutsideTheProcesssRangeNamingTheOption) {
+  const std::vector<std::string> required{"--map", "m", "--out", "o"};
+  const auto refused = [&](std::vector<std::string> args) {
+    args.insert(args.begin(), required.begin(), required.end());
+    return refusal<server::ServerOptions>(args);
+  };
+  for (const auto& [name, bad] : std::vector<std::pair<std::string, std::string>>{
+           {"--frame-every", "-1"}, {"--action-timeout-ms", "0"}, {"--tick-ms", "0"}, {"--episodes", "0"},
+           {"--cell-px", "33"}, {"--mode", "fast"}, {"--crowd", "people"}, {"--domain", "233"}, {"--seed", "-1"}}) {
+    EXPECT_NE(refused({name, bad}).find(name), std::string::npos) << name << " " << bad << ": " << refused({name, bad});
+  }
+  EXPECT_NE(refusal<agent::AgentOptions>({"--id", "1", "--checkpoint-every", "-1"}).find("--checkpoint-every"),
+            std::string::npos);
+  EXPECT_NE(refusal<agent::AgentOptions>({"--id", "1", "--dqn-preset", "huge"}).find("--dqn-preset"), std::string::npos);
+}
+
 cli::LaunchOptions a_run() {
   cli::LaunchOptions l;
   l.server.map_path = "/m.yaml";
@@ -186,7 +266,7 @@ cli::LaunchOptions a_run() {
   l.agent.save_dir = "/runs/r/team";
   l.robots = 2;
   l.bodies = {{2, 1}, {1, 3}};
-  l.security_dir = "/pki";
+  l.dds.security_dir = "/pki";
   return l;
 }
 

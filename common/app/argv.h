@@ -1,7 +1,8 @@
 #pragma once
-// Building a child process's command line from its option struct (the `to_argv()` of
-// server_options.h, agent_options.h, tools/wifi/wifi_options.h): an option is written only when
-// its value differs from the struct's default, so a command line says what was asked for.
+// Building a child process's command line by hand, option by option (tools/wifi/wifi_options.h,
+// whose options depend on its subcommand): an option is written only when its value differs from
+// the struct's default, so a command line says what was asked for. Options declared once with
+// app/declare.h are written back by `argv_of` instead; both write values with `text`.
 #include <cstdint>
 #include <string>
 #include <type_traits>

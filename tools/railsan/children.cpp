@@ -1,10 +1,12 @@
 // What each process of a `railsan run` is started with: the run's options, completed with what
-// only the launcher knows (the domain it picked, the fleet size, the robot's number and body).
+// only the launcher knows (the domain it picked, the fleet size, the robot's number and body); and
+// the options of how the processes meet (DdsOptions).
 #include <filesystem>
 #include <stdexcept>
 
 #include <fmt/format.h>
 
+#include "app/declare.h"
 #include "launcher.h"
 
 namespace railsan::cli {
@@ -25,13 +27,28 @@ Transport parse_transport(std::string_view text) {
   throw std::invalid_argument(fmt::format("--transport {}: expected shm, udp or discovery", text));
 }
 
+template <typename V>
+void declare(V& v, DdsOptions& o) {
+  v.choice("--transport", o.transport, "shm (one host), udp, or discovery (a Fast DDS Discovery Server)",
+           {"shm", "udp", "discovery"}, parse_transport);
+  v.option("--domain", o.domain, "DDS domain id (default: one at random, so runs do not mix)").check(CLI::Range(0, 232));
+  v.option("--security", o.security_dir,
+           "run every process with DDS-Security from this folder (deploy/security/make-pki.sh; docs/security.md)");
+}
+
+// The declaration as a value, for app::add_declared and app::argv_of.
+constexpr auto kDeclare = [](auto& v, DdsOptions& o) { declare(v, o); };
+
+void DdsOptions::add_to(CLI::App& app) { app::add_declared(app, *this, kDeclare); }
+std::vector<std::string> DdsOptions::to_argv() const { return app::argv_of(*this, kDeclare); }
+
 server::ServerOptions server_options_for(const LaunchOptions& opt, int domain) {
   server::ServerOptions s = opt.server;
   s.domain = domain;
   s.min_agents = opt.robots;
   s.max_agents = opt.robots;  // its own robots only: a stray agent on the domain is refused
   s.progress = true;
-  s.security_dir = opt.security_dir;
+  s.security_dir = opt.dds.security_dir;
   return s;
 }
 
@@ -39,7 +56,7 @@ agent::AgentOptions agent_options_for(const LaunchOptions& opt, int robot, int d
   agent::AgentOptions a = opt.agent;
   a.id = static_cast<std::uint32_t>(robot);
   a.domain = domain;
-  a.security_dir = opt.security_dir;
+  a.security_dir = opt.dds.security_dir;
   if (!opt.bodies.empty()) {
     const sim::RobotBody& b = opt.bodies.at(static_cast<std::size_t>(robot));
     a.footprint_radius_cells = b.footprint_radius_cells;
@@ -64,7 +81,7 @@ wifi::WifiOptions wifi_options_for(const LaunchOptions& opt, int domain) {
   w.updates.domain = domain;
   // It stays on the domain after its last update until the run ends and it is told to stop.
   w.updates.linger_s = 86400;
-  w.updates.security_dir = opt.security_dir;
+  w.updates.security_dir = opt.dds.security_dir;
   w.report = (std::filesystem::path(opt.server.out) / "wifi.json").string();
   return w;
 }

@@ -2,7 +2,6 @@
 #include "app/process.h"
 #include "launcher.h"
 #include "world_options.h"
-#include "app/enum_option.h"
 
 #include <unistd.h>
 
@@ -111,7 +110,7 @@ struct RunCommand {
   runner::RunOptions run;
   LaunchOptions launch;
   std::string team, out, runtime = "dds", wifi_input = "simulate";
-  bool force = false, no_progress = false;
+  bool no_progress = false;
 
   void add_to(CLI::App& cmd) {
     world.add_to(cmd);
@@ -126,14 +125,10 @@ struct RunCommand {
         ->check(CLI::IsMember(policy_choices))->capture_default_str();
     cmd.add_option("--team", team, "start the learners from this team folder (railsan train) instead of the shipped team "
                                    "(--policy auto) or fresh, untrained learners (--policy dqn)");
-    agent::add_dqn_preset_option(cmd, run.dqn_preset);
-    server::add_episodes_option(cmd, run.episodes);
-    cmd.add_option("--seed", run.seed, "run seed (episode e uses a seed derived from it)")->capture_default_str();
+    launch.agent.add_to(cmd, {"--dqn-preset"});
+    launch.server.add_to(cmd, {"--episodes", "--seed"});
     cmd.add_option("--out", out, "run folder (default: runs/<UTC time>-<policy>-<robots>r)");
-    server::add_force_option(cmd, force);
-    cmd.add_option("--frame-every", run.frame_every_steps, "write a PNG frame every K steps (0: first and last only)")
-        ->check(CLI::Range(0, 1'000'000))->capture_default_str();
-    server::add_cell_px_option(cmd, run.cell_px);
+    launch.server.add_to(cmd, {"--force", "--frame-every", "--cell-px"});
     cmd.add_flag("--no-progress", no_progress, "no live progress bar");
     add_dds_options(cmd);
     add_wifi_options(cmd);
@@ -143,27 +138,12 @@ struct RunCommand {
     cmd.add_option("--runtime", runtime, "dds: a railsan-server and one railsan-agent process per robot; "
                                          "in-process: the same simulation in this process")
         ->check(CLI::IsMember({"dds", "in-process"}))->capture_default_str();
-    app::add_enum_option(cmd, "--transport", launch.transport,
-                         "dds: shm (one host), udp, or discovery (a Fast DDS Discovery Server)", {"shm", "udp", "discovery"},
-                         parse_transport);
-    cmd.add_option("--domain", launch.domain, "dds: DDS domain id (default: one at random, so runs do not mix)")
-        ->check(CLI::Range(0, 232));
-    cmd.add_option("--security", launch.security_dir,
-                   "dds: run every process with DDS-Security from this folder (deploy/security/make-pki.sh; docs/security.md)");
-    app::add_enum_option(cmd, "--mode", launch.server.mode, "dds: lockstep (wait for every agent) or realtime (fixed tick)",
-                         {"lockstep", "realtime"}, server::parse_mode);
-    cmd.add_option("--action-timeout-ms", launch.server.action_timeout_ms,
-                   "dds lockstep: how long a step waits for a silent agent")
-        ->check(CLI::Range(1, 3'600'000))->capture_default_str();
-    cmd.add_option("--tick-ms", launch.server.tick_ms, "dds realtime: the step period")->check(CLI::Range(1, 3'600'000))
-        ->capture_default_str();
+    launch.dds.add_to(cmd);
+    launch.server.add_to(cmd, {"--mode", "--action-timeout-ms", "--tick-ms"});
   }
 
   void add_wifi_options(CLI::App& cmd) {
-    app::add_enum_option(cmd, "--crowd", launch.server.crowd,
-                         "sim: the config's simulated clusters; wifi: passenger positions from a railsan-wifi process "
-                         "(--wifi), folded into the heatmap every crowd.update_period_steps (dds runtime)",
-                         {"sim", "wifi"}, server::parse_crowd_kind);
+    launch.server.add_to(cmd, {"--crowd"});
     wifi::WifiOptions& w = launch.wifi;
     cmd.add_option("--wifi", wifi_input, "crowd wifi: a recording to replay (CSV or Meraki-style JSON), or simulate")
         ->capture_default_str();
@@ -228,7 +208,17 @@ struct RunCommand {
     return load_dir;
   }
 
+  // The in-process runtime plays with the values the server and the agents would be given.
+  void take_process_options() {
+    run.episodes = launch.server.episodes;
+    run.seed = launch.server.seed;
+    run.frame_every_steps = launch.server.frame_every_steps;
+    run.cell_px = launch.server.cell_px;
+    run.dqn_preset = launch.agent.dqn_preset;
+  }
+
   void execute() {
+    take_process_options();
     run.config = world.config();
     run.map = world.map();
     run.map_path = world.map_path;
@@ -241,7 +231,7 @@ struct RunCommand {
     const std::string load_dir = team_to_load();
     const std::string dir = out.empty() ? default_out_dir(run.policy, run.robots) : out;
     if (runtime == "dds") {
-      refuse_existing_run(dir, force);
+      refuse_existing_run(dir, launch.server.force);
       run_distributed(launch_options(load_dir, dir), !no_progress);
       return;
     }
@@ -254,12 +244,7 @@ struct RunCommand {
     s.map_path = fs::absolute(world.map_path).string();
     s.config_path = world.config_path.empty() ? "" : fs::absolute(world.config_path).string();
     s.overrides = world.overrides;
-    s.episodes = run.episodes;
-    s.seed = run.seed;
     s.out = dir;
-    s.force = force;
-    s.frame_every_steps = run.frame_every_steps;
-    s.cell_px = run.cell_px;
     l.robots = run.robots;
     l.agent.policy = run.policy;
     if (run.policy == "dqn") {
@@ -267,7 +252,6 @@ struct RunCommand {
       l.agent.load_dir = load_dir.empty() ? "" : fs::absolute(load_dir).string();
       l.agent.save_dir = fs::absolute(fs::path(dir) / "team").string();
     }
-    l.agent.dqn_preset = run.dqn_preset;
     l.bodies = run.bodies;
     l.log_level = app::log_level_name();
     return l;
@@ -276,7 +260,7 @@ struct RunCommand {
   // --runtime in-process: the same robots as the agents would be, robot k's learner from
   // agent-<k>.ckpt when a team is given.
   void run_here(const std::string& load_dir, const std::string& dir) {
-    runlog::RunFolder folder(dir, force);
+    runlog::RunFolder folder(dir, launch.server.force);
     spdlog::info("run: {} x {} station '{}' ({} free cells), {} robot(s), policy {}, {} episode(s), seed {} -> {}",
                  run.map->rows(), run.map->cols(), run.map->name, run.map->free_cells(), run.robots, run.policy,
                  run.episodes, run.seed, dir);

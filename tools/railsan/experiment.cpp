@@ -15,7 +15,6 @@
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
-#include "app/enum_option.h"
 #include "app/process.h"
 #include "commands.h"
 #include "config/config_io.h"
@@ -77,8 +76,8 @@ struct ExperimentCommand {
   Plan plan;
   std::string out;
   bool no_progress = false;
-  Transport transport = Transport::shm;
-  int domain = -1;
+  DdsOptions dds;
+  server::ServerOptions server;  // the options every cell's server shares with the experiment (--seed)
 
   void add_to(CLI::App& cmd) {
     world.add_to(cmd);
@@ -97,19 +96,18 @@ struct ExperimentCommand {
                    "case2/figure2: moving cluster counts (default: case2 100,400,700; figure2 700)")
         ->delimiter(',')->check(CLI::Range(1, 1'000'000));
     cmd.add_option("--steps", plan.steps, "figure2: steps before the picture")->check(CLI::Range(1, 100'000))->capture_default_str();
-    cmd.add_option("--seed", plan.seed, "run seed (default 1000003: held out, training never uses it)")->capture_default_str();
+    server.seed = kHeldOutSeed;  // training never uses it
+    server.add_to(cmd, {"--seed"});
     cmd.add_option("--teams", plan.teams_dir, "dqn: folder with the trained teams <station>-fast-<N>r (default: the shipped teams/)");
     cmd.add_option("--out", out, "experiment folder (default results/<kind>; the same command again resumes it)");
-    app::add_enum_option(cmd, "--transport", transport, "shm, udp or discovery", {"shm", "udp", "discovery"},
-                         parse_transport);
-    cmd.add_option("--domain", domain, "DDS domain id (default: one at random per run, so runs do not mix)")
-        ->check(CLI::Range(0, 232));
+    dds.add_to(cmd);
     cmd.add_flag("--no-progress", no_progress, "no live progress bar");
   }
 
   // The plan asked for, with each kind's defaults where nothing was asked, and absolute paths.
   Plan settled_plan() const {
     Plan p = plan;
+    p.seed = server.seed;
     const bool fig = p.kind == "figure2";
     if (p.episodes == 0) p.episodes = p.kind == "case1" ? 20 : p.kind == "case2" ? 5 : 1;
     if (p.robots.empty()) p.robots = fig ? std::vector<int>{0, 2, 4, 6, 8} : std::vector<int>{2, 4, 6, 8};
@@ -180,8 +178,7 @@ struct ExperimentCommand {
     l.server.out = run.string();
     l.server.force = true;  // an unfinished earlier attempt is played again
     l.server.frame_every_steps = p.kind == "figure2" ? p.steps : 0;
-    l.transport = transport;
-    l.domain = domain;
+    l.dds = dds;
     l.log_level = app::log_level_name();
     try {
       run_distributed(l, !no_progress);

@@ -143,28 +143,28 @@ std::string last_wifi_error(const fs::path& log) {
 // Every identity the run needs, checked before anything starts (a fleet larger than the PKI, a
 // tampered file), with the file named.
 void check_security(const LaunchOptions& opt) {
-  if (opt.security_dir.empty()) return;
-  if (opt.transport == Transport::discovery) {
+  if (opt.dds.security_dir.empty()) return;
+  if (opt.dds.transport == Transport::discovery) {
     throw std::invalid_argument("--security runs over shm or udp; the Discovery Server (--transport discovery) has no "
                                 "identity of its own");
   }
-  dds::check_security_files({opt.security_dir, "server"});
-  if (opt.server.crowd == server::CrowdKind::wifi) dds::check_security_files({opt.security_dir, "wifi"});
-  for (int k = 0; k < opt.robots; ++k) dds::check_security_files({opt.security_dir, dds::agent_identity(static_cast<unsigned>(k))});
+  dds::check_security_files({opt.dds.security_dir, "server"});
+  if (opt.server.crowd == server::CrowdKind::wifi) dds::check_security_files({opt.dds.security_dir, "wifi"});
+  for (int k = 0; k < opt.robots; ++k) dds::check_security_files({opt.dds.security_dir, dds::agent_identity(static_cast<unsigned>(k))});
 }
 
 // Unless told, a domain nobody on this host is using: two runs on one domain would mix.
 int choose_domain(const LaunchOptions& opt) {
-  if (opt.domain < 0) {
+  if (opt.dds.domain < 0) {
     std::mt19937 pick(std::random_device{}());
     return dds::pick_free_domain(pick);
   }
-  if (dds::domain_in_use(opt.domain)) {
+  if (dds::domain_in_use(opt.dds.domain)) {
     spdlog::warn("run: DDS domain {} is already in use on this host; if another railsan run is on it, the two will mix "
                  "(leave --domain out to get a free one)",
-                 opt.domain);
+                 opt.dds.domain);
   }
-  return opt.domain;
+  return opt.dds.domain;
 }
 
 // A child's command line: its program, its options, the run's log level.
@@ -182,8 +182,8 @@ class Fleet {
 
   // The Fast DDS profile of the transport, for every child; for discovery, the Discovery Server.
   void start_transport(int domain) {
-    const std::string transport(to_string(opt_.transport));
-    if (opt_.transport != Transport::discovery) {
+    const std::string transport(to_string(opt_.dds.transport));
+    if (opt_.dds.transport != Transport::discovery) {
       env_.push_back("FASTRTPS_DEFAULT_PROFILES_FILE=" +
                      (fs::path(data_dir()) / "deploy" / "fastdds" / (transport + ".xml")).string());
       return;
@@ -388,7 +388,7 @@ int launch_distributed(const LaunchOptions& opt, const std::atomic<bool>& stop,
   if (pipe(pipe_fds) != 0) throw std::runtime_error("cannot create a pipe");
   spdlog::info("run: railsan-server{} and {} railsan-agent process(es) on DDS domain {} ({} transport); logs in {}",
                opt.server.crowd == server::CrowdKind::wifi ? ", railsan-wifi" : "", opt.robots, domain,
-               to_string(opt.transport), logs.string());
+               to_string(opt.dds.transport), logs.string());
   fleet.start_processes(own_bin_dir(), domain, pipe_fds[1]);
   close(pipe_fds[1]);
   fleet.watch(pipe_fds[0], stop, on_progress);

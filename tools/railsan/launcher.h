@@ -13,6 +13,10 @@
 #include "sim/episode.h"
 #include "wifi_options.h"
 
+namespace CLI {
+class App;
+}
+
 namespace railsan::cli {
 
 // How the processes of a run find each other: shared memory on one host, UDP, or a Fast DDS
@@ -20,6 +24,21 @@ namespace railsan::cli {
 enum class Transport { shm, udp, discovery };
 std::string_view to_string(Transport t);
 Transport parse_transport(std::string_view text);  // throws std::invalid_argument naming the choices
+
+// How the processes of a run meet: declared once here for `railsan run`, `train`, `eval` and
+// `experiment`.
+struct DdsOptions {
+  Transport transport = Transport::shm;
+  int domain = -1;  // -1: pick one at random
+  // DDS-Security (docs/security.md): the folder of deploy/security/make-pki.sh; every process runs
+  // as its identity there (server, agent-<k>, wifi). Empty: no security.
+  std::string security_dir;
+
+  void add_to(CLI::App& app);
+  // The arguments that parse back into these options (for the round-trip tests).
+  std::vector<std::string> to_argv() const;
+  bool operator==(const DdsOptions&) const = default;
+};
 
 // railsan-wifi's options in a run before the user's: a simulated day, 15 times faster than real.
 wifi::WifiOptions run_wifi_defaults();
@@ -32,8 +51,7 @@ struct LaunchOptions {
   // domain, body and --security.
   agent::AgentOptions agent;
   int robots = 8;
-  Transport transport = Transport::shm;
-  int domain = -1;                // -1: pick one at random
+  DdsOptions dds;
   std::string log_level = "info";
   // One body per robot (heterogeneous teams); empty: every robot has the config's footprint, speed 1.
   std::vector<sim::RobotBody> bodies;
@@ -41,9 +59,6 @@ struct LaunchOptions {
   // (docs/wifi.md): a recording replayed or, by default, the simulated crowd of 8 to 24 h at 15
   // station seconds per wall second. The launcher sets its map, seed, domain and report.
   wifi::WifiOptions wifi = run_wifi_defaults();
-  // DDS-Security (docs/security.md): the folder of deploy/security/make-pki.sh; every process runs
-  // as its identity there (server, agent-<k>, wifi). Empty: no security.
-  std::string security_dir;
 };
 
 // The options each child of a run is started with, on DDS domain `domain` (the launcher writes

@@ -14,7 +14,6 @@
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
-#include "app/enum_option.h"
 #include "app/process.h"
 #include "checkpoint/checkpoint.h"
 #include "commands.h"
@@ -72,7 +71,6 @@ struct LearnOptions {
   LaunchOptions launch;
   std::string team;
   std::string out;
-  bool force = false;
   bool no_progress = false;
 
   void add_to(CLI::App& cmd, int default_episodes) {
@@ -82,22 +80,12 @@ struct LearnOptions {
     launch.server.frame_every_steps = 0;
     cmd.add_option("--robots", launch.robots, "team size")->check(CLI::Range(1, 254))->capture_default_str();
     cmd.add_option("--team", team, "team folder (checkpoints); default runs/teams/<station>-<preset>-<robots>r");
-    cmd.add_option("--dqn-preset", launch.agent.dqn_preset, "hyperparameter preset")
-        ->check(CLI::IsMember(dqn::preset_names()))->capture_default_str();
-    cmd.add_option("--episodes", launch.server.episodes, "episodes to play")->check(CLI::Range(1, 1'000'000))->capture_default_str();
-    cmd.add_option("--seed", launch.server.seed, "run seed (train: the team's by default, so a resumed training continues it; eval: 1000003, held out)");
+    launch.agent.add_to(cmd, {"--dqn-preset"});
+    launch.server.add_to(cmd, {"--episodes", "--seed"});
     cmd.add_option("--out", out, "run folder (default runs/<UTC time>-<command>-<robots>r)");
-    server::add_force_option(cmd, force);
-    cmd.add_option("--frame-every", launch.server.frame_every_steps, "PNG frame every K steps (0: first and last only)")
-        ->check(CLI::Range(0, 1'000'000))->capture_default_str();
-    cmd.add_option("--domain", launch.domain, "DDS domain id (default: one at random, so runs do not mix)")
-        ->check(CLI::Range(0, 232));
-    cmd.add_option("--security", launch.security_dir,
-                   "run every process with DDS-Security from this folder (deploy/security/make-pki.sh; docs/security.md)");
-    app::add_enum_option(cmd, "--transport", launch.transport, "shm, udp or discovery", {"shm", "udp", "discovery"},
-                         parse_transport);
-    cmd.add_option("--action-timeout-ms", launch.server.action_timeout_ms, "how long a step waits for a silent agent")
-        ->check(CLI::Range(1, 3'600'000))->capture_default_str();
+    launch.server.add_to(cmd, {"--force", "--frame-every"});
+    launch.dds.add_to(cmd);
+    launch.server.add_to(cmd, {"--action-timeout-ms"});
     cmd.add_flag("--no-progress", no_progress, "no live progress bar");
   }
 
@@ -113,13 +101,12 @@ struct LearnOptions {
     launch.server.config_path = world.config_path.empty() ? "" : fs::absolute(world.config_path).string();
     launch.server.overrides = world.overrides;
     launch.agent.policy = "dqn";
-    launch.server.force = force;
     launch.log_level = app::log_level_name();
     const fs::path dir = team.empty() ? fs::path("runs") / "teams" / fmt::format("{}-{}-{}r", fs::path(world.map_path).stem().string(),
                                                                          launch.agent.dqn_preset, launch.robots)
                                       : fs::path(team);
     launch.server.out = out.empty() ? fmt::format("runs/{}-{}-{}r", stamp(), command, launch.robots) : out;
-    refuse_existing_run(launch.server.out, force);
+    refuse_existing_run(launch.server.out, launch.server.force);
     return fs::absolute(dir);
   }
 };
@@ -168,14 +155,12 @@ void require_checkpoints(const fs::path& dir, int robots, const std::string& pre
 }
 
 void add_train_command(CLI::App& app) {
-  auto* cmd = app.add_subcommand("train", "train a DQN team over the real server and agent processes; resumes a team folder");
+  auto* cmd = app.add_subcommand(
+      "train", "train a DQN team over the real server and agent processes; resumes a team folder (and its --seed, unless given)");
   auto o = std::make_shared<LearnOptions>();
   o->launch.robots = 4;
   o->add_to(*cmd, 100);
-  cmd->add_option("--checkpoint-every", o->launch.agent.checkpoint_every, "episodes between checkpoints (and at the end)")
-      ->check(CLI::Range(1, 1'000'000))->capture_default_str();
-  cmd->add_flag("--save-replay", o->launch.agent.save_replay,
-                "at the end, also save each robot's replay buffer, so that the next train resumes exactly");
+  o->launch.agent.add_to(*cmd, {"--checkpoint-every", "--save-replay"});
   auto* seed_opt = cmd->get_option("--seed");
   cmd->callback([=] {
     const fs::path dir = o->prepare("train");
@@ -227,7 +212,8 @@ void add_train_command(CLI::App& app) {
 }
 
 void add_eval_command(CLI::App& app) {
-  auto* cmd = app.add_subcommand("eval", "evaluate a trained team (greedy, no learning) over the real processes");
+  auto* cmd = app.add_subcommand(
+      "eval", "evaluate a trained team (greedy, no learning) over the real processes, on held-out seeds by default");
   auto o = std::make_shared<LearnOptions>();
   o->launch.robots = 4;
   o->launch.server.seed = 1'000'003;  // held-out seeds by default: not the training run's
