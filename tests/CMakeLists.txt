@@ -42,6 +42,8 @@ target_link_libraries(cli_test PRIVATE nlohmann_json::nlohmann_json OpenCV::imgc
 add_dependencies(cli_test railsan)
 # Real railsan-server / railsan-agent processes over DDS.
 railsan_process_test(dds_runtime_test 180)
+# `railsan run`'s options as its real children get them.
+railsan_process_test(run_children_test 120)
 target_link_libraries(dds_runtime_test PRIVATE railsan_protocol railsan_mapio)
 railsan_process_test(policy_conformance_test 300)
 target_link_libraries(policy_conformance_test PRIVATE railsan_runner railsan_dqn railsan_mapio)

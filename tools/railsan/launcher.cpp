@@ -174,11 +174,23 @@ std::vector<std::string> command_line(const fs::path& program, std::vector<std::
   return options;
 }
 
+// One word of a command line as a POSIX shell reads it back: quoted when it holds anything but
+// letters, digits and _ . / = : , + - @ %.
+std::string shell_word(const std::string& word) {
+  const bool plain = !word.empty() && word.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz"
+                                                             "0123456789_./=:,+-@%") == std::string::npos;
+  if (plain) return word;
+  std::string quoted = "'";
+  for (char c : word) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return quoted + "'";
+}
+
 // Every process of one run, started in the order they need each other, and what the launcher
-// learns about them while they run.
+// learns about them while they run. Each command line, with the environment the launcher adds,
+// is one line of logs/commands.txt: what every process was started with, to start it again by hand.
 class Fleet {
  public:
-  Fleet(const LaunchOptions& opt, fs::path logs) : opt_(opt), logs_(std::move(logs)) {}
+  Fleet(const LaunchOptions& opt, fs::path logs) : opt_(opt), logs_(std::move(logs)), commands_(logs_ / "commands.txt") {}
 
   // The Fast DDS profile of the transport, for every child; for discovery, the Discovery Server.
   void start_transport(int domain) {
@@ -191,8 +203,7 @@ class Fleet {
     const int port = 11811 + domain;
     env_.push_back("FASTRTPS_DEFAULT_PROFILES_FILE=" + discovery_profile(logs_, port).string());
     discovery_.emplace("discovery server",
-                       std::vector<std::string>{"/usr/bin/fast-discovery-server", "-i", "0", "-l", "127.0.0.1", "-p",
-                                                std::to_string(port)},
+                       recorded({"/usr/bin/fast-discovery-server", "-i", "0", "-l", "127.0.0.1", "-p", std::to_string(port)}, {}),
                        std::vector<std::string>{}, logs_ / "discovery-server.log", -1);
   }
 
@@ -201,17 +212,18 @@ class Fleet {
   void start_processes(const fs::path& bin, int domain, int progress_fd) {
     if (opt_.server.crowd == server::CrowdKind::wifi) {
       wifi_.emplace("railsan-wifi",
-                    command_line(bin / "railsan-wifi", wifi_options_for(opt_, domain).to_argv(), opt_.log_level), env_,
-                    logs_ / "wifi.log", -1);
+                    recorded(command_line(bin / "railsan-wifi", wifi_options_for(opt_, domain).to_argv(), opt_.log_level)),
+                    env_, logs_ / "wifi.log", -1);
     }
     server_.emplace("railsan-server",
-                    command_line(bin / "railsan-server", server_options_for(opt_, domain).to_argv(), opt_.log_level), env_,
-                    logs_ / "server.log", progress_fd);
+                    recorded(command_line(bin / "railsan-server", server_options_for(opt_, domain).to_argv(), opt_.log_level)),
+                    env_, logs_ / "server.log", progress_fd);
     agents_.reserve(static_cast<std::size_t>(opt_.robots));
     for (int k = 0; k < opt_.robots; ++k) {
-      agents_.emplace_back(fmt::format("railsan-agent {}", k),
-                           command_line(bin / "railsan-agent", agent_options_for(opt_, k, domain).to_argv(), opt_.log_level),
-                           env_, logs_ / fmt::format("agent-{}.log", k), -1);
+      agents_.emplace_back(
+          fmt::format("railsan-agent {}", k),
+          recorded(command_line(bin / "railsan-agent", agent_options_for(opt_, k, domain).to_argv(), opt_.log_level)), env_,
+          logs_ / fmt::format("agent-{}.log", k), -1);
     }
     reported_.assign(agents_.size(), false);
   }
@@ -282,6 +294,17 @@ class Fleet {
   }
 
  private:
+  // Writes a command line to logs/commands.txt and returns it.
+  std::vector<std::string> recorded(std::vector<std::string> argv) { return recorded(std::move(argv), env_); }
+  std::vector<std::string> recorded(std::vector<std::string> argv, const std::vector<std::string>& env) {
+    std::string line;
+    for (const auto& word : env) line += shell_word(word) + " ";
+    for (const auto& word : argv) line += shell_word(word) + " ";
+    line.pop_back();
+    commands_ << line << std::endl;
+    return argv;
+  }
+
   void stop_server() {
     server_->signal(SIGINT);
     forwarded_ = true;
@@ -350,6 +373,7 @@ class Fleet {
 
   const LaunchOptions& opt_;
   const fs::path logs_;
+  std::ofstream commands_;
   std::vector<std::string> env_;
   std::optional<Child> discovery_, wifi_, server_;
   std::vector<Child> agents_;
