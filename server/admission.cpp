@@ -48,15 +48,17 @@ void ServerCore::on_hello(const Hello& h, const std::vector<std::string>& partit
                                                           h.agent_id, protocol::agent_partition(h.agent_id)));
   }
   std::optional<Rejection> refused;
+  if (const std::optional<protocol::HelloFault> fault = protocol::hello_error(h, hello_terms_)) {
+    refused = rejection_of(*fault);
+  }
   bool joined = false;
-  sim::RobotBody body;
-  {
+  const sim::RobotBody body = protocol::hello_body(h, hello_terms_.default_footprint_radius_cells);
+  if (!refused) {
     std::lock_guard<std::mutex> lock(state_mutex_);
     const AgentInfo* before = registry_.find(h.agent_id);
     const bool was_alive = before && before->alive && before->owner == h.owner;
-    refused = registry_.offer(h);
+    refused = registry_.offer(h, body);
     joined = !refused && !was_alive;
-    if (joined) body = registry_.find(h.agent_id)->body;
   }
   if (refused) return reject(*refused, fmt::format("hello from agent {}", h.agent_id));
   if (!joined) return;

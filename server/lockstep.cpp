@@ -1,7 +1,5 @@
 #include "lockstep.h"
 
-#include "protocol/codec.h"
-
 #include <algorithm>
 
 namespace railsan::server {
@@ -37,19 +35,19 @@ std::uint64_t RejectionCounts::total() const {
   return t;
 }
 
-AgentRegistry::AgentRegistry(std::uint32_t protocol, std::uint32_t run_id, std::uint32_t rows, std::uint32_t cols,
-                             std::uint64_t map_hash, int default_footprint, std::size_t max_live)
-    : protocol_(protocol), run_id_(run_id), rows_(rows), cols_(cols), map_hash_(map_hash),
-      default_footprint_(default_footprint), max_live_(max_live) {}
+Rejection rejection_of(protocol::HelloFault fault) {
+  switch (fault) {
+    case protocol::HelloFault::kWrongProtocol: return Rejection::kWrongProtocol;
+    case protocol::HelloFault::kWrongRun: return Rejection::kWrongRun;
+    case protocol::HelloFault::kWrongMap: return Rejection::kWrongMap;
+    case protocol::HelloFault::kBadText: return Rejection::kBadText;
+    case protocol::HelloFault::kBadBody: return Rejection::kBadBody;
+  }
+  return Rejection::kMalformed;
+}
 
-std::optional<Rejection> AgentRegistry::offer(const Hello& h) {
-  if (h.protocol != protocol_) return Rejection::kWrongProtocol;
-  if (h.run_id != run_id_) return Rejection::kWrongRun;
-  if (h.map_rows != rows_ || h.map_cols != cols_ || h.map_hash != map_hash_) return Rejection::kWrongMap;
-  if (!protocol::valid_name(h.policy)) return Rejection::kBadText;  // it goes into episodes.csv and the logs
+std::optional<Rejection> AgentRegistry::offer(const Hello& h, const sim::RobotBody& body) {
   auto it = agents_.find(h.agent_id);
-  const sim::RobotBody body{h.footprint_radius_cells == -1 ? default_footprint_ : h.footprint_radius_cells, h.speed_cells};
-  if (!sim::valid_body(body)) return Rejection::kBadBody;
   if (it != agents_.end() && it->second.alive && it->second.owner != h.owner) return Rejection::kDuplicateAgent;
   const bool alive_already = it != agents_.end() && it->second.alive;  // a repeat of its own hello
   if (!alive_already && max_live_ > 0 && live_agents().size() >= max_live_) return Rejection::kFleetFull;

@@ -1,7 +1,8 @@
 #pragma once
 // The server's bookkeeping, free of DDS: who the agents are (AgentRegistry) and which actions a
-// step has collected (LockstepCoordinator). Every incoming sample passes through here; anything
-// hostile or broken is rejected with a reason, counted, and changes nothing.
+// step has collected (LockstepCoordinator). Every incoming sample passes through here, after the
+// checks of what came off the wire (protocol/messages.h); anything hostile or broken is rejected
+// with a reason, counted, and changes nothing.
 #include <array>
 #include <cstdint>
 #include <map>
@@ -66,15 +67,19 @@ struct AgentInfo {
   sim::RobotBody body;
 };
 
+// The counter a hello refused at the wire boundary (protocol::hello_error) is counted under.
+Rejection rejection_of(protocol::HelloFault fault);
+
+// Who holds which agent id: a hello that passed protocol::hello_error joins here, unless its id is
+// another live process's or the fleet is full.
 class AgentRegistry {
  public:
-  // default_footprint: the body of an agent that leaves its footprint to the server (-1).
   // max_live: how many agents may be alive at once (0: no limit); a dead agent's place is free again.
-  AgentRegistry(std::uint32_t protocol, std::uint32_t run_id, std::uint32_t rows, std::uint32_t cols,
-                std::uint64_t map_hash, int default_footprint = 1, std::size_t max_live = 0);
+  explicit AgentRegistry(std::size_t max_live = 0) : max_live_(max_live) {}
 
-  // Accepts a hello (a new agent, a repeat, or a restart of a dead one) or says why not.
-  std::optional<Rejection> offer(const Hello& hello);
+  // Accepts a hello with the body it plays in (a new agent, a repeat, or a restart of a dead one)
+  // or says why not.
+  std::optional<Rejection> offer(const Hello& hello, const sim::RobotBody& body);
   // A participant is gone: its agents are no longer alive. Returns their ids.
   std::vector<std::uint32_t> lose(const std::string& owner);
 
@@ -83,9 +88,6 @@ class AgentRegistry {
   const std::map<std::uint32_t, AgentInfo>& agents() const { return agents_; }
 
  private:
-  std::uint32_t protocol_, run_id_, rows_, cols_;
-  std::uint64_t map_hash_;
-  int default_footprint_;
   std::size_t max_live_;
   std::map<std::uint32_t, AgentInfo> agents_;
 };

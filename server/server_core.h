@@ -146,6 +146,7 @@ class ServerCore {
   std::shared_ptr<const sim::StationMap> map_;
   std::uint32_t run_id_;
   std::uint64_t map_hash_;
+  protocol::HelloTerms hello_terms_;  // what a hello must agree with: this run, its map, the default body
   mutable std::mutex state_mutex_;  // registry, coordinator, rejections, agents_lost_: main thread and action listener
   AgentRegistry registry_;
   LockstepCoordinator coordinator_;

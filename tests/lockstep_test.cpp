@@ -1,5 +1,6 @@
-// The server's bookkeeping without DDS: which hellos the AgentRegistry accepts, which actions the
-// LockstepCoordinator collects, and that every rejection leaves the state untouched.
+// The server's bookkeeping without DDS: which hellos the AgentRegistry accepts (once they passed
+// protocol::hello_error), which actions the LockstepCoordinator collects, and that every rejection
+// leaves the state untouched.
 #include <cstdint>
 #include <optional>
 #include <set>
@@ -14,25 +15,19 @@ namespace railsan::server {
 namespace {
 using sim::Action;
 
-constexpr std::uint32_t kProtocol = 1;
 constexpr std::uint32_t kRun = 7;
-constexpr std::uint32_t kRows = 10;
-constexpr std::uint32_t kCols = 20;
-constexpr std::uint64_t kHash = 0xABC;
+constexpr sim::RobotBody kBody{1, 1};
 
-AgentRegistry make_registry() { return AgentRegistry(kProtocol, kRun, kRows, kCols, kHash); }
+AgentRegistry make_registry() { return AgentRegistry(); }
 
+// A hello that passed protocol::hello_error (tests/wire_mapping_test.cpp checks those checks).
 Hello hello(std::uint32_t id, const std::string& owner, std::uint64_t incarnation = 1,
             const std::string& policy = "greedy") {
   Hello h;
   h.agent_id = id;
-  h.protocol = kProtocol;
   h.incarnation = incarnation;
   h.policy = policy;
   h.run_id = kRun;
-  h.map_rows = kRows;
-  h.map_cols = kCols;
-  h.map_hash = kHash;
   h.owner = owner;
   return h;
 }
@@ -52,7 +47,7 @@ using Actions = std::vector<std::optional<Action>>;
 
 TEST(AgentRegistry, AcceptsAValidHello) {
   AgentRegistry reg = make_registry();
-  EXPECT_EQ(reg.offer(hello(3, "p3", 11, "random")), std::nullopt);
+  EXPECT_EQ(reg.offer(hello(3, "p3", 11, "random"), kBody), std::nullopt);
   const AgentInfo* info = reg.find(3);
   ASSERT_NE(info, nullptr);
   EXPECT_EQ(info->id, 3u);
@@ -65,108 +60,47 @@ TEST(AgentRegistry, AcceptsAValidHello) {
 }
 
 TEST(AgentRegistry, AFullFleetRefusesNewcomersButNotItsOwnAgentsAndFreesTheDeadOnesPlaces) {
-  AgentRegistry reg(kProtocol, kRun, kRows, kCols, kHash, 1, 2);  // at most 2 alive
-  EXPECT_EQ(reg.offer(hello(0, "p0")), std::nullopt);
-  EXPECT_EQ(reg.offer(hello(1, "p1")), std::nullopt);
-  EXPECT_EQ(reg.offer(hello(2, "p2")), Rejection::kFleetFull);
+  AgentRegistry reg(2);  // at most 2 alive
+  EXPECT_EQ(reg.offer(hello(0, "p0"), kBody), std::nullopt);
+  EXPECT_EQ(reg.offer(hello(1, "p1"), kBody), std::nullopt);
+  EXPECT_EQ(reg.offer(hello(2, "p2"), kBody), Rejection::kFleetFull);
   EXPECT_EQ(reg.find(2), nullptr);                                // refused: not even remembered
-  EXPECT_EQ(reg.offer(hello(0, "p0", 2)), std::nullopt);          // agent 0 says hello again: no newcomer
-  EXPECT_EQ(reg.offer(hello(1, "px")), Rejection::kDuplicateAgent);  // its id from another process: as before
+  EXPECT_EQ(reg.offer(hello(0, "p0", 2), kBody), std::nullopt);          // agent 0 says hello again: no newcomer
+  EXPECT_EQ(reg.offer(hello(1, "px"), kBody), Rejection::kDuplicateAgent);  // its id from another process: as before
   EXPECT_EQ(reg.lose("p1"), (Ids{1}));
-  EXPECT_EQ(reg.offer(hello(2, "p2")), std::nullopt);  // agent 1's place is free
-  EXPECT_EQ(reg.offer(hello(1, "p1")), Rejection::kFleetFull);  // and now taken: 1 cannot come back
+  EXPECT_EQ(reg.offer(hello(2, "p2"), kBody), std::nullopt);  // agent 1's place is free
+  EXPECT_EQ(reg.offer(hello(1, "p1"), kBody), Rejection::kFleetFull);  // and now taken: 1 cannot come back
   EXPECT_EQ(reg.live_agents(), (Ids{0, 2}));
 
   AgentRegistry unlimited = make_registry();  // 0: no limit
-  for (std::uint32_t id = 0; id < 300; ++id) EXPECT_EQ(unlimited.offer(hello(id, owner_of(id))), std::nullopt);
+  for (std::uint32_t id = 0; id < 300; ++id) EXPECT_EQ(unlimited.offer(hello(id, owner_of(id)), kBody), std::nullopt);
   EXPECT_EQ(unlimited.live_agents().size(), 300u);
 }
 
-TEST(AgentRegistry, ABodyIsTheAgentsOwnOrTheServersDefaultAndMustBeInRange) {
-  AgentRegistry reg(kProtocol, kRun, kRows, kCols, kHash, 2);  // the server's footprint radius: 2
-  Hello h = hello(1, "p1", 1, "greedy");  // footprint -1: the server's
-  EXPECT_EQ(reg.offer(h), std::nullopt);
-  EXPECT_EQ(reg.find(1)->body, (sim::RobotBody{2, 1}));
-  h = hello(2, "p2", 1, "greedy");
-  h.footprint_radius_cells = 0;
-  h.speed_cells = 3;
-  EXPECT_EQ(reg.offer(h), std::nullopt);
-  EXPECT_EQ(reg.find(2)->body, (sim::RobotBody{0, 3}));
-  for (auto [footprint, speed] : {std::pair{11, 1}, {-2, 1}, {1, 0}, {1, 6}}) {
-    h = hello(3, "p3", 1, "greedy");
-    h.footprint_radius_cells = footprint;
-    h.speed_cells = speed;
-    EXPECT_EQ(reg.offer(h), Rejection::kBadBody) << footprint << " " << speed;
-  }
-  EXPECT_EQ(reg.find(3), nullptr);  // refused: not registered
-  EXPECT_STREQ(name_of(Rejection::kBadBody), "bad_body");
+TEST(AgentRegistry, KeepsTheBodyTheHelloJoinsWith) {
+  AgentRegistry reg = make_registry();
+  ASSERT_EQ(reg.offer(hello(1, "p1"), sim::RobotBody{0, 3}), std::nullopt);
+  ASSERT_EQ(reg.offer(hello(2, "p2"), sim::RobotBody{2, 1}), std::nullopt);
+  EXPECT_EQ(reg.find(1)->body, (sim::RobotBody{0, 3}));
+  EXPECT_EQ(reg.find(2)->body, (sim::RobotBody{2, 1}));
+  ASSERT_EQ(reg.offer(hello(1, "p1", 2), sim::RobotBody{4, 2}), std::nullopt);  // its own hello again, another body
+  EXPECT_EQ(reg.find(1)->body, (sim::RobotBody{4, 2}));
 }
 
-TEST(AgentRegistry, RejectsAnotherProtocol) {
-  AgentRegistry reg = make_registry();
-  Hello h = hello(3, "p3");
-  h.protocol = 2;
-  EXPECT_EQ(reg.offer(h), Rejection::kWrongProtocol);
-  h.protocol = 0;
-  EXPECT_EQ(reg.offer(h), Rejection::kWrongProtocol);
-  EXPECT_EQ(reg.find(3), nullptr);
-  EXPECT_TRUE(reg.live_agents().empty());
-}
-
-TEST(AgentRegistry, RejectsAnotherRun) {
-  AgentRegistry reg = make_registry();
-  Hello h = hello(3, "p3");
-  h.run_id = 8;
-  EXPECT_EQ(reg.offer(h), Rejection::kWrongRun);
-  h.run_id = 6;
-  EXPECT_EQ(reg.offer(h), Rejection::kWrongRun);
-  EXPECT_EQ(reg.find(3), nullptr);
-}
-
-TEST(AgentRegistry, RejectsAnotherMap) {
-  AgentRegistry reg = make_registry();
-  {
-    Hello h = hello(3, "p3");
-    h.map_rows = 11;
-    EXPECT_EQ(reg.offer(h), Rejection::kWrongMap);
-  }
-  {
-    Hello h = hello(3, "p3");
-    h.map_cols = 21;
-    EXPECT_EQ(reg.offer(h), Rejection::kWrongMap);
-  }
-  {
-    Hello h = hello(3, "p3");
-    h.map_hash = 0xABD;
-    EXPECT_EQ(reg.offer(h), Rejection::kWrongMap);
-  }
-  {
-    Hello h = hello(3, "p3");  // transposed map
-    h.map_rows = kCols;
-    h.map_cols = kRows;
-    EXPECT_EQ(reg.offer(h), Rejection::kWrongMap);
-  }
-  EXPECT_EQ(reg.find(3), nullptr);
-  EXPECT_TRUE(reg.live_agents().empty());
-}
-
-// Issue 16: a policy name forged with commas and newlines became whole rows of episodes.csv.
-TEST(AgentRegistry, RejectsAPolicyNameThatIsNotAPlainName) {
-  AgentRegistry reg = make_registry();
-  for (const std::string& bad : {std::string("greedy,1,1,2,999,1,0.99,0,0\n2"), std::string("a\nb"), std::string(""),
-                                std::string(65, 'x'), std::string("gr\"eedy"), std::string("dqn policy"),
-                                std::string("\xc3\xa9t\xc3\xa9"), std::string("a\0b", 3)}) {
-    EXPECT_EQ(reg.offer(hello(1, "p1", 1, bad)), Rejection::kBadText) << bad;
-  }
-  EXPECT_TRUE(reg.live_agents().empty());
-  EXPECT_EQ(reg.offer(hello(1, "p1", 1, std::string(64, 'x'))), std::nullopt);  // 64 characters: the limit
-  EXPECT_EQ(reg.offer(hello(2, "p2", 1, "dqn:fast+v1.2_a-b")), std::nullopt);   // every allowed kind of character
+// summary.json's "rejected" counts each refused hello under these names.
+TEST(AgentRegistry, AHelloRefusedAtTheWireIsCountedUnderItsOwnRejection) {
+  using protocol::HelloFault;
+  EXPECT_STREQ(name_of(rejection_of(HelloFault::kWrongProtocol)), "wrong_protocol");
+  EXPECT_STREQ(name_of(rejection_of(HelloFault::kWrongRun)), "wrong_run");
+  EXPECT_STREQ(name_of(rejection_of(HelloFault::kWrongMap)), "wrong_map");
+  EXPECT_STREQ(name_of(rejection_of(HelloFault::kBadText)), "bad_text");
+  EXPECT_STREQ(name_of(rejection_of(HelloFault::kBadBody)), "bad_body");
 }
 
 TEST(AgentRegistry, RejectsALiveIdClaimedByAnotherOwner) {
   AgentRegistry reg = make_registry();
-  ASSERT_EQ(reg.offer(hello(3, "p3", 1, "greedy")), std::nullopt);
-  EXPECT_EQ(reg.offer(hello(3, "intruder", 2, "random")), Rejection::kDuplicateAgent);
+  ASSERT_EQ(reg.offer(hello(3, "p3", 1, "greedy"), kBody), std::nullopt);
+  EXPECT_EQ(reg.offer(hello(3, "intruder", 2, "random"), kBody), Rejection::kDuplicateAgent);
   const AgentInfo* info = reg.find(3);
   ASSERT_NE(info, nullptr);
   EXPECT_EQ(info->owner, "p3");
@@ -177,9 +111,9 @@ TEST(AgentRegistry, RejectsALiveIdClaimedByAnotherOwner) {
 
 TEST(AgentRegistry, TheSameOwnerMayRepeatItsHello) {
   AgentRegistry reg = make_registry();
-  ASSERT_EQ(reg.offer(hello(3, "p3", 1, "greedy")), std::nullopt);
-  EXPECT_EQ(reg.offer(hello(3, "p3", 1, "greedy")), std::nullopt);
-  EXPECT_EQ(reg.offer(hello(3, "p3", 2, "random")), std::nullopt);
+  ASSERT_EQ(reg.offer(hello(3, "p3", 1, "greedy"), kBody), std::nullopt);
+  EXPECT_EQ(reg.offer(hello(3, "p3", 1, "greedy"), kBody), std::nullopt);
+  EXPECT_EQ(reg.offer(hello(3, "p3", 2, "random"), kBody), std::nullopt);
   const AgentInfo* info = reg.find(3);
   ASSERT_NE(info, nullptr);
   EXPECT_EQ(info->incarnation, 2u);
@@ -189,9 +123,9 @@ TEST(AgentRegistry, TheSameOwnerMayRepeatItsHello) {
 
 TEST(AgentRegistry, LoseKillsExactlyTheOwnersAgentsAndFreesTheirIds) {
   AgentRegistry reg = make_registry();
-  ASSERT_EQ(reg.offer(hello(4, "A")), std::nullopt);
-  ASSERT_EQ(reg.offer(hello(5, "B")), std::nullopt);
-  ASSERT_EQ(reg.offer(hello(3, "A")), std::nullopt);
+  ASSERT_EQ(reg.offer(hello(4, "A"), kBody), std::nullopt);
+  ASSERT_EQ(reg.offer(hello(5, "B"), kBody), std::nullopt);
+  ASSERT_EQ(reg.offer(hello(3, "A"), kBody), std::nullopt);
   EXPECT_EQ(reg.lose("A"), (Ids{3, 4}));
   ASSERT_NE(reg.find(3), nullptr);
   EXPECT_FALSE(reg.find(3)->alive);
@@ -203,14 +137,14 @@ TEST(AgentRegistry, LoseKillsExactlyTheOwnersAgentsAndFreesTheirIds) {
   EXPECT_TRUE(reg.lose("nobody").empty());
 
   // A dead id may be taken by a new owner.
-  EXPECT_EQ(reg.offer(hello(3, "C", 9)), std::nullopt);
+  EXPECT_EQ(reg.offer(hello(3, "C", 9), kBody), std::nullopt);
   ASSERT_NE(reg.find(3), nullptr);
   EXPECT_EQ(reg.find(3)->owner, "C");
   EXPECT_EQ(reg.find(3)->incarnation, 9u);
   EXPECT_TRUE(reg.find(3)->alive);
   EXPECT_EQ(reg.live_agents(), (Ids{3, 5}));
   // Now C holds it live, so A coming back is a duplicate.
-  EXPECT_EQ(reg.offer(hello(3, "A")), Rejection::kDuplicateAgent);
+  EXPECT_EQ(reg.offer(hello(3, "A"), kBody), Rejection::kDuplicateAgent);
   // Losing A again does not touch C's agent.
   EXPECT_TRUE(reg.lose("A").empty());
   EXPECT_EQ(reg.lose("C"), (Ids{3}));
@@ -218,7 +152,7 @@ TEST(AgentRegistry, LoseKillsExactlyTheOwnersAgentsAndFreesTheirIds) {
 
 TEST(AgentRegistry, LiveAgentsAreAscending) {
   AgentRegistry reg = make_registry();
-  for (std::uint32_t id : {9u, 2u, 5u, 100u, 0u}) ASSERT_EQ(reg.offer(hello(id, owner_of(id))), std::nullopt);
+  for (std::uint32_t id : {9u, 2u, 5u, 100u, 0u}) ASSERT_EQ(reg.offer(hello(id, owner_of(id)), kBody), std::nullopt);
   EXPECT_EQ(reg.live_agents(), (Ids{0, 2, 5, 9, 100}));
   reg.lose("p5");
   EXPECT_EQ(reg.live_agents(), (Ids{0, 2, 9, 100}));
@@ -230,9 +164,9 @@ TEST(AgentRegistry, LiveAgentsAreAscending) {
 class Lockstep : public ::testing::Test {
  protected:
   void SetUp() override {
-    ASSERT_EQ(reg_.offer(hello(3, "p3")), std::nullopt);
-    ASSERT_EQ(reg_.offer(hello(5, "p5")), std::nullopt);
-    ASSERT_EQ(reg_.offer(hello(8, "p8")), std::nullopt);  // registered, not in the team
+    ASSERT_EQ(reg_.offer(hello(3, "p3"), kBody), std::nullopt);
+    ASSERT_EQ(reg_.offer(hello(5, "p5"), kBody), std::nullopt);
+    ASSERT_EQ(reg_.offer(hello(8, "p8"), kBody), std::nullopt);  // registered, not in the team
     co_.begin(kRun, 1, 0, {3, 5});
   }
 
@@ -298,10 +232,11 @@ TEST_F(Lockstep, RejectsAnotherRun) {
 TEST_F(Lockstep, RejectsAnIdThatNeverSaidHello) {
   expect_rejected(act(42, 0), Rejection::kUnknownAgent);
   // A refused hello does not make an agent known either.
-  Hello h = hello(43, "p43");
-  h.map_hash = 0;
-  ASSERT_EQ(reg_.offer(h), Rejection::kWrongMap);
-  expect_rejected(act(43, 0), Rejection::kUnknownAgent);
+  AgentRegistry full(1);
+  ASSERT_EQ(full.offer(hello(3, "p3"), kBody), std::nullopt);
+  ASSERT_EQ(full.offer(hello(43, "p43"), kBody), Rejection::kFleetFull);
+  EXPECT_EQ(co_.offer(act(43, 0), full), Rejection::kUnknownAgent);
+  EXPECT_EQ(co_.actions(), (Actions{std::nullopt, std::nullopt}));
 }
 
 TEST_F(Lockstep, RejectsAnActionWrittenByAnotherOwner) {
@@ -377,7 +312,7 @@ TEST_F(Lockstep, ADroppedAgentStaysOutForTheRestOfTheEpisode) {
   co_.drop(5);
   expect_rejected(act(5, 0), Rejection::kNotInTeam);
   // Its process comes back (same owner says hello again): still out in this episode.
-  ASSERT_EQ(reg_.offer(hello(5, "p5", 2)), std::nullopt);
+  ASSERT_EQ(reg_.offer(hello(5, "p5", 2), kBody), std::nullopt);
   expect_rejected(act(5, 0), Rejection::kNotInTeam);
   // The next step of the same episode, same team.
   co_.begin(kRun, 1, 1, {3, 5});
@@ -405,7 +340,7 @@ TEST_F(Lockstep, ANewTeamForgetsTheDrop) {
 // alive and acting. begin() now also clears dropped_ on a new (run, episode).
 TEST_F(Lockstep, TheNextEpisodeWithTheSameTeamForgetsTheDrop) {
   co_.drop(5);
-  ASSERT_EQ(reg_.offer(hello(5, "p5", 2)), std::nullopt);  // it came back
+  ASSERT_EQ(reg_.offer(hello(5, "p5", 2), kBody), std::nullopt);  // it came back
   co_.begin(kRun, 2, 0, {3, 5});
   EXPECT_EQ(co_.waiting_for(), (Ids{3, 5}));
   EXPECT_EQ(offer(act(5, 4, 2, 0)), std::nullopt);

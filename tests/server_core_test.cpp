@@ -201,6 +201,7 @@ TEST(ServerCore, HellosFromTheWrongPartitionMapOrASecondOwnerAreRejectedAndCount
   ScratchDir dir("server_core");
   ServerOptions o = options(dir, 1);
   o.max_agents = 2;
+  o.overrides.push_back("cleaning.footprint_radius_cells=2");  // the body of a robot that says -1
   std::atomic<bool> stop{false};
   ServerCore core(o, stop, 0x1234);
   FakePort port(core);
@@ -210,11 +211,24 @@ TEST(ServerCore, HellosFromTheWrongPartitionMapOrASecondOwnerAreRejectedAndCount
     h.map_hash ^= 1;
     core.on_hello(h, {"agent/8"});  // wrong map
   });
+  port.events.push_back([&] {
+    Hello h = port.hello(9, "p9");
+    h.speed_cells = 0;
+    core.on_hello(h, {"agent/9"});  // bad body
+  });
+  port.events.push_back([&] {
+    Hello h = port.hello(10, "p10");
+    h.policy = "greedy,1";
+    core.on_hello(h, {"agent/10"});  // bad text
+  });
   join(port, core, {3});
-  port.add_agent(4);  // it joins below and plays too
+  port.add_agent(4);  // it joins below and plays too, in a body of its own
+  Hello own_body = port.hello(4, "p4");
+  own_body.footprint_radius_cells = 0;
+  own_body.speed_cells = 3;
   port.events.push_back([&] { core.on_hello(port.hello(3, "intruder"), {"agent/3"}); });  // duplicate
   port.events.push_back([&] { core.on_hello(port.hello(3, "p3"), {"agent/3"}); });         // its own repeat: fine
-  port.events.push_back([&] { core.on_hello(port.hello(4, "p4"), {"agent/4"}); });         // the second of 2
+  port.events.push_back([&] { core.on_hello(own_body, {"agent/4"}); });                    // the second of 2
   port.events.push_back([&] { core.on_hello(port.hello(6, "p6"), {"agent/6"}); });         // a third: fleet full
   // min_agents 1: the run may start as soon as agent 3 is in, so the rest is delivered up front.
   std::deque<std::function<void()>> all;
@@ -227,10 +241,19 @@ TEST(ServerCore, HellosFromTheWrongPartitionMapOrASecondOwnerAreRejectedAndCount
   EXPECT_EQ(core.rejections(Rejection::kWrongMap), 1u);
   EXPECT_EQ(core.rejections(Rejection::kDuplicateAgent), 1u);
   EXPECT_EQ(core.rejections(Rejection::kFleetFull), 1u);
+  EXPECT_EQ(core.rejections(Rejection::kBadBody), 1u);
+  EXPECT_EQ(core.rejections(Rejection::kBadText), 1u);
   EXPECT_EQ(port.joined, (std::vector<std::uint32_t>{3, 4}));  // a repeat is no second join
+  ASSERT_FALSE(port.controls.empty());
+  const std::vector<protocol::TeamMember>& team = port.controls[0].team;
+  ASSERT_EQ(team.size(), 2u);
+  EXPECT_EQ(team[0].body, (sim::RobotBody{2, 1}));  // agent 3: the server's footprint
+  EXPECT_EQ(team[1].body, (sim::RobotBody{0, 3}));  // agent 4: its own
   const nlohmann::json s = summary_of(o);
   EXPECT_EQ(s["rejected"]["wrong_partition"], 1);
   EXPECT_EQ(s["rejected"]["fleet_full"], 1);
+  EXPECT_EQ(s["rejected"]["bad_body"], 1);
+  EXPECT_EQ(s["rejected"]["bad_text"], 1);
   EXPECT_EQ(s["dds"]["fake"], true);
 }
 

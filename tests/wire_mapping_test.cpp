@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -196,6 +197,95 @@ TEST(WireChecks, AHelloCountsOnlyInItsOwnAgentsPartition) {
   EXPECT_FALSE(written_in_own_partition({"agent/1"}, 12));
   EXPECT_FALSE(written_in_own_partition({"agent/*"}, 12));
   EXPECT_FALSE(written_in_own_partition({}, 12));
+}
+
+// The server's side of a hello: protocol 4's run 7 on a 10 x 20 map of hash 0xabc, whose robots
+// have a footprint radius of 2 unless they say otherwise.
+const HelloTerms kTerms{kProtocolVersion, 7, 10, 20, 0xabc, 2};
+
+AgentHello good_hello() { return {3, kProtocolVersion, 77, "greedy", 7, 10, 20, 0xabc, -1, 1}; }
+
+TEST(WireChecks, AHelloOfThisProtocolRunAndMapWithAPlainNameAndABodyInRangeMayJoin) {
+  EXPECT_EQ(hello_error(good_hello(), kTerms), std::nullopt);
+  AgentHello own_body = good_hello();
+  own_body.footprint_radius_cells = sim::kMaxFootprintRadius;
+  own_body.speed_cells = sim::kMaxSpeedCells;
+  EXPECT_EQ(hello_error(own_body, kTerms), std::nullopt);
+}
+
+TEST(WireChecks, AHelloOfAnotherProtocolRunOrMapIsRefusedWithItsReason) {
+  for (std::uint32_t protocol : {kProtocolVersion - 1, kProtocolVersion + 1, 0u}) {
+    AgentHello h = good_hello();
+    h.protocol = protocol;
+    EXPECT_EQ(hello_error(h, kTerms), HelloFault::kWrongProtocol) << protocol;
+  }
+  for (std::uint32_t run : {6u, 8u}) {
+    AgentHello h = good_hello();
+    h.run_id = run;
+    EXPECT_EQ(hello_error(h, kTerms), HelloFault::kWrongRun) << run;
+  }
+  AgentHello h = good_hello();
+  h.map_rows = 11;
+  EXPECT_EQ(hello_error(h, kTerms), HelloFault::kWrongMap);
+  h = good_hello();
+  h.map_cols = 21;
+  EXPECT_EQ(hello_error(h, kTerms), HelloFault::kWrongMap);
+  h = good_hello();
+  h.map_hash = 0xabd;
+  EXPECT_EQ(hello_error(h, kTerms), HelloFault::kWrongMap);
+  h = good_hello();
+  h.map_rows = 20;  // the map transposed: as many cells, another map
+  h.map_cols = 10;
+  EXPECT_EQ(hello_error(h, kTerms), HelloFault::kWrongMap);
+}
+
+// Issue 16: a policy name forged with commas and newlines became whole rows of episodes.csv.
+TEST(WireChecks, AHelloWhosePolicyIsNotAPlainNameIsRefused) {
+  for (const std::string& bad : {std::string("greedy,1,1,2,999,1,0.99,0,0\n2"), std::string("a\nb"), std::string(""),
+                                std::string(65, 'x'), std::string("gr\"eedy"), std::string("dqn policy"),
+                                std::string("\xc3\xa9t\xc3\xa9"), std::string("a\0b", 3)}) {
+    AgentHello h = good_hello();
+    h.policy = bad;
+    EXPECT_EQ(hello_error(h, kTerms), HelloFault::kBadText) << bad;
+  }
+  for (const std::string& fine : {std::string(64, 'x'), std::string("dqn:fast+v1.2_a-b")}) {  // the limit; every kind
+    AgentHello h = good_hello();
+    h.policy = fine;
+    EXPECT_EQ(hello_error(h, kTerms), std::nullopt) << fine;
+  }
+}
+
+TEST(WireChecks, AHellosBodyIsItsOwnOrTheServersFootprintAndMustBeInRange) {
+  AgentHello h = good_hello();  // footprint -1: the server's
+  h.speed_cells = 3;
+  EXPECT_EQ(hello_body(h, 2), (sim::RobotBody{2, 3}));
+  h.footprint_radius_cells = 0;
+  EXPECT_EQ(hello_body(h, 2), (sim::RobotBody{0, 3}));
+  for (auto [footprint, speed] : {std::pair{11, 1}, {-2, 1}, {1, 0}, {1, 6}}) {
+    h.footprint_radius_cells = footprint;
+    h.speed_cells = speed;
+    EXPECT_EQ(hello_error(h, kTerms), HelloFault::kBadBody) << footprint << " " << speed;
+  }
+  h = good_hello();  // the server's footprint stands for -1, and is checked like any other
+  HelloTerms wide = kTerms;
+  wide.default_footprint_radius_cells = sim::kMaxFootprintRadius + 1;
+  EXPECT_EQ(hello_error(h, wide), HelloFault::kBadBody);
+}
+
+// The checks come in a fixed order: each fault shows once the ones before it are mended.
+TEST(WireChecks, AHelloWithEveryFieldWrongIsRefusedForTheFirstInOrder) {
+  AgentHello h{3, kProtocolVersion + 1, 77, "a b", 8, 11, 20, 0xabc, 0, 0};
+  EXPECT_EQ(hello_error(h, kTerms), HelloFault::kWrongProtocol);
+  h.protocol = kProtocolVersion;
+  EXPECT_EQ(hello_error(h, kTerms), HelloFault::kWrongRun);
+  h.run_id = 7;
+  EXPECT_EQ(hello_error(h, kTerms), HelloFault::kWrongMap);
+  h.map_rows = 10;
+  EXPECT_EQ(hello_error(h, kTerms), HelloFault::kBadText);
+  h.policy = "ab";
+  EXPECT_EQ(hello_error(h, kTerms), HelloFault::kBadBody);
+  h.speed_cells = 1;
+  EXPECT_EQ(hello_error(h, kTerms), std::nullopt);
 }
 
 TEST(WireChecks, AClusterIsFoldedOnAFreeCellOrDroppedWithItsReason) {

@@ -5,6 +5,7 @@
 
 #include <fmt/format.h>
 
+#include "protocol/codec.h"
 #include "wifi/wifi.h"
 
 namespace railsan::protocol {
@@ -73,6 +74,21 @@ std::optional<std::string> frame_robots_error(const HeatmapFrame& f, const sim::
 std::optional<std::string> member_error(const TeamMember& m) {
   if (sim::valid_body(m.body)) return std::nullopt;
   return fmt::format("a body of footprint {}, speed {}", m.body.footprint_radius_cells, m.body.speed_cells);
+}
+
+sim::RobotBody hello_body(const AgentHello& h, int default_footprint_radius_cells) {
+  return {h.footprint_radius_cells == -1 ? default_footprint_radius_cells : h.footprint_radius_cells, h.speed_cells};
+}
+
+std::optional<HelloFault> hello_error(const AgentHello& h, const HelloTerms& terms) {
+  if (h.protocol != terms.protocol) return HelloFault::kWrongProtocol;
+  if (h.run_id != terms.run_id) return HelloFault::kWrongRun;
+  if (h.map_rows != terms.map_rows || h.map_cols != terms.map_cols || h.map_hash != terms.map_hash) {
+    return HelloFault::kWrongMap;
+  }
+  if (!valid_name(h.policy)) return HelloFault::kBadText;
+  if (!sim::valid_body(hello_body(h, terms.default_footprint_radius_cells))) return HelloFault::kBadBody;
+  return std::nullopt;
 }
 
 std::optional<sim::Cell> observed_cluster_cell(const sim::StationMap& map, const ObservedCluster& c, const char** why) {

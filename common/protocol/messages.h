@@ -185,6 +185,28 @@ std::optional<std::string> frame_robots_error(const HeatmapFrame& frame, const s
 // A team member whose body is not one the simulation allows.
 std::optional<std::string> member_error(const TeamMember& member);
 
+// What a hello must agree with to join a server: its protocol version, its run and its map.
+struct HelloTerms {
+  std::uint32_t protocol = 0;
+  std::uint32_t run_id = 0;
+  std::uint32_t map_rows = 0;
+  std::uint32_t map_cols = 0;
+  std::uint64_t map_hash = 0;
+  int default_footprint_radius_cells = 1;  // the body of an agent that leaves its footprint to the server
+};
+// Why a hello cannot join (the server counts each under its own Rejection, server/lockstep.h).
+enum class HelloFault : int {
+  kWrongProtocol,  // another protocol version
+  kWrongRun,       // another server run
+  kWrongMap,       // another map size or hash
+  kBadText,        // a policy name that is not valid_name (it goes into episodes.csv and the logs)
+  kBadBody,        // a footprint or speed the simulation does not allow
+};
+// The body a hello asks for: its own, with the server's footprint where it says -1.
+sim::RobotBody hello_body(const AgentHello& hello, int default_footprint_radius_cells);
+// The first of the faults above, in that order, or nullopt for a hello that may join.
+std::optional<HelloFault> hello_error(const AgentHello& hello, const HelloTerms& terms);
+
 // railsan/clusters (--crowd wifi): at most this many clusters in one update.
 inline constexpr std::size_t kMaxObservedClusters = 100'000;
 // The free map cell where one observed cluster is folded in, or nullopt with `why` set to the

@@ -11,18 +11,14 @@ using namespace railsan;
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   msg::AgentAction a;
   if (!fuzz::deserialize<msg::AgentActionPubSubType>(data, size, a)) return 0;
-  server::AgentRegistry registry(protocol::kProtocolVersion, fuzz::kRunId, 6, 8, 42, 1);
+  server::AgentRegistry registry;
   for (std::uint32_t id : {1u, fuzz::kAgentId}) {
     server::Hello h;
     h.agent_id = id;
-    h.protocol = protocol::kProtocolVersion;
     h.run_id = fuzz::kRunId;
-    h.map_rows = 6;
-    h.map_cols = 8;
-    h.map_hash = 42;
-    h.policy = "greedy";  // a plain name (bad_text otherwise)
+    h.policy = "greedy";
     h.owner = id == fuzz::kAgentId ? fuzz::kOwner : "participant-of-agent-1";
-    if (registry.offer(h)) __builtin_trap();
+    if (registry.offer(h, {1, 1})) __builtin_trap();
   }
   server::LockstepCoordinator step;
   step.begin(fuzz::kRunId, fuzz::kEpisode, fuzz::kStep, {1, fuzz::kAgentId});

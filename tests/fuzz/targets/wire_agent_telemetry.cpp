@@ -20,17 +20,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   msg::AgentTelemetry m;
   if (!fuzz::deserialize<msg::AgentTelemetryPubSubType>(data, size, m)) return 0;
   const protocol::AgentTelemetry t = protocol::from_msg(m);
-  server::AgentRegistry registry(protocol::kProtocolVersion, fuzz::kRunId, 6, 8, 42, 1);
+  server::AgentRegistry registry;
   server::Hello h;
   h.agent_id = fuzz::kAgentId;
-  h.protocol = protocol::kProtocolVersion;
   h.run_id = fuzz::kRunId;
-  h.map_rows = 6;
-  h.map_cols = 8;
-  h.map_hash = 42;
-  h.policy = "greedy";  // a plain name (bad_text otherwise)
+  h.policy = "greedy";
   h.owner = fuzz::kOwner;
-  if (registry.offer(h)) __builtin_trap();
+  if (registry.offer(h, {1, 1})) __builtin_trap();
   static const std::set<std::uint32_t> played{1, fuzz::kEpisode};
   std::set<std::pair<std::uint32_t, std::uint32_t>> seen;
   const server::AgentInfo* info = registry.find(t.agent_id);
