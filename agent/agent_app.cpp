@@ -1,6 +1,6 @@
-// The agent's DDS side: a participant, its readers and writers, and the mapping between their
-// samples and AgentCore's events and outputs. What the robot does lives in agent_core.cpp; its
-// policy and checkpoint files in robot_learner.cpp.
+// The agent's DDS side: a participant, its readers and writers; their samples go to and from
+// AgentCore through protocol/wire.h. What the robot does lives in agent_core.cpp; its policy and
+// checkpoint files in robot_learner.cpp.
 #include "agent_app.h"
 
 #include <atomic>
@@ -19,106 +19,21 @@
 #include "agent_core.h"
 #include "app/process.h"
 #include "dds/node.h"
-#include "protocol/codec.h"
+#include "protocol/wire.h"
 #include "robot_learner.h"
 
 namespace railsan::agent {
 namespace {
 
-// ---- The wire, in and out ----
-
-// A map this agent can use, or nothing (logged) for one of another protocol or one that does not
-// hold together.
-std::optional<MapAnnouncement> announcement_of(const msg::StationMap& m, std::uint32_t agent_id) {
-  if (m.protocol() != protocol::kProtocolVersion) {
-    spdlog::warn("agent {}: ignored a map of protocol {} (this agent speaks {})", agent_id, m.protocol(),
-                 protocol::kProtocolVersion);
-    return std::nullopt;
-  }
+// A map this agent can use (protocol::from_msg's checks: its protocol, size, mask and hash), or
+// nothing, logged.
+std::optional<protocol::StationMapSample> announcement_of(const msg::StationMap& m, std::uint32_t agent_id) {
   try {
-    if (m.rows() == 0 || m.cols() == 0 || m.rows() > sim::kMaxMapSide || m.cols() > sim::kMaxMapSide) {
-      throw protocol::DecodeError(fmt::format("map size {} x {} is outside 1..{}", m.rows(), m.cols(), sim::kMaxMapSide));
-    }
-    auto map = std::make_shared<sim::StationMap>();
-    map->free = protocol::unpack_free_mask(m.free_bits(), static_cast<int>(m.rows()), static_cast<int>(m.cols()));
-    map->resolution_m = m.resolution_m();
-    map->name = m.name();
-    if (protocol::map_hash(*map) != m.map_hash()) throw protocol::DecodeError("map hash does not match its mask");
-    return MapAnnouncement{m.run_id(), std::move(map), m.map_hash()};
+    return protocol::from_msg(m);
   } catch (const protocol::DecodeError& err) {
-    spdlog::warn("agent {}: ignored a broken station map: {}", agent_id, err.what());
+    spdlog::warn("agent {}: ignored a station map: {}", agent_id, err.what());
     return std::nullopt;
   }
-}
-
-Control control_of(const msg::EpisodeControl& c) {
-  Control out;
-  out.run_id = c.run_id();
-  out.raw_event = static_cast<int>(c.event());
-  switch (c.event()) {
-    case msg::EPISODE_START: out.event = ControlEvent::EpisodeStart; break;
-    case msg::EPISODE_END: out.event = ControlEvent::EpisodeEnd; break;
-    case msg::RUN_END: out.event = ControlEvent::RunEnd; break;
-    default: out.event = ControlEvent::Unknown; break;
-  }
-  out.episode = c.episode();
-  out.seed = c.seed();
-  out.team.reserve(c.team().size());
-  for (const msg::TeamMember& m : c.team()) {
-    out.team.push_back({m.agent_id(), m.robot_index(), {m.row(), m.col()}, m.footprint_radius_cells(), m.speed_cells()});
-  }
-  return out;
-}
-
-Frame frame_of(msg::HeatmapFrame&& f) {
-  Frame out{f.run_id(), f.episode(), f.step(), f.rows(), f.cols(), std::move(f.priority_q()), f.done(), {}};
-  out.robots.reserve(f.robots().size());
-  for (const msg::RobotCell& c : f.robots()) out.robots.push_back({c.row(), c.col()});
-  return out;
-}
-
-StepResult result_of(const msg::AgentResult& r) {
-  return {r.run_id(), r.episode(), r.step(), {r.row(), r.col()}, r.acted(), r.reward(), r.done()};
-}
-
-msg::AgentHello to_msg(const Hello& h) {
-  msg::AgentHello m;
-  m.agent_id(h.agent_id);
-  m.protocol(protocol::kProtocolVersion);
-  m.incarnation(h.incarnation);
-  m.policy(h.policy);
-  m.run_id(h.run_id);
-  m.map_rows(h.map_rows);
-  m.map_cols(h.map_cols);
-  m.map_hash(h.map_hash);
-  m.footprint_radius_cells(h.footprint_radius_cells);
-  m.speed_cells(h.speed_cells);
-  return m;
-}
-
-msg::AgentAction to_msg(const Action& a) {
-  msg::AgentAction m;
-  m.agent_id(a.agent_id);
-  m.run_id(a.run_id);
-  m.episode(a.episode);
-  m.step(a.step);
-  m.action(static_cast<std::uint8_t>(a.action));
-  return m;
-}
-
-msg::AgentTelemetry to_msg(const EpisodeDone& e, const LearnerStats& s) {
-  msg::AgentTelemetry t;
-  t.agent_id(e.agent_id);
-  t.run_id(e.run_id);
-  t.episode(e.episode);
-  t.step(e.last_step);
-  t.episode_return(e.episode_return);
-  t.loss(s.loss);
-  t.mean_q(s.mean_q);
-  t.epsilon(s.epsilon);
-  t.env_steps(s.env_steps);
-  t.train_steps(s.train_steps);
-  return t;
 }
 
 // ---- The participant ----
@@ -237,15 +152,13 @@ class Agent final : private SampleSink {
       std::visit(
           [&](auto& v) {
             using T = std::decay_t<decltype(v)>;
-            if constexpr (std::is_same_v<T, Hello>) {
-              msg::AgentHello m = to_msg(v);
-              if (session_) session_->hello.write(m);
-            } else if constexpr (std::is_same_v<T, Action>) {
-              msg::AgentAction m = to_msg(v);
-              if (session_) session_->action.write(m);
-            } else if constexpr (std::is_same_v<T, EpisodeDone>) {
-              msg::AgentTelemetry m = to_msg(v, learner_.stats());
-              if (session_) session_->telemetry.write(m);
+            if constexpr (std::is_same_v<T, protocol::AgentHello>) {
+              write(&Session::hello, v);
+            } else if constexpr (std::is_same_v<T, protocol::AgentAction>) {
+              write(&Session::action, v);
+            } else if constexpr (std::is_same_v<T, protocol::AgentTelemetry>) {
+              learner_.report(v);
+              write(&Session::telemetry, v);
             } else if constexpr (std::is_same_v<T, SaveCheckpoint>) {
               save(v);
             }
@@ -253,6 +166,14 @@ class Agent final : private SampleSink {
           o);
     }
     if (core_.over()) over_changed_.notify_all();
+  }
+
+  // A sample on one of the session's writers; nothing while the participant is being replaced.
+  template <class Topic, class Sample>
+  void write(dds::Writer<Topic> Session::*writer, const Sample& sample) {
+    if (!session_) return;
+    auto m = protocol::to_msg(sample);
+    ((*session_).*writer).write(m);
   }
 
   void save(const SaveCheckpoint& request) {
@@ -269,15 +190,15 @@ class Agent final : private SampleSink {
   }
   void control(msg::EpisodeControl&& c) override {
     std::lock_guard<std::mutex> lock(mutex_);
-    perform(core_.on_control(control_of(c)));
+    perform(core_.on_control(protocol::from_msg(c)));
   }
   void frame(msg::HeatmapFrame&& f) override {
     std::lock_guard<std::mutex> lock(mutex_);
-    perform(core_.on_frame(frame_of(std::move(f))));
+    perform(core_.on_frame(protocol::from_msg(std::move(f))));
   }
   void result(msg::AgentResult&& r) override {
     std::lock_guard<std::mutex> lock(mutex_);
-    perform(core_.on_result(result_of(r)));
+    perform(core_.on_result(protocol::from_msg(r)));
   }
   void participant_lost(const std::string& key) override {
     std::lock_guard<std::mutex> lock(mutex_);

@@ -66,7 +66,7 @@ std::string AgentCore::status_line() const {
   return fmt::format("run {:08x} between episodes", run_id_);
 }
 
-Outputs AgentCore::on_map(const std::string& writer, const std::optional<MapAnnouncement>& announcement) {
+Outputs AgentCore::on_map(const std::string& writer, const std::optional<protocol::StationMapSample>& announcement) {
   return guarded([&](Outputs& out) {
     if (!writer.empty()) server_ = writer;
     if (!announcement) return;
@@ -74,45 +74,46 @@ Outputs AgentCore::on_map(const std::string& writer, const std::optional<MapAnno
     run_id_ = announcement->run_id;
     state_ = AgentState::Ready;
     server_lost_at_.reset();
-    out.emplace_back(Hello{identity_.id, identity_.incarnation, identity_.policy, run_id_,
-                           static_cast<std::uint32_t>(map_->rows()), static_cast<std::uint32_t>(map_->cols()),
-                           announcement->map_hash, identity_.footprint_radius_cells, identity_.speed_cells});
+    out.emplace_back(protocol::AgentHello{identity_.id, protocol::kProtocolVersion, identity_.incarnation,
+                                          identity_.policy, run_id_, static_cast<std::uint32_t>(map_->rows()),
+                                          static_cast<std::uint32_t>(map_->cols()), announcement->map_hash,
+                                          identity_.footprint_radius_cells, identity_.speed_cells});
     spdlog::info("agent {}: got station '{}' ({} x {}) of run {:08x}; said hello", identity_.id,
                  protocol::printable(map_->name), map_->rows(), map_->cols(), run_id_);
   });
 }
 
-Outputs AgentCore::on_control(const Control& c) {
+Outputs AgentCore::on_control(const protocol::EpisodeControl& c) {
   return guarded([&](Outputs& out) {
     if (!map_ || c.run_id != run_id_) return;
     switch (c.event) {
-      case ControlEvent::RunEnd:
+      case protocol::EpisodeEvent::kRunEnd:
         spdlog::info("agent {}: the server ended the run", identity_.id);
         out.emplace_back(SaveCheckpoint{true, episodes_played_});
         state_ = AgentState::Finished;
         return;
-      case ControlEvent::EpisodeEnd:
+      case protocol::EpisodeEvent::kEnd:
         if (state_ == AgentState::Playing && c.episode == episode_) state_ = AgentState::Ready;
         return;
-      case ControlEvent::Unknown:
+      case protocol::EpisodeEvent::kUnknown:
         // Decoded from a value outside the enum (a hostile or newer writer): not a start.
-        spdlog::warn("agent {}: ignored an episode control of unknown event {}", identity_.id, c.raw_event);
+        spdlog::warn("agent {}: ignored an episode control of unknown event {}", identity_.id, c.event_value);
         return;
-      case ControlEvent::EpisodeStart: break;
+      case protocol::EpisodeEvent::kStart: break;
     }
-    const auto me = std::find_if(c.team.begin(), c.team.end(), [&](const TeamMember& m) { return m.agent_id == identity_.id; });
+    const auto me = std::find_if(c.team.begin(), c.team.end(),
+                                 [&](const protocol::TeamMember& m) { return m.agent_id == identity_.id; });
     if (me == c.team.end()) return;
     if (state_ == AgentState::Playing && c.episode == episode_) return;  // a repeat (transient-local catch-up)
-    if (!sim::valid_body({me->footprint_radius_cells, me->speed_cells})) {
-      spdlog::warn("agent {}: ignored an episode start with a body of footprint {}, speed {}", identity_.id,
-                   me->footprint_radius_cells, me->speed_cells);
+    if (const std::optional<std::string> why = protocol::member_error(*me)) {
+      spdlog::warn("agent {}: ignored an episode start with {}", identity_.id, *why);
       return;
     }
     start_episode(c, *me, out);
   });
 }
 
-void AgentCore::start_episode(const Control& c, const TeamMember& me, Outputs& out) {
+void AgentCore::start_episode(const protocol::EpisodeControl& c, const protocol::TeamMember& me, Outputs& out) {
   episode_ = c.episode;
   state_ = AgentState::Playing;
   position_ = me.start;
@@ -120,19 +121,19 @@ void AgentCore::start_episode(const Control& c, const TeamMember& me, Outputs& o
   team_size_ = c.team.size();
   known_step_ = 0;
   acted_step_.reset();
-  if (policy_.policy && policy_.fixed_footprint && me.footprint_radius_cells != footprint_radius_) {
-    return fail(fmt::format("the server gave this robot a footprint radius of {} after {}", me.footprint_radius_cells,
-                            footprint_radius_));
+  if (policy_.policy && policy_.fixed_footprint && me.body.footprint_radius_cells != footprint_radius_) {
+    return fail(fmt::format("the server gave this robot a footprint radius of {} after {}",
+                            me.body.footprint_radius_cells, footprint_radius_));
   }
-  footprint_radius_ = me.footprint_radius_cells;
-  speed_ = me.speed_cells;
+  footprint_radius_ = me.body.footprint_radius_cells;
+  speed_ = me.body.speed_cells;
   if (!policy_.policy) policy_ = make_policy_(PolicyRequest{map_, footprint_radius_, c.seed});
   episode_return_ = 0.0;
   policy_.policy->reset(sim::agent_seed(c.seed, robot_index_));
   frame_.reset();
   spdlog::debug("agent {}: episode {} starts at ({}, {})", identity_.id, episode_, position_.row, position_.col);
   if (early_frame_ && early_frame_->run_id == run_id_ && early_frame_->episode == episode_) {
-    Frame f = std::move(*early_frame_);
+    protocol::HeatmapFrame f = std::move(*early_frame_);
     early_frame_.reset();
     if (frame_fits(f)) {
       frame_ = std::move(f);
@@ -141,31 +142,22 @@ void AgentCore::start_episode(const Control& c, const TeamMember& me, Outputs& o
   }
 }
 
-// The frame's shape against the map and the team; counts and logs what does not fit. A final frame
-// (done) needs no robots.
-bool AgentCore::frame_fits(const Frame& f) {
-  if (f.rows != static_cast<std::uint32_t>(map_->rows()) || f.cols != static_cast<std::uint32_t>(map_->cols()) ||
-      f.priority_q.size() != map_->free.total()) {
-    ++broken_frames_;
-    spdlog::warn("agent {}: ignored a heatmap of {} x {} with {} values (the map is {} x {})", identity_.id, f.rows, f.cols,
-                 f.priority_q.size(), map_->rows(), map_->cols());
-    return false;
-  }
-  if (f.done) {
+// The frame's shape against the map and the team (protocol's checks); counts and logs what does
+// not fit. A final frame (done) needs no robots.
+bool AgentCore::frame_fits(const protocol::HeatmapFrame& f) {
+  std::optional<std::string> why = protocol::frame_size_error(f, *map_);
+  if (!why && f.done) {
     state_ = AgentState::Ready;
     return false;
   }
-  if (f.robots.size() != team_size_ ||
-      std::any_of(f.robots.begin(), f.robots.end(), [&](const sim::Cell& c) { return !map_->in_bounds(c); })) {
-    ++broken_frames_;
-    spdlog::warn("agent {}: ignored a heatmap whose {} robot cells do not match the team of {} on the map", identity_.id,
-                 f.robots.size(), team_size_);
-    return false;
-  }
-  return true;
+  if (!why) why = protocol::frame_robots_error(f, *map_, team_size_);
+  if (!why) return true;
+  ++broken_frames_;
+  spdlog::warn("agent {}: ignored {}", identity_.id, *why);
+  return false;
 }
 
-Outputs AgentCore::on_frame(Frame&& f) {
+Outputs AgentCore::on_frame(protocol::HeatmapFrame&& f) {
   return guarded([&](Outputs& out) {
     if (map_ && f.run_id == run_id_ && f.episode > episode_) {
       // The first frame of an episode whose start has not arrived yet: the topics are repaired
@@ -181,7 +173,7 @@ Outputs AgentCore::on_frame(Frame&& f) {
   });
 }
 
-Outputs AgentCore::on_result(const StepResult& r) {
+Outputs AgentCore::on_result(const protocol::AgentResult& r) {
   return guarded([&](Outputs& out) {
     if (state_ != AgentState::Playing || r.run_id != run_id_ || r.episode != episode_) return;
     if (r.step <= known_step_ && known_step_ != 0) return;  // a repeat, or overtaken by a newer one
@@ -200,7 +192,13 @@ Outputs AgentCore::on_result(const StepResult& r) {
 
 void AgentCore::end_episode(std::uint32_t last_step, Outputs& out) {
   ++episodes_played_;
-  out.emplace_back(EpisodeDone{identity_.id, run_id_, episode_, last_step, episode_return_});
+  protocol::AgentTelemetry done;
+  done.agent_id = identity_.id;
+  done.run_id = run_id_;
+  done.episode = episode_;
+  done.step = last_step;
+  done.episode_return = episode_return_;
+  out.emplace_back(done);
   if (identity_.checkpoint_every > 0 && episodes_played_ % static_cast<std::uint64_t>(identity_.checkpoint_every) == 0) {
     out.emplace_back(SaveCheckpoint{false, episodes_played_});
   }
@@ -217,7 +215,7 @@ void AgentCore::maybe_act(Outputs& out) {
   }
   const sim::Action a = policy_.policy->act(
       {priority, *map_, position_, footprint_radius_, static_cast<int>(known_step_), robot_index_, team_, speed_});
-  out.emplace_back(Action{identity_.id, run_id_, episode_, known_step_, a});
+  out.emplace_back(protocol::AgentAction{identity_.id, run_id_, episode_, known_step_, static_cast<int>(a)});
   acted_step_ = known_step_;
 }
 

@@ -1,7 +1,8 @@
 #pragma once
 // One robot's side of the protocol, free of DDS: the samples the server publishes come in as
 // events, and what the robot must send (hello, action, telemetry) and save (checkpoints) comes out.
-// The adapter (agent_app.cpp) maps messages to these types, performs the outputs and owns the clock.
+// Both are protocol/messages.h's plain structs: the adapter (agent_app.cpp) maps them to and from
+// the wire with protocol/wire.h, performs the outputs and owns the clock.
 //
 // The lifecycle (docs/dds.md, "The agent's lifecycle"):
 //
@@ -22,6 +23,7 @@
 #include <vector>
 
 #include "policy/policy.h"
+#include "protocol/messages.h"
 #include "sim/station_map.h"
 
 namespace railsan::agent {
@@ -50,84 +52,10 @@ struct AgentIdentity {
   int checkpoint_every = 10;  // episodes between checkpoint requests (0: only at the end)
 };
 
-// ---- Events in (already decoded from the wire) ----
-
-struct MapAnnouncement {
-  std::uint32_t run_id = 0;
-  std::shared_ptr<const sim::StationMap> map;
-  std::uint64_t map_hash = 0;
-};
-
-enum class ControlEvent { EpisodeStart, EpisodeEnd, RunEnd, Unknown };
-
-struct TeamMember {
-  std::uint32_t agent_id = 0;
-  std::uint32_t robot_index = 0;
-  sim::Cell start;
-  int footprint_radius_cells = 1;
-  int speed_cells = 1;
-};
-
-struct Control {
-  std::uint32_t run_id = 0;
-  ControlEvent event = ControlEvent::Unknown;
-  int raw_event = 0;  // the value on the wire, for the log line of an unknown one
-  std::uint32_t episode = 0;
-  std::uint64_t seed = 0;
-  std::vector<TeamMember> team;
-};
-
-struct Frame {
-  std::uint32_t run_id = 0;
-  std::uint32_t episode = 0;
-  std::uint32_t step = 0;
-  std::uint32_t rows = 0;
-  std::uint32_t cols = 0;
-  std::vector<std::uint16_t> priority_q;
-  bool done = false;
-  std::vector<sim::Cell> robots;
-};
-
-struct StepResult {
-  std::uint32_t run_id = 0;
-  std::uint32_t episode = 0;
-  std::uint32_t step = 0;
-  sim::Cell position;
-  bool acted = false;
-  double reward = 0.0;
-  bool done = false;
-};
-
-// ---- Outputs ----
-
-struct Hello {
-  std::uint32_t agent_id = 0;
-  std::uint64_t incarnation = 0;
-  std::string policy;
-  std::uint32_t run_id = 0;
-  std::uint32_t map_rows = 0;
-  std::uint32_t map_cols = 0;
-  std::uint64_t map_hash = 0;
-  int footprint_radius_cells = -1;
-  int speed_cells = 1;
-};
-
-struct Action {
-  std::uint32_t agent_id = 0;
-  std::uint32_t run_id = 0;
-  std::uint32_t episode = 0;
-  std::uint32_t step = 0;
-  sim::Action action = sim::Action::N;
-};
-
-// An episode this robot finished; the adapter adds what its learner knows.
-struct EpisodeDone {
-  std::uint32_t agent_id = 0;
-  std::uint32_t run_id = 0;
-  std::uint32_t episode = 0;
-  std::uint32_t last_step = 0;
-  double episode_return = 0.0;
-};
+// ---- Events in and outputs out: protocol/messages.h's structs ----
+// In: the station map (decoded and checked by protocol::from_msg), episode controls, heatmap
+// frames and this robot's step results. Out: its hello, its actions and, for each episode it
+// finished, its telemetry.
 
 struct SaveCheckpoint {
   bool final = false;  // at the end of the run (with the replay, when asked)
@@ -139,7 +67,9 @@ struct Rejoin {
   std::string why;
 };
 
-using Output = std::variant<Hello, Action, EpisodeDone, SaveCheckpoint, Rejoin>;
+// An AgentTelemetry is for an episode this robot finished (`step`: its last step); the adapter
+// fills in what its learner knows (loss, mean_q, epsilon, env_steps, train_steps).
+using Output = std::variant<protocol::AgentHello, protocol::AgentAction, protocol::AgentTelemetry, SaveCheckpoint, Rejoin>;
 using Outputs = std::vector<Output>;
 
 // The robot's policy, made by the adapter at the first episode (which brings the footprint): a
@@ -164,10 +94,10 @@ class AgentCore {
 
   // `writer` is the participant that wrote the map; a map refused at the wire boundary still
   // names the writer (`announcement` empty), which is then taken for the server.
-  Outputs on_map(const std::string& writer, const std::optional<MapAnnouncement>& announcement);
-  Outputs on_control(const Control& control);
-  Outputs on_frame(Frame&& frame);
-  Outputs on_result(const StepResult& result);
+  Outputs on_map(const std::string& writer, const std::optional<protocol::StationMapSample>& announcement);
+  Outputs on_control(const protocol::EpisodeControl& control);
+  Outputs on_frame(protocol::HeatmapFrame&& frame);
+  Outputs on_result(const protocol::AgentResult& result);
   // A participant left or its lease expired.
   void on_participant_lost(const std::string& participant, Clock::time_point now);
   // The clock: a Rejoin when the server stayed lost (or a secured join stalled).
@@ -195,9 +125,9 @@ class AgentCore {
 
  private:
   bool accepting() const;
-  void start_episode(const Control& control, const TeamMember& me, Outputs& out);
+  void start_episode(const protocol::EpisodeControl& control, const protocol::TeamMember& me, Outputs& out);
   void end_episode(std::uint32_t last_step, Outputs& out);
-  bool frame_fits(const Frame& frame);
+  bool frame_fits(const protocol::HeatmapFrame& frame);
   void maybe_act(Outputs& out);
   template <class F>
   Outputs guarded(F&& handle);
@@ -223,8 +153,8 @@ class AgentCore {
   int speed_ = 1;
   std::uint32_t known_step_ = 0;  // the step of the position this robot knows
   std::optional<std::uint32_t> acted_step_;
-  std::optional<Frame> frame_;
-  std::optional<Frame> early_frame_;  // a frame that came before its episode's start
+  std::optional<protocol::HeatmapFrame> frame_;
+  std::optional<protocol::HeatmapFrame> early_frame_;  // a frame that came before its episode's start
   double episode_return_ = 0.0;
   std::uint64_t episodes_played_ = 0;
   std::uint64_t broken_frames_ = 0;

@@ -69,13 +69,20 @@ void RobotLearner::save(const SaveCheckpoint& request, const sim::StationMap* ma
                with_replay ? " with its replay" : "");
 }
 
-LearnerStats RobotLearner::stats() const {
+void RobotLearner::report(protocol::AgentTelemetry& t) const {
   constexpr double kNone = std::numeric_limits<double>::quiet_NaN();
-  if (!dqn_) return {kNone, kNone, kNone, 0, 0};
+  if (!dqn_) {
+    t.loss = t.mean_q = t.epsilon = kNone;
+    t.env_steps = t.train_steps = 0;
+    return;
+  }
   const dqn::DqnLearner& l = dqn_->learner();
   const bool trained = l.train_steps() > 0;
-  return {trained ? l.last_loss() : kNone, trained ? l.last_mean_q() : kNone, dqn_->learning() ? l.epsilon() : 0.0,
-          static_cast<std::uint64_t>(l.env_steps()), static_cast<std::uint64_t>(l.train_steps())};
+  t.loss = trained ? l.last_loss() : kNone;
+  t.mean_q = trained ? l.last_mean_q() : kNone;
+  t.epsilon = dqn_->learning() ? l.epsilon() : 0.0;
+  t.env_steps = static_cast<std::uint64_t>(l.env_steps());
+  t.train_steps = static_cast<std::uint64_t>(l.train_steps());
 }
 
 }  // namespace railsan::agent

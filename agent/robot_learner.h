@@ -13,15 +13,6 @@ class DqnPolicy;
 
 namespace railsan::agent {
 
-// What a learner reports with every finished episode; NaN and 0 for a policy that does not learn.
-struct LearnerStats {
-  double loss;
-  double mean_q;
-  double epsilon;
-  std::uint64_t env_steps;
-  std::uint64_t train_steps;
-};
-
 class RobotLearner {
  public:
   explicit RobotLearner(const AgentOptions& options) : opt_(options) {}
@@ -32,7 +23,9 @@ class RobotLearner {
   // Writes the checkpoint (at the end, also the replay when asked). Only learning robots do;
   // `map` null (no map held): nothing to say where it was trained, so nothing is written.
   void save(const SaveCheckpoint& request, const sim::StationMap* map);
-  LearnerStats stats() const;
+  // What a learner reports with every finished episode, into its telemetry: loss, mean_q,
+  // epsilon, env_steps and train_steps (NaN and 0 for a policy that does not learn).
+  void report(protocol::AgentTelemetry& telemetry) const;
 
  private:
   void load(const sim::StationMap& map);

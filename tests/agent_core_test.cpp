@@ -12,11 +12,20 @@
 #include <gtest/gtest.h>
 
 #include "agent_core.h"
+#include "protocol/codec.h"
 #include "sim/seeds.h"
 
 namespace railsan::agent {
 namespace {
 
+using protocol::AgentAction;
+using protocol::AgentHello;
+using protocol::AgentResult;
+using protocol::AgentTelemetry;
+using protocol::EpisodeControl;
+using protocol::EpisodeEvent;
+using protocol::HeatmapFrame;
+using protocol::StationMapSample;
 using std::chrono::milliseconds;
 using std::chrono::seconds;
 
@@ -76,21 +85,46 @@ struct AgentCoreTest : ::testing::Test {
   }
   void SetUp() override { make_core(); }
 
-  MapAnnouncement announcement(std::uint32_t run = kRun) const { return {run, map, 0xfeed}; }
-  static Control start(std::uint32_t episode, int footprint = 1, std::uint32_t run = kRun) {
+  StationMapSample announcement(std::uint32_t run = kRun) const { return {protocol::kProtocolVersion, run, 0xfeed, map}; }
+  static EpisodeControl start(std::uint32_t episode, int footprint = 1, std::uint32_t run = kRun) {
+    EpisodeControl c = control(EpisodeEvent::kStart, episode, run);
+    c.seed = kSeed + episode;
     // Two robots: agent 3 (index 0) and this one (index 1), which starts at (2, 3).
-    return {run, ControlEvent::EpisodeStart, 0, episode, kSeed + episode,
-            {{3, 0, {0, 0}, 1, 1}, {kMe, 1, {2, 3}, footprint, 2}}};
+    c.team = {{3, 0, {0, 0}, {1, 1}}, {kMe, 1, {2, 3}, {footprint, 2}}};
+    return c;
   }
-  static Control control(ControlEvent e, std::uint32_t episode, std::uint32_t run = kRun) {
-    return {run, e, static_cast<int>(e), episode, 0, {}};
+  static EpisodeControl control(EpisodeEvent e, std::uint32_t episode, std::uint32_t run = kRun) {
+    EpisodeControl c;
+    c.run_id = run;
+    c.event = e;
+    c.event_value = static_cast<int>(e);
+    c.episode = episode;
+    return c;
   }
-  Frame frame(std::uint32_t episode, std::uint32_t step, bool done = false, std::uint32_t run = kRun) const {
-    return {run, episode, step, 4, 5, std::vector<std::uint16_t>(20, 1000), done, {{0, 0}, {2, 3}}};
+  static HeatmapFrame frame(std::uint32_t episode, std::uint32_t step, bool done = false, std::uint32_t run = kRun) {
+    HeatmapFrame f;
+    f.run_id = run;
+    f.episode = episode;
+    f.step = step;
+    f.rows = 4;
+    f.cols = 5;
+    f.priority_q.assign(20, 1000);
+    f.done = done;
+    f.robots = {{0, 0}, {2, 3}};
+    return f;
   }
-  static StepResult result(std::uint32_t episode, std::uint32_t step, double reward = 0.5, bool done = false,
-                           bool acted = true) {
-    return {kRun, episode, step, {2, static_cast<int>(3 + step)}, acted, reward, done};
+  static AgentResult result(std::uint32_t episode, std::uint32_t step, double reward = 0.5, bool done = false,
+                            bool acted = true) {
+    AgentResult r;
+    r.agent_id = kMe;
+    r.run_id = kRun;
+    r.episode = episode;
+    r.step = step;
+    r.position = {2, static_cast<int>(3 + step)};
+    r.acted = acted;
+    r.reward = reward;
+    r.done = done;
+    return r;
   }
   void join() {
     ASSERT_EQ(core->on_map(kServer, announcement()).size(), 1u);
@@ -98,22 +132,22 @@ struct AgentCoreTest : ::testing::Test {
   }
 };
 
-std::vector<Action> actions_in(const Outputs& out) {
-  std::vector<Action> a;
+std::vector<AgentAction> actions_in(const Outputs& out) {
+  std::vector<AgentAction> a;
   for (const Output& o : out) {
-    if (const auto* x = std::get_if<Action>(&o)) a.push_back(*x);
+    if (const auto* x = std::get_if<AgentAction>(&o)) a.push_back(*x);
   }
   return a;
 }
 
 void expect_action(const Outputs& out, std::uint32_t episode, std::uint32_t step) {
-  const std::vector<Action> a = actions_in(out);
+  const std::vector<AgentAction> a = actions_in(out);
   ASSERT_EQ(a.size(), 1u) << "episode " << episode << " step " << step;
   EXPECT_EQ(a[0].agent_id, kMe);
   EXPECT_EQ(a[0].run_id, kRun);
   EXPECT_EQ(a[0].episode, episode);
   EXPECT_EQ(a[0].step, step);
-  EXPECT_EQ(a[0].action, static_cast<sim::Action>(step % 8));
+  EXPECT_EQ(a[0].action, static_cast<int>(step % 8));
 }
 
 TEST_F(AgentCoreTest, TheLifecycleGoesFromTheMapThroughAnEpisodeToTheRunsEnd) {
@@ -123,8 +157,9 @@ TEST_F(AgentCoreTest, TheLifecycleGoesFromTheMapThroughAnEpisodeToTheRunsEnd) {
 
   Outputs out = core->on_map(kServer, announcement());
   ASSERT_EQ(out.size(), 1u);
-  const Hello& h = std::get<Hello>(out[0]);
+  const AgentHello& h = std::get<AgentHello>(out[0]);
   EXPECT_EQ(h.agent_id, kMe);
+  EXPECT_EQ(h.protocol, protocol::kProtocolVersion);
   EXPECT_EQ(h.incarnation, 0x1122334455667788ULL);
   EXPECT_EQ(h.policy, "scripted");
   EXPECT_EQ(h.run_id, kRun);
@@ -155,18 +190,18 @@ TEST_F(AgentCoreTest, TheLifecycleGoesFromTheMapThroughAnEpisodeToTheRunsEnd) {
 
   out = core->on_result(result(1, 2, 1.0, true));
   ASSERT_EQ(out.size(), 1u);
-  const EpisodeDone& d = std::get<EpisodeDone>(out[0]);
+  const AgentTelemetry& d = std::get<AgentTelemetry>(out[0]);
   EXPECT_EQ(d.agent_id, kMe);
   EXPECT_EQ(d.run_id, kRun);
   EXPECT_EQ(d.episode, 1u);
-  EXPECT_EQ(d.last_step, 2u);
+  EXPECT_EQ(d.step, 2u);  // the episode's last
   EXPECT_DOUBLE_EQ(d.episode_return, 1.25);
   EXPECT_EQ(log->rewards, (std::vector<double>{0.25, 1.0}));
   EXPECT_EQ(log->dones, (std::vector<bool>{false, true}));
   EXPECT_EQ(core->state(), AgentState::Ready);
   EXPECT_EQ(core->episodes_played(), 1u);
 
-  out = core->on_control(control(ControlEvent::RunEnd, 1));
+  out = core->on_control(control(EpisodeEvent::kRunEnd, 1));
   ASSERT_EQ(out.size(), 1u);
   EXPECT_TRUE(std::get<SaveCheckpoint>(out[0]).final);
   EXPECT_EQ(std::get<SaveCheckpoint>(out[0]).episodes_played, 1u);
@@ -184,9 +219,9 @@ TEST_F(AgentCoreTest, EveryOrderOfFrameResultAndStartAnswersEachStepOnce) {
     SCOPED_TRACE(order);
     make_core();
     join();
-    std::vector<Action> sent;
+    std::vector<AgentAction> sent;
     auto add = [&](const Outputs& out) {
-      for (const Action& a : actions_in(out)) sent.push_back(a);
+      for (const AgentAction& a : actions_in(out)) sent.push_back(a);
     };
     if (order & 1) {
       add(core->on_frame(frame(1, 0)));  // before its start: kept
@@ -208,7 +243,7 @@ TEST_F(AgentCoreTest, EveryOrderOfFrameResultAndStartAnswersEachStepOnce) {
     ASSERT_EQ(sent.size(), 4u);
     for (std::uint32_t step = 0; step < 4; ++step) {
       EXPECT_EQ(sent[step].step, step);
-      EXPECT_EQ(sent[step].action, static_cast<sim::Action>(step));
+      EXPECT_EQ(sent[step].action, static_cast<int>(step));
     }
   }
 }
@@ -229,9 +264,9 @@ TEST_F(AgentCoreTest, TheEpisodesEndInAnyOrderLeavesTheRobotReady) {
     for (int which : seq) {
       Outputs out = which == 0   ? core->on_result(result(1, 1, 0.5, true))
                     : which == 1 ? core->on_frame(frame(1, 1, true))
-                                 : core->on_control(control(ControlEvent::EpisodeEnd, 1));
+                                 : core->on_control(control(EpisodeEvent::kEnd, 1));
       reports += static_cast<int>(std::count_if(out.begin(), out.end(), [](const Output& o) {
-        return std::holds_alternative<EpisodeDone>(o);
+        return std::holds_alternative<AgentTelemetry>(o);
       }));
       EXPECT_TRUE(actions_in(out).empty());
       EXPECT_EQ(core->state(), AgentState::Ready);
@@ -255,7 +290,7 @@ TEST_F(AgentCoreTest, DuplicatesAreAnsweredOnce) {
   EXPECT_EQ(log->rewards, std::vector<double>{0.5});
   const Outputs out = core->on_result(result(1, 2, 0.5, true));
   ASSERT_EQ(out.size(), 1u);
-  EXPECT_DOUBLE_EQ(std::get<EpisodeDone>(out[0]).episode_return, 1.0);
+  EXPECT_DOUBLE_EQ(std::get<AgentTelemetry>(out[0]).episode_return, 1.0);
   EXPECT_TRUE(core->on_result(result(1, 2, 0.5, true)).empty());
   EXPECT_EQ(core->episodes_played(), 1u);
 }
@@ -266,7 +301,7 @@ TEST_F(AgentCoreTest, LateSamplesOfAnotherEpisodeOrRunAreIgnored) {
   EXPECT_TRUE(core->on_frame(frame(1, 0)).empty());                          // an older episode
   EXPECT_TRUE(core->on_frame(frame(2, 0, false, kRun + 1)).empty());          // another run
   EXPECT_TRUE(core->on_control(start(3, 1, kRun + 1)).empty());               // another run's start
-  EXPECT_TRUE(core->on_control(control(ControlEvent::RunEnd, 2, kRun + 1)).empty());
+  EXPECT_TRUE(core->on_control(control(EpisodeEvent::kRunEnd, 2, kRun + 1)).empty());
   EXPECT_EQ(core->state(), AgentState::Playing);
   EXPECT_EQ(core->episode(), 2u);
   expect_action(core->on_frame(frame(2, 0)), 2, 0);
@@ -275,7 +310,7 @@ TEST_F(AgentCoreTest, LateSamplesOfAnotherEpisodeOrRunAreIgnored) {
   EXPECT_TRUE(core->on_frame(frame(2, 1)).empty());     // step 1's frame, late
   expect_action(core->on_frame(frame(2, 2)), 2, 2);
   EXPECT_EQ(log->acted_steps, (std::vector<int>{0, 2}));
-  EXPECT_TRUE(core->on_control(control(ControlEvent::EpisodeEnd, 1)).empty());  // not this episode
+  EXPECT_TRUE(core->on_control(control(EpisodeEvent::kEnd, 1)).empty());  // not this episode
   EXPECT_EQ(core->state(), AgentState::Playing);
 }
 
@@ -301,13 +336,13 @@ TEST_F(AgentCoreTest, AFrameAheadOfItsStartIsAnsweredAtTheStart) {
 TEST_F(AgentCoreTest, FramesThatDoNotFitTheMapOrTeamAreCountedAndIgnored) {
   join();
   core->on_control(start(1));
-  Frame small = frame(1, 0);
+  HeatmapFrame small = frame(1, 0);
   small.priority_q.pop_back();
   EXPECT_TRUE(core->on_frame(std::move(small)).empty());
-  Frame outside = frame(1, 0);
+  HeatmapFrame outside = frame(1, 0);
   outside.robots[0] = {4, 0};
   EXPECT_TRUE(core->on_frame(std::move(outside)).empty());
-  Frame three = frame(1, 0);
+  HeatmapFrame three = frame(1, 0);
   three.robots.push_back({1, 1});
   EXPECT_TRUE(core->on_frame(std::move(three)).empty());
   EXPECT_EQ(core->broken_frames(), 3u);
@@ -316,11 +351,11 @@ TEST_F(AgentCoreTest, FramesThatDoNotFitTheMapOrTeamAreCountedAndIgnored) {
 
 TEST_F(AgentCoreTest, StartsThatDoNotNameThisRobotOrGiveABadBodyAreIgnored) {
   join();
-  Control others = start(1);
+  EpisodeControl others = start(1);
   others.team.pop_back();
   EXPECT_TRUE(core->on_control(others).empty());
   EXPECT_TRUE(core->on_control(start(1, 11)).empty());  // footprint 11 > 10
-  EXPECT_TRUE(core->on_control(control(ControlEvent::Unknown, 1)).empty());
+  EXPECT_TRUE(core->on_control(control(EpisodeEvent::kUnknown, 1)).empty());
   EXPECT_EQ(core->state(), AgentState::Ready);
   EXPECT_TRUE(requests.empty());
 }
@@ -423,13 +458,13 @@ TEST_F(AgentCoreTest, AfterAServerRestartTheRobotGreetsTheNewRunAndPlaysOn) {
   core->rejoined(t0 + seconds(5));
   const Outputs out = core->on_map("restarted", announcement(kRun + 1));
   ASSERT_EQ(out.size(), 1u);
-  EXPECT_EQ(std::get<Hello>(out[0]).run_id, kRun + 1);
+  EXPECT_EQ(std::get<AgentHello>(out[0]).run_id, kRun + 1);
   EXPECT_EQ(core->state(), AgentState::Ready);
   EXPECT_TRUE(core->on_result(result(4, 1)).empty());  // the old run's
-  Control s = start(1, 1, kRun + 1);
+  EpisodeControl s = start(1, 1, kRun + 1);
   core->on_control(s);
   EXPECT_EQ(core->state(), AgentState::Playing);
-  const std::vector<Action> a = actions_in(core->on_frame(frame(1, 0, false, kRun + 1)));
+  const std::vector<AgentAction> a = actions_in(core->on_frame(frame(1, 0, false, kRun + 1)));
   ASSERT_EQ(a.size(), 1u);
   EXPECT_EQ(a[0].run_id, kRun + 1);
   EXPECT_EQ(requests.size(), 1u);

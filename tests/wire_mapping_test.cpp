@@ -135,6 +135,55 @@ TEST(WireMapping, HelloTelemetryAndClustersGoBothWays) {
   EXPECT_EQ(p2.people[0].accuracy_m, 0.5);
 }
 
+// What railsan-agent writes: every field in its own place (distinct values, so that two swapped
+// fields would show, which a round trip alone would not).
+TEST(WireMapping, AHelloAndATelemetryRowPutEachFieldInItsPlace) {
+  const msg::AgentHello h = to_msg(AgentHello{3, kProtocolVersion, 77, "greedy", 9, 10, 20, 0xabc, -1, 2});
+  EXPECT_EQ(h.agent_id(), 3u);
+  EXPECT_EQ(h.protocol(), kProtocolVersion);
+  EXPECT_EQ(h.incarnation(), 77u);
+  EXPECT_EQ(h.policy(), "greedy");
+  EXPECT_EQ(h.run_id(), 9u);
+  EXPECT_EQ(h.map_rows(), 10u);
+  EXPECT_EQ(h.map_cols(), 20u);
+  EXPECT_EQ(h.map_hash(), 0xabcu);
+  EXPECT_EQ(h.footprint_radius_cells(), -1);
+  EXPECT_EQ(h.speed_cells(), 2);
+  const msg::AgentTelemetry t = to_msg(AgentTelemetry{3, 9, 4, 180, 0.25, 0.5, 12.5, 1.75, 1000, 20});
+  EXPECT_EQ(t.agent_id(), 3u);
+  EXPECT_EQ(t.run_id(), 9u);
+  EXPECT_EQ(t.episode(), 4u);
+  EXPECT_EQ(t.step(), 180u);
+  EXPECT_EQ(t.loss(), 0.25);
+  EXPECT_EQ(t.epsilon(), 0.5);
+  EXPECT_EQ(t.episode_return(), 12.5);
+  EXPECT_EQ(t.mean_q(), 1.75);
+  EXPECT_EQ(t.env_steps(), 1000u);
+  EXPECT_EQ(t.train_steps(), 20u);
+}
+
+TEST(WireMapping, AStationMapKeepsItsNameAndGeometry) {
+  auto drawn = drawn_map({"..#", "#.."});
+  sim::StationMap map = *drawn;
+  map.name = "termini";
+  map.resolution_m = 0.25;
+  map.origin_x_m = -3.5;
+  map.origin_y_m = 2.0;
+  map.origin_yaw_rad = 0.125;
+  const msg::StationMap m = to_msg(map, 42);
+  EXPECT_EQ(m.run_id(), 42u);
+  EXPECT_EQ(m.rows(), 2u);
+  EXPECT_EQ(m.cols(), 3u);
+  const StationMapSample s = from_msg(m);
+  EXPECT_EQ(s.protocol, kProtocolVersion);
+  EXPECT_EQ(s.map->name, "termini");
+  EXPECT_EQ(s.map->resolution_m, 0.25);
+  EXPECT_EQ(s.map->origin_x_m, -3.5);
+  EXPECT_EQ(s.map->origin_y_m, 2.0);
+  EXPECT_EQ(s.map->origin_yaw_rad, 0.125);
+  EXPECT_EQ(cv::countNonZero(s.map->free != map.free), 0);
+}
+
 TEST(WireMapping, AStationMapDecodesOnlyWhenItsProtocolSizeMaskAndHashHold) {
   auto map = drawn_map({"..#", "#.."});
   const msg::StationMap good = to_msg(*map, 42);
