@@ -2,9 +2,11 @@
 #   runner -> recorder (render, runlog, config), policy registry (policy, dqn), protocol
 #   dds (generated IDL types, participants, QoS) -> protocol -> sim -> base, OpenCV core/imgproc
 #   dqn -> nn -> base (not sim)
+#   mapgen (station generator) -> sim; mapio (ROS map files) -> sim
 add_subdirectory(base)
 add_subdirectory(sim)
 add_subdirectory(mapio)
+add_subdirectory(mapgen)
 add_subdirectory(config)
 add_subdirectory(grid)
 add_subdirectory(policy)

@@ -140,3 +140,7 @@ if(Python3_Interpreter_FOUND)
            --files-in server agent tools -- server agent tools common
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 endif()
+# The station generator, its writer, and `railsan map generate` (the real binary).
+railsan_test(mapgen_test mapgen_test.cpp)
+target_link_libraries(mapgen_test PRIVATE railsan_mapgen railsan_mapio yaml-cpp nlohmann_json::nlohmann_json GTest::gmock)
+add_dependencies(mapgen_test railsan)

@@ -45,4 +45,12 @@ cv::Mat1b classify_pixels(const cv::Mat& image, const MapMetadata& meta);
 // Loads the YAML and its image and validates the result (limits, at least one free cell).
 sim::StationMap load_station_map(const std::filesystem::path& yaml_path);
 
+// Writes `map` as `yaml_path` and its image beside it (the same name with .pgm): a binary PGM (P5,
+// maxval 255, `comment` as its one comment line) with free cells 254 and obstacles 0, and the
+// YAML above with the map's resolution and origin, negate 0, the default thresholds and trinary
+// mode, so load_station_map gives back the same mask. Throws MapError when either file exists
+// and `overwrite` is false, when `yaml_path` does not end in .yaml, or when writing fails.
+void write_station_map(const sim::StationMap& map, const std::filesystem::path& yaml_path, bool overwrite,
+                       const std::string& comment);
+
 }  // namespace railsan::mapio

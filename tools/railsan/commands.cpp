@@ -382,7 +382,9 @@ void add_map_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("map", "check a station map and print what it holds");
   auto path = std::make_shared<std::string>(default_map_path());
   cmd->add_option("map", *path, "station map (ROS map_server YAML)")->capture_default_str();
+  const CLI::App* generate = add_map_generate_command(*cmd);
   cmd->callback([=] {
+    if (generate->parsed()) return;
     const sim::StationMap map = mapio::load_station_map(*path);
     const std::size_t cells = static_cast<std::size_t>(map.rows()) * static_cast<std::size_t>(map.cols());
     std::printf("%s: %d rows x %d cols at %.3f m/cell (%.1f m x %.1f m), %zu free cells (%.1f%%)\n", path->c_str(),

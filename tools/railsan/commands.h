@@ -22,6 +22,8 @@ void add_team_command(CLI::App& app);
 void add_panel_command(CLI::App& app);
 void add_config_command(CLI::App& app);
 void add_map_command(CLI::App& app);
+// `railsan map generate` (map_commands.cpp), on the `map` command.
+CLI::App* add_map_generate_command(CLI::App& map);
 void add_health_command(CLI::App& app);
 void add_experiment_command(CLI::App& app);
 
