@@ -21,6 +21,8 @@ function(railsan_process_test name timeout)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE TIMEOUT ${timeout})
 endfunction()
 
+railsan_test(stats_test stats_test.cpp)
+target_link_libraries(stats_test PRIVATE railsan_base)
 railsan_test(sim_test sim_rules_test.cpp sim_episode_test.cpp sim_snapshot_test.cpp)
 target_link_libraries(sim_test PRIVATE railsan_sim railsan_mapio)
 railsan_test(mapio_test mapio_test.cpp)

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <memory>
 #include <fstream>
@@ -104,6 +105,15 @@ TEST_F(Cli, RunWritesAConsistentRunFolder) {
   EXPECT_EQ(summary["episodes_completed"], 2);
   EXPECT_EQ(summary["interrupted"], false);
   EXPECT_NE(summary["config_yaml"].get<std::string>().find("period_steps"), std::string::npos);
+  // The aggregate's spread of the steps, by hand from episodes.csv: for two figures a and b the
+  // sample std is |a - b| / sqrt(2), and the mean's 95% interval is t(0.975, 1) = 12.706 times
+  // std / sqrt(2), i.e. 12.706 |a - b| / 2.
+  const double a = std::stod(split(episodes[1])[4]), b = std::stod(split(episodes[2])[4]);
+  const auto& agg_steps = summary["aggregate"]["steps"];
+  EXPECT_DOUBLE_EQ(agg_steps["mean"].get<double>(), (a + b) / 2);
+  EXPECT_NEAR(agg_steps["std"].get<double>(), std::abs(a - b) / std::sqrt(2.0), 1e-9);
+  EXPECT_NEAR(agg_steps["ci95"].get<double>(), 12.706 * std::abs(a - b) / 2, 1e-9);
+  EXPECT_EQ(agg_steps["n"], 2);
 }
 
 TEST_F(Cli, SameSeedSameResultsAcrossProcesses) {

@@ -112,6 +112,10 @@ TEST_F(Experiment, Case1RowsAreThePlainRunsRowsAndTheTableTheirMeans) {
     ASSERT_NE(at, std::string::npos) << row << "\n" << summary;
     const std::string line = summary.substr(at, summary.find('\n', at) - at);
     EXPECT_NE(line.find(cell), std::string::npos) << line << " lacks " << cell;
+    // Beside it, the mean's 95% interval: t(0.975, 1) = 12.706 times sd / sqrt(2).
+    const double half = 12.706 * sd / std::sqrt(2.0);
+    std::snprintf(cell, sizeof cell, "| %.1f – %.1f |", mean - half, mean + half);
+    EXPECT_NE(line.find(cell), std::string::npos) << line << " lacks " << cell;
     // Episodes of 40 steps: "after 90 steps" is the last step's priority, as in episodes.csv.
     for (const auto& r : all)
       if (r.at("policy") == policy) {

@@ -14,6 +14,7 @@
 #include <functional>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <string>
 #include <thread>
@@ -124,9 +125,13 @@ inline std::string owner_mark() { return std::string(kOwnerVariable) + "=" + std
 inline const bool kOwnerMarked = setenv(kOwnerVariable, std::to_string(getpid()).c_str(), 1) == 0;
 
 // Whether process `pid` was started by this test program (or is it): its environment has our mark.
-inline bool started_by_this_test(pid_t pid) {
+// Whether process `pid` carries this test's mark; nothing while that cannot be told yet. In the
+// middle of an exec, /proc/<pid>/exe already names the new program while its environment is still
+// empty (the kernel sets it up after the new mm): an answer then would be cached as "not ours".
+inline std::optional<bool> started_by_this_test(pid_t pid) {
   if (pid == getpid()) return true;
   const std::string env = read_file("/proc/" + std::to_string(pid) + "/environ");
+  if (env.empty()) return std::nullopt;
   const std::string mark = owner_mark();
   for (std::size_t at = 0; at < env.size();) {
     const std::size_t end = env.find('\0', at);
@@ -196,7 +201,9 @@ class ShmGuard {
       const std::string exe = std::filesystem::read_symlink(e.path() / "exe", link_ec).string();
       auto known = ours_.find(pid);
       if (known == ours_.end() || known->second.first != exe) {
-        known = ours_.insert_or_assign(pid, std::make_pair(exe, started_by_this_test(pid))).first;
+        const std::optional<bool> mine = started_by_this_test(pid);
+        if (!mine) continue;  // asked again at the next look
+        known = ours_.insert_or_assign(pid, std::make_pair(exe, *mine)).first;
       }
       if (known->second.second) owned_.observe(pid);
     }

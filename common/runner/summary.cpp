@@ -1,21 +1,17 @@
 #include "runner/summary.h"
 
-#include <cmath>
-
+#include "base/stats.h"
 #include "config/config_io.h"
 
 namespace railsan::runner {
 
 namespace {
+// Mean, sample std, the half-width of the mean's 95% interval (Student's t; null below two
+// figures) and n.
 nlohmann::json mean_std(const std::vector<double>& v) {
-  if (v.empty()) return {{"mean", nullptr}, {"std", nullptr}, {"n", 0}};
-  double mean = 0.0;
-  for (double x : v) mean += x;
-  mean /= static_cast<double>(v.size());
-  double var = 0.0;
-  for (double x : v) var += (x - mean) * (x - mean);
-  const double sd = v.size() > 1 ? std::sqrt(var / static_cast<double>(v.size() - 1)) : 0.0;
-  return {{"mean", mean}, {"std", sd}, {"n", v.size()}};
+  if (v.empty()) return {{"mean", nullptr}, {"std", nullptr}, {"ci95", nullptr}, {"n", 0}};
+  const base::Spread s = base::spread_of(v);
+  return {{"mean", s.mean}, {"std", s.sd}, {"ci95", s.n > 1 ? nlohmann::json(s.ci95) : nlohmann::json(nullptr)}, {"n", s.n}};
 }
 }  // namespace
 

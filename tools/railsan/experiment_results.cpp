@@ -8,6 +8,7 @@
 #include <fmt/ranges.h>
 #include <opencv2/imgcodecs.hpp>
 
+#include "base/stats.h"
 #include "experiment.h"
 #include "plot.h"
 #include "render/heatmap_image.h"
@@ -21,25 +22,19 @@ constexpr int kDocsPng = 9;  // PNG compression for pictures that end up in docs
 // The paper's case study 1 (steps to clean 98% with its DQN teams).
 const std::map<int, double> kPaperSteps{{2, 174.0}, {4, 127.0}, {6, 112.0}, {8, 94.0}};
 
-struct Stat {
-  double mean = 0, sd = 0;
-  int n = 0;
-};
+using Stat = base::Spread;
 template <typename F>
 Stat stat_of(const std::vector<EpisodeResult>& eps, F value) {
-  Stat s;
-  s.n = static_cast<int>(eps.size());
-  if (s.n == 0) return s;
-  for (const auto& e : eps) s.mean += value(e);
-  s.mean /= s.n;
-  if (s.n > 1) {
-    double ss = 0;
-    for (const auto& e : eps) ss += (value(e) - s.mean) * (value(e) - s.mean);
-    s.sd = std::sqrt(ss / (s.n - 1));
-  }
-  return s;
+  std::vector<double> v;
+  v.reserve(eps.size());
+  for (const auto& e : eps) v.push_back(value(e));
+  return base::spread_of(v);
 }
 std::string pm(const Stat& s, int decimals) { return fmt::format("{:.{}f} ± {:.{}f}", s.mean, decimals, s.sd, decimals); }
+// The 95% confidence interval of the mean (Student's t), or a dash below two episodes.
+std::string ci(const Stat& s, int decimals) {
+  return s.n < 2 ? std::string("–") : fmt::format("{:.{}f} – {:.{}f}", s.low(), decimals, s.high(), decimals);
+}
 
 }  // namespace
 
@@ -156,9 +151,10 @@ void write_case1(const fs::path& out, const Plan& plan, const std::vector<CellRe
       plan.episodes, plan.seed, max_steps, max_steps);
   md += bodies_note(plan);
   md += fmt::format(
-      "| robots | policy | N | reached 98% | steps to 98% | total reward | priority left after {} steps | paper (DQN) |\n",
+      "| robots | policy | N | reached 98% | steps to 98% | 95% CI of the mean | total reward | priority left after {} "
+      "steps | paper (DQN) |\n",
       kEarlyStep);
-  md += "|---|---|---|---|---|---|---|---|\n";
+  md += "|---|---|---|---|---|---|---|---|---|\n";
   for (int n : plan.robots) {
     for (const auto& c : cells) {
       if (c.cell.robots != n) continue;
@@ -172,8 +168,8 @@ void write_case1(const fs::path& out, const Plan& plan, const std::vector<CellRe
       const std::string paper = c.cell.policy == "dqn" && paper_robots && kPaperSteps.count(n)
                                     ? fmt::format("{:.0f}", kPaperSteps.at(n))
                                     : "";
-      md += fmt::format("| {} | {} | {} | {}/{} | {} | {} | {} | {} |\n", n, c.cell.policy, steps.n, reached, steps.n,
-                        pm(steps, 1), pm(reward, 0), pm(early, 1), paper);
+      md += fmt::format("| {} | {} | {} | {}/{} | {} | {} | {} | {} | {} |\n", n, c.cell.policy, steps.n, reached, steps.n,
+                        pm(steps, 1), ci(steps, 1), pm(reward, 0), pm(early, 1), paper);
     }
   }
   // The scaling figure the paper quotes: the largest team against the smallest.
@@ -229,18 +225,19 @@ void write_case2(const fs::path& out, const Plan& plan, const std::vector<CellRe
   md += bodies_note(plan);
   md += fmt::format(
       "| clusters | robots | policy | N | mean clean | clean after {} steps | clean at the end | priority left at the end "
-      "|\n",
+      "| 95% CI of the mean |\n",
       kEarlyStep);
-  md += "|---|---|---|---|---|---|---|---|\n";
+  md += "|---|---|---|---|---|---|---|---|---|\n";
   for (int k : plan.clusters)
     for (int n : plan.robots)
       for (const auto& c : cells) {
         if (c.cell.robots != n || c.cell.clusters != k) continue;
-        md += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} |\n", k, n, c.cell.policy, c.episodes.size(),
+        const Stat left = stat_of(c.episodes, [](const EpisodeResult& e) { return e.priority_left; });
+        md += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", k, n, c.cell.policy, c.episodes.size(),
                           pm(stat_of(c.episodes, [](const EpisodeResult& e) { return e.mean_clean; }), 3),
                           pm(stat_of(c.episodes, [](const EpisodeResult& e) { return e.clean_at_early; }), 3),
                           pm(stat_of(c.episodes, [](const EpisodeResult& e) { return e.clean_fraction; }), 3),
-                          pm(stat_of(c.episodes, [](const EpisodeResult& e) { return e.priority_left; }), 1));
+                          pm(left, 1), ci(left, 1));
       }
   md += "\n";
   // Per policy: one panel per crowd size, one line per team size.

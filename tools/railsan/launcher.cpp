@@ -279,9 +279,12 @@ class Fleet {
       if (!discovery_->wait_for(std::chrono::milliseconds(3000))) discovery_->stop(std::chrono::milliseconds(2000));
       any_killed = true;  // even a graceful discovery server leaves its shared-memory port files
     }
-    if (any_killed) {
-      // A process killed before it could remove its shared-memory segments leaves them in /dev/shm.
-      for (const auto& p : dds::clean_shared_memory(shm_owned_.families())) spdlog::debug("run: removed {}", p.string());
+    // A process killed before it could remove its shared-memory segments leaves them in /dev/shm;
+    // so does a graceful one, when a peer still sending to it re-creates its port after it left
+    // (seen in a run ended at once by a failing railsan-wifi). Every family a child held and no
+    // live process holds now is removed; any_killed only says which case it was.
+    for (const auto& p : dds::clean_shared_memory(shm_owned_.families())) {
+      spdlog::debug("run: removed {}{}", p.string(), any_killed ? "" : " (no process was killed)");
     }
     if (all_agents_failed_) return 1;
     const int status = server_->status();

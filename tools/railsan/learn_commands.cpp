@@ -117,10 +117,16 @@ void report(const char* command, const std::string& run_dir) {
     std::ifstream in(fs::path(run_dir) / "summary.json");
     const json s = json::parse(in);
     const json& a = s.at("aggregate");
-    spdlog::info("{}: {} episode(s), {} reached the goal; steps {:.1f} ± {:.1f}, final clean fraction {:.3f}", command,
-                 s.at("episodes_completed").get<int>(), a.at("reached_goal").get<int>(),
-                 a.at("steps").at("mean").get<double>(), a.at("steps").at("std").get<double>(),
-                 a.at("clean_fraction").at("mean").get<double>());
+    const json& steps = a.at("steps");
+    // The 95% confidence interval of the mean (summary.json's ci95), when there are two episodes or more.
+    const std::string interval =
+        steps.at("ci95").is_number()
+            ? fmt::format(" (95% CI of the mean {:.1f} – {:.1f})", steps.at("mean").get<double>() - steps.at("ci95").get<double>(),
+                          steps.at("mean").get<double>() + steps.at("ci95").get<double>())
+            : "";
+    spdlog::info("{}: {} episode(s), {} reached the goal; steps {:.1f} ± {:.1f}{}, final clean fraction {:.3f}", command,
+                 s.at("episodes_completed").get<int>(), a.at("reached_goal").get<int>(), steps.at("mean").get<double>(),
+                 steps.at("std").get<double>(), interval, a.at("clean_fraction").at("mean").get<double>());
   } catch (const std::exception& e) {
     spdlog::warn("{}: no summary in {}: {}", command, run_dir, e.what());
   }
