@@ -5,7 +5,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
+#include <fstream>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -37,6 +39,18 @@ struct Attack {
 
 class Rogue : public ::testing::Test {
  protected:
+  // FASTRTPS_DEFAULT_PROFILES_FILE=… for the one-host profile with a participant lease of 60 s.
+  std::string long_lease_profile() const {
+    std::string xml = read_file(std::string(RAILSAN_SOURCE_DATA_DIR) + "/deploy/fastdds/shm.xml");
+    const std::string lease = "<leaseDuration><sec>1</sec><nanosec>500000000</nanosec></leaseDuration>";
+    const auto at = xml.find(lease);
+    if (at == std::string::npos) throw std::runtime_error("deploy/fastdds/shm.xml no longer has a 1.5 s lease");
+    xml.replace(at, lease.size(), "<leaseDuration><sec>60</sec></leaseDuration>");
+    const fs::path file = dir_ / "long_lease.xml";
+    std::ofstream(file) << xml;
+    return "FASTRTPS_DEFAULT_PROFILES_FILE=" + file.string();
+  }
+
   void SetUp() override {
     scratch_ = std::make_unique<ScratchDir>("railsan_rogue");
     dir_ = scratch_->path();
@@ -56,13 +70,14 @@ class Rogue : public ::testing::Test {
     if (!pki_.empty()) argv.insert(argv.end(), {"--security", pki_});
     return std::make_unique<Process>(argv, out.string() + ".out", out.string() + ".log", std::vector<std::string>{kProfile});
   }
-  std::unique_ptr<Process> agent(int domain, int id, const fs::path& out, std::vector<std::string> extra = {}) {
+  std::unique_ptr<Process> agent(int domain, int id, const fs::path& out, std::vector<std::string> extra = {},
+                                 const std::string& profile = kProfile) {
     std::vector<std::string> argv{bin("railsan-agent"), "--id", std::to_string(id), "--domain", std::to_string(domain),
                                   "--policy", "greedy"};
     argv.insert(argv.end(), extra.begin(), extra.end());
     if (!pki_.empty()) argv.insert(argv.end(), {"--security", pki_});
     return std::make_unique<Process>(argv, fmt::format("{}.agent{}.out", out.string(), id),
-                                     fmt::format("{}.agent{}.log", out.string(), id), std::vector<std::string>{kProfile});
+                                     fmt::format("{}.agent{}.log", out.string(), id), std::vector<std::string>{profile});
   }
   std::unique_ptr<Process> rogue(int domain, const std::string& name, std::vector<std::string> args) {
     std::vector<std::string> argv{bin("railsan-rogue"), "--domain", std::to_string(domain)};
@@ -285,7 +300,10 @@ TEST_F(Rogue, ARunWhoseRobotsDidNotPlayFailsInsteadOfExitingZero) {
   const int domain = test_domain(45);
   const fs::path out = dir_ / "frozen";
   auto s = server(domain, out, {"--episodes", "1", "--action-timeout-ms", "200"});
-  auto a0 = agent(domain, 0, out), a1 = agent(domain, 1, out);
+  // Robot 1 announces a 60 s lease: stopped, it stays in the team for the whole episode (40 steps
+  // of at most 200 ms each) instead of being dropped as lost after the usual 1.5 s, which a loaded
+  // machine can reach within the first step or two (then the run rightly goes on without it).
+  auto a0 = agent(domain, 0, out), a1 = agent(domain, 1, out, {}, long_lease_profile());
   ASSERT_TRUE(eventually([&] { return contains(out.string() + ".log", "starts with agents [0,1]"); }, 30s))
       << read_file(out.string() + ".log") << read_file(out.string() + ".out");
   a1->signal(SIGSTOP);
@@ -293,6 +311,8 @@ TEST_F(Rogue, ARunWhoseRobotsDidNotPlayFailsInsteadOfExitingZero) {
   a1->signal(SIGCONT);
   const std::string log = read_file(out.string() + ".log");
   const auto summary = nlohmann::json::parse(read_file(out / "summary.json"));
+  EXPECT_EQ(log.find("agent 1 lost"), std::string::npos) << log;
+  // More than --max-missing-fraction (5%) of the 40 steps, so that the run fails.
   EXPECT_GE(summary["steps_with_missing_actions"].get<std::uint64_t>(), 3u) << log;
   EXPECT_EQ(summary["steps_played"], 40);
   EXPECT_EQ(s->status(), 3) << log;

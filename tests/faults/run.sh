@@ -19,14 +19,20 @@ for tool in docker-compose nsenter iptables python3; do
   command -v "$tool" >/dev/null || { echo "faults: $tool is missing (needed for the fault tests)" >&2; exit 1; }
 done
 
-# True when every named binary is in build/bin and newer than every tracked source file.
+# True when every named binary is in build/bin and newer than every source file (the tracked
+# ones in a git checkout, every file of the source folders otherwise). False when the sources'
+# age cannot be read: then the image compiles the binaries itself.
 all_built() {
-  local b newest
-  newest=$(git -C "$root" ls-files -z -- CMakeLists.txt cmake idl common server agent tools |
-    (cd "$root" && xargs -0 stat -c %Y 2>/dev/null) | sort -n | tail -1)
+  local b newest listing
+  if ! listing=$(git -C "$root" ls-files -- CMakeLists.txt cmake idl common server agent tools 2>/dev/null); then
+    listing=$(cd "$root" && find CMakeLists.txt cmake idl common server agent tools -type f 2>/dev/null) || return 1
+  fi
+  [[ -n "$listing" ]] || return 1
+  newest=$(cd "$root" && printf '%s\n' "$listing" | xargs -d '\n' stat -c %Y | sort -n | tail -1) || return 1
+  [[ -n "$newest" ]] || return 1
   for b in "$@"; do
     [[ -x "$root/build/bin/$b" ]] || return 1
-    (( $(stat -c %Y "$root/build/bin/$b") >= ${newest:-0} )) || return 1
+    (( $(stat -c %Y "$root/build/bin/$b") >= newest )) || return 1
   done
 }
 
