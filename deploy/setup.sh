@@ -18,6 +18,8 @@ packages=(
   libprotobuf-dev protobuf-compiler
   # configuration, command lines, logging, JSON
   libyaml-cpp-dev libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
+  # railsan-dashboard: its HTTP server (and the HTTP client of its tests), header-only
+  libcpp-httplib-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
   # fuzzing (tests/fuzz/run.sh): clang with libFuzzer and the sanitizer runtimes

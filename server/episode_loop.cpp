@@ -196,6 +196,7 @@ void ServerCore::count_step(const EpisodePlay& play, bool all_in, Clock::time_po
   const bool lockstep = opt_.mode == Mode::lockstep;
   if (lockstep && all_in) {
     round_trip_us_.push_back(std::chrono::duration<double, std::micro>(Clock::now() - opened).count());
+    round_trip_histogram_.add(round_trip_us_.back() * 1e-6);
   } else if (!all_in) {
     ++steps_with_missing_actions_;
     if (lockstep) {
@@ -314,6 +315,34 @@ void ServerCore::publish_frame(int episode, const sim::Episode& ep, double team_
   f.reached_goal = ep.reached_goal();
   f.robots = ep.robots();
   port_->publish_frame(std::move(f));
+  publish_status(static_cast<std::uint32_t>(episode), static_cast<std::uint32_t>(ep.steps_taken()), ep.done());
+}
+
+// Observers get the counters at most 5 times a second (a status per step would double the
+// server's writes at 1000 steps a second), and always at an episode's end.
+void ServerCore::publish_status(std::uint32_t episode, std::uint32_t step, bool now) {
+  static constexpr auto kStatusPeriod = std::chrono::milliseconds(200);
+  status_episode_ = episode;
+  status_step_ = step;
+  if (!now && Clock::now() - last_status_ < kStatusPeriod) return;
+  last_status_ = Clock::now();
+  protocol::ServerStatus s;
+  s.run_id = run_id_;
+  s.episode = episode;
+  s.step = step;
+  {
+    std::lock_guard<std::mutex> lock(state_mutex_);
+    s.agents_alive = static_cast<std::uint32_t>(registry_.live_agents().size());
+    s.agents_lost = agents_lost_;
+    for (int k = 0; k < kRejectionKinds; ++k) {
+      const auto r = static_cast<Rejection>(k);
+      s.rejected.emplace_back(name_of(r), rejections_[r]);
+    }
+  }
+  s.steps_played = steps_played_;
+  s.steps_with_missing_actions = steps_with_missing_actions_;
+  s.round_trip = round_trip_histogram_;
+  port_->publish_status(s);
 }
 
 void ServerCore::publish_results(int episode, const sim::StepOutcome& out, const std::vector<std::uint32_t>& team) {

@@ -66,6 +66,7 @@ class Server final : public ServerPort {
         map_writer_(node_),
         frame_writer_(node_, {}, opt.keep_samples),
         control_writer_(node_),
+        status_writer_(node_),
         // The agents write in their own partitions (agent/<id>); the server reads each agent's
         // with readers of its own (agent_readers.h). Actions are offered right on the listener
         // thread, and the main thread is woken once per step, when the last one arrives: one
@@ -115,10 +116,15 @@ class Server final : public ServerPort {
     msg::EpisodeControl m = protocol::to_msg(control);
     control_writer_.write(m);
   }
+  void publish_status(const protocol::ServerStatus& status) override {
+    msg::ServerStatus m = protocol::to_msg(status);
+    status_writer_.write(m);
+  }
   void agent_joined(std::uint32_t agent_id) override { result_writer(agent_id); }
   void flush_writes(int timeout_ms) override {
     frame_writer_.flush(timeout_ms);  // a matched observer still repairing its frames gets them
     control_writer_.flush(timeout_ms);
+    status_writer_.flush(timeout_ms);
   }
   nlohmann::json transport_counts() const override {
     return {{"agent_hello", counts_json(agent_readers_.counts(dds::topics::AgentHello::kName))},
@@ -189,6 +195,7 @@ class Server final : public ServerPort {
   dds::Writer<dds::topics::Heatmap> frame_writer_;
   std::map<std::uint32_t, std::unique_ptr<dds::Writer<dds::topics::AgentResult>>> result_writers_;  // one per agent partition
   dds::Writer<dds::topics::EpisodeControl> control_writer_;
+  dds::Writer<dds::topics::ServerStatus> status_writer_;  // observers only (railsan-dashboard)
   std::unique_ptr<dds::Reader<dds::topics::Clusters>> clusters_reader_;  // --crowd wifi
   AgentReaders agent_readers_;
 };

@@ -25,6 +25,7 @@
 #include "checkpoint/server_state.h"
 #include "lockstep.h"
 #include "protocol/messages.h"
+#include "protocol/server_status.h"
 #include "runlog/run_folder.h"
 #include "runner/run_options.h"
 #include "runner/summary.h"
@@ -51,6 +52,8 @@ class ServerPort {
   // The end of the run: the agents must hear RUN_END, and a matched observer the last frames,
   // before the port goes away (bounded by timeout_ms per writer).
   virtual void flush_writes(int timeout_ms) = 0;
+  // The counters for observers (railsan/server_status); a port without observers ignores them.
+  virtual void publish_status(const protocol::ServerStatus&) {}
   // The transport's own counts for summary.json ("dds").
   virtual nlohmann::json transport_counts() const = 0;
 };
@@ -129,6 +132,8 @@ class ServerCore {
                        const std::vector<std::uint32_t>& team);
   void publish_frame(int episode, const sim::Episode& ep, double team_reward);
   void publish_results(int episode, const sim::StepOutcome& out, const std::vector<std::uint32_t>& team);
+  // The status, at most every kStatusPeriod unless `now` (an episode's or the run's end).
+  void publish_status(std::uint32_t episode, std::uint32_t step, bool now);
 
   // summary.cpp: the end of the run.
   void collect_last_telemetry();
@@ -155,6 +160,9 @@ class ServerCore {
   std::unique_ptr<runlog::RunFolder> folder_;
   runner::EpisodeRecorder recorder_;
   std::vector<double> round_trip_us_;
+  protocol::RoundTripHistogram round_trip_histogram_;  // the same round trips, for railsan/server_status
+  Clock::time_point last_status_{};
+  std::uint32_t status_episode_ = 0, status_step_ = 0;  // of the last frame published
   std::uint64_t agents_lost_ = 0;
   std::uint64_t steps_with_missing_actions_ = 0;
   std::uint64_t steps_played_ = 0;

@@ -66,6 +66,7 @@ nlohmann::json ServerCore::counters_json() {
 
 void ServerCore::finish(const runner::RunResult& result) {
   if (!stop_) collect_last_telemetry();
+  publish_status(status_episode_, status_step_, true);
   publish_control(protocol::EpisodeEvent::kRunEnd, static_cast<int>(result.episodes.size()), nullptr, {});
   runner::RunOptions o;
   o.map = map_;

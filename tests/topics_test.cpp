@@ -46,6 +46,8 @@ TEST(Topics, NamesAndQosAreDocsDdsTable) {
   expect_qos(topics::Clusters::kQos, true, 1, 4);
   EXPECT_STREQ(topics::People::kName, "railsan/people");
   expect_qos(topics::People::kQos, false, 4, 8);
+  EXPECT_STREQ(topics::ServerStatus::kName, "railsan/server_status");
+  expect_qos(topics::ServerStatus::kQos, true, 1, 1);
 }
 
 }  // namespace

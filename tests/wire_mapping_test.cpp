@@ -352,5 +352,74 @@ TEST(WireChecks, AClusterIsFoldedOnAFreeCellOrDroppedWithItsReason) {
   EXPECT_STREQ(why, "bad_cluster");
 }
 
+// Round trips of 0.3 ms, 0.3 ms, 4 ms and 3 s: bucket "le 0.0005" holds the two short ones, "le
+// 0.005" three, "le 2.5" still three (3 s is above every bound: only the count has it).
+TEST(ServerStatus, TheRoundTripHistogramIsCumulativeAndCountsWhatIsAboveEveryBound) {
+  RoundTripHistogram h;
+  for (double s : {0.0003, 0.0003, 0.004, 3.0}) h.add(s);
+  auto bucket = [&](double le) {
+    for (std::size_t i = 0; i < h.bounds_s.size(); ++i) {
+      if (h.bounds_s[i] == le) return h.buckets[i];
+    }
+    ADD_FAILURE() << "no bound " << le;
+    return std::uint64_t{0};
+  };
+  EXPECT_EQ(bucket(0.00025), 0u);
+  EXPECT_EQ(bucket(0.0005), 2u);
+  EXPECT_EQ(bucket(0.0025), 2u);
+  EXPECT_EQ(bucket(0.005), 3u);
+  EXPECT_EQ(bucket(2.5), 3u);
+  EXPECT_EQ(h.count, 4u);
+  EXPECT_DOUBLE_EQ(h.sum_s, 3.0046);
+  EXPECT_EQ(status_error(ServerStatus{}), std::nullopt);
+}
+
+TEST(ServerStatus, GoesBothWaysFieldByField) {
+  ServerStatus s;
+  s.run_id = 0xabcd;
+  s.episode = 3;
+  s.step = 41;
+  s.agents_alive = 2;
+  s.agents_lost = 1;
+  s.steps_played = 200;
+  s.steps_with_missing_actions = 4;
+  s.rejected = {{"wrong_run", 5}, {"bad_action", 0}};
+  s.round_trip.add(0.001);
+  const msg::ServerStatus m = to_msg(s);
+  EXPECT_EQ(m.rejected().size(), 2u);
+  EXPECT_EQ(m.rejected()[0].reason(), "wrong_run");
+  EXPECT_EQ(m.round_trip_count(), 1u);
+  const ServerStatus back = from_msg(m);
+  EXPECT_EQ(back.run_id, 0xabcdu);
+  EXPECT_EQ(back.episode, 3u);
+  EXPECT_EQ(back.step, 41u);
+  EXPECT_EQ(back.agents_alive, 2u);
+  EXPECT_EQ(back.agents_lost, 1u);
+  EXPECT_EQ(back.steps_played, 200u);
+  EXPECT_EQ(back.steps_with_missing_actions, 4u);
+  EXPECT_EQ(back.rejected, s.rejected);
+  EXPECT_EQ(back.round_trip.bounds_s, s.round_trip.bounds_s);
+  EXPECT_EQ(back.round_trip.buckets, s.round_trip.buckets);
+  EXPECT_DOUBLE_EQ(back.round_trip.sum_s, 0.001);
+}
+
+TEST(ServerStatus, AStatusAnObserverCannotShowIsRefusedWithItsReason) {
+  ServerStatus ok;
+  ok.round_trip.add(0.01);
+  ASSERT_EQ(status_error(ok), std::nullopt);
+  auto with = [&](auto change) {
+    ServerStatus s = ok;
+    change(s);
+    return status_error(s).value_or("");
+  };
+  EXPECT_NE(with([](ServerStatus& s) { s.rejected.assign(65, {"x", 1}); }).find("65 rejection reasons"), std::string::npos);
+  EXPECT_NE(with([](ServerStatus& s) { s.rejected = {{"bad\nline", 1}}; }).find("not a name"), std::string::npos);
+  EXPECT_NE(with([](ServerStatus& s) { s.round_trip.buckets.pop_back(); }).find("bounds but"), std::string::npos);
+  EXPECT_NE(with([](ServerStatus& s) { std::swap(s.round_trip.bounds_s[0], s.round_trip.bounds_s[1]); }).find("bound 1"),
+            std::string::npos);
+  EXPECT_NE(with([](ServerStatus& s) { s.round_trip.buckets[0] = 5; }).find("not cumulative"), std::string::npos);
+  EXPECT_NE(with([](ServerStatus& s) { s.round_trip.count = 0; }).find("not cumulative"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace railsan::protocol

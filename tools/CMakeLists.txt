@@ -1,2 +1,3 @@
 add_subdirectory(railsan)
 add_subdirectory(wifi)
+add_subdirectory(dashboard)

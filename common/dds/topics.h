@@ -60,6 +60,11 @@ struct Clusters : Topic<msg::ClusterObservation, msg::ClusterObservationPubSubTy
   static constexpr const char* kName = "railsan/clusters";
   static constexpr TopicQos kQos{true, true, 1, 4};
 };
+// The server's counters for observers: a dashboard started late gets the newest at once.
+struct ServerStatus : Topic<msg::ServerStatus, msg::ServerStatusPubSubType> {
+  static constexpr const char* kName = "railsan/server_status";
+  static constexpr TopicQos kQos{true, true, 1, 1};
+};
 // A stream: a late reader needs no old positions.
 struct People : Topic<msg::PeopleObservation, msg::PeopleObservationPubSubType> {
   static constexpr const char* kName = "railsan/people";

@@ -275,4 +275,43 @@ PeopleObservation from_msg(const msg::PeopleObservation& m) {
   return o;
 }
 
+msg::ServerStatus to_msg(const ServerStatus& s) {
+  msg::ServerStatus m;
+  m.run_id(s.run_id);
+  m.episode(s.episode);
+  m.step(s.step);
+  m.agents_alive(s.agents_alive);
+  m.agents_lost(s.agents_lost);
+  m.steps_played(s.steps_played);
+  m.steps_with_missing_actions(s.steps_with_missing_actions);
+  for (const auto& [reason, count] : s.rejected) {
+    msg::RejectionCount c;
+    c.reason(reason);
+    c.count(count);
+    m.rejected().push_back(std::move(c));
+  }
+  m.round_trip_le_s(s.round_trip.bounds_s);
+  m.round_trip_buckets(std::vector<uint64_t>(s.round_trip.buckets.begin(), s.round_trip.buckets.end()));
+  m.round_trip_count(s.round_trip.count);
+  m.round_trip_sum_s(s.round_trip.sum_s);
+  return m;
+}
+
+ServerStatus from_msg(const msg::ServerStatus& m) {
+  ServerStatus s;
+  s.run_id = m.run_id();
+  s.episode = m.episode();
+  s.step = m.step();
+  s.agents_alive = m.agents_alive();
+  s.agents_lost = m.agents_lost();
+  s.steps_played = m.steps_played();
+  s.steps_with_missing_actions = m.steps_with_missing_actions();
+  for (const msg::RejectionCount& c : m.rejected()) s.rejected.emplace_back(c.reason(), c.count());
+  s.round_trip.bounds_s = m.round_trip_le_s();
+  s.round_trip.buckets.assign(m.round_trip_buckets().begin(), m.round_trip_buckets().end());
+  s.round_trip.count = m.round_trip_count();
+  s.round_trip.sum_s = m.round_trip_sum_s();
+  return s;
+}
+
 }  // namespace railsan::protocol

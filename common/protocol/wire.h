@@ -4,6 +4,7 @@
 // decodes and checks it (DecodeError); the other checks of incoming samples are in messages.h.
 #include "protocol/codec.h"
 #include "protocol/messages.h"
+#include "protocol/server_status.h"
 #include "railsan.h"
 
 namespace railsan::protocol {
@@ -37,5 +38,9 @@ ClusterObservation from_msg(const msg::ClusterObservation& o);
 
 msg::PeopleObservation to_msg(const PeopleObservation& o);
 PeopleObservation from_msg(const msg::PeopleObservation& o);
+
+msg::ServerStatus to_msg(const ServerStatus& s);
+// Not checked: protocol::status_error says whether an observer may show it.
+ServerStatus from_msg(const msg::ServerStatus& s);
 
 }  // namespace railsan::protocol

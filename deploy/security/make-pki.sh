@@ -140,15 +140,19 @@ XML
 
 T=railsan
 identity server \
-  "$(rule publish "" $T/station_map $T/heatmap $T/episode_control)" \
+  "$(rule publish "" $T/station_map $T/heatmap $T/episode_control $T/server_status)" \
   "$(rule publish "agent/*" $T/agent_result)" \
   "$(rule subscribe "agent/*" $T/agent_hello $T/agent_action $T/agent_telemetry)" \
   "$(rule subscribe "" $T/clusters)"
 identity wifi "$(rule publish "" $T/clusters $T/people)"
+# railsan-dashboard reads and never writes.
+identity dashboard \
+  "$(rule subscribe "" $T/station_map $T/heatmap $T/episode_control $T/server_status)" \
+  "$(rule subscribe "agent/*" $T/agent_result $T/agent_hello $T/agent_telemetry)"
 for ((k = 0; k < agents; ++k)); do
   identity "agent-$k" \
     "$(rule publish "agent/$k" $T/agent_hello $T/agent_action $T/agent_telemetry)" \
     "$(rule subscribe "" $T/station_map $T/heatmap $T/episode_control)" \
     "$(rule subscribe "agent/$k" $T/agent_result)"
 done
-echo "make-pki: $dir holds the CAs, governance and identities server, wifi, agent-0 .. agent-$((agents - 1))"
+echo "make-pki: $dir holds the CAs, governance and identities server, wifi, dashboard, agent-0 .. agent-$((agents - 1))"
