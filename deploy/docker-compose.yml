@@ -72,6 +72,19 @@ services:
       - ${RAILSAN_TEAMS:-railsan-teams}:/teams  # each robot's checkpoints (agent-<id>.ckpt)
     restart: on-failure
 
+  # The live page and Prometheus /metrics (docs/dashboard.md); it only subscribes. Published on
+  # the host's loopback by default: RAILSAN_DASHBOARD_PUBLISH=0.0.0.0:8080 to show it to the network.
+  dashboard:
+    <<: *railsan
+    command: ["dashboard"]
+    environment:
+      <<: *env
+    ports:
+      - "${RAILSAN_DASHBOARD_PUBLISH:-127.0.0.1:8080}:8080"
+    healthcheck:
+      disable: true        # no heartbeat; compose restarts it if it fails
+    restart: on-failure
+
 volumes:
   railsan-runs:
   railsan-teams:

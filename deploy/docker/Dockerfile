@@ -22,27 +22,27 @@ COPY . /src
 ARG RAILSAN_CPU=x86-64-v3
 RUN mkdir -p /opt/railsan/bin /opt/railsan/share/deploy \
  && if [ -n "$PREBUILT" ]; then \
-      for b in railsan railsan-server railsan-agent railsan-wifi; do \
+      for b in railsan railsan-server railsan-agent railsan-wifi railsan-dashboard; do \
         [ -x "/src/$PREBUILT/$b" ] || { echo "PREBUILT=$PREBUILT has no executable $b" >&2; exit 1; }; \
         cp "/src/$PREBUILT/$b" /opt/railsan/bin/; done; \
     else \
       cmake -S /src -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release -DRAILSAN_CPU=${RAILSAN_CPU} \
         -DRAILSAN_BUILD_TESTS=OFF -DRAILSAN_BUILD_BENCHMARKS=OFF >/dev/null \
-      && cmake --build /build --target railsan railsan-server railsan-agent railsan-wifi \
+      && cmake --build /build --target railsan railsan-server railsan-agent railsan-wifi railsan-dashboard \
       && cp /build/bin/railsan /build/bin/railsan-server /build/bin/railsan-agent /build/bin/railsan-wifi \
-            /opt/railsan/bin/; \
+            /build/bin/railsan-dashboard /opt/railsan/bin/; \
     fi \
  && cp -r /src/maps /src/teams /opt/railsan/share/ \
  && cp -r /src/deploy/fastdds /opt/railsan/share/deploy/
 
 FROM ${BASE} AS runtime
 ENV DEBIAN_FRONTEND=noninteractive
-# The shared libraries of the four binaries (and the Discovery Server, fastdds-tools); nothing to
+# The shared libraries of the five binaries (and the Discovery Server, fastdds-tools); nothing to
 # build with.
 RUN apt-get update -qq \
  && apt-get install -y -qq --no-install-recommends \
       libfastrtps2.9 libfastcdr1 libopencv-core406 libopencv-imgproc406 libopencv-imgcodecs406 \
-      libprotobuf32 libyaml-cpp0.7 libspdlog1.10 libfmt9 libssl3 fastdds-tools >/dev/null \
+      libprotobuf32 libyaml-cpp0.7 libspdlog1.10 libfmt9 libssl3 libcpp-httplib0.11 fastdds-tools >/dev/null \
  && rm -rf /var/lib/apt/lists/* /var/cache/apt/archives/*.deb
 COPY --from=build /opt/railsan /opt/railsan
 COPY deploy/docker/entrypoint.sh /opt/railsan/bin/railsan-entrypoint

@@ -111,6 +111,11 @@ case "$role" in
     esac
     args+=(--domain "$domain" --speed "${RAILSAN_WIFI_SPEED:-15}" --linger-s 86400 --log-level "$log_level" "${security[@]}")
     exec railsan-wifi "${args[@]}" "$@" ;;
+  dashboard)
+    # Read only: it subscribes to the run's topics and serves the live page and /metrics (docs/dashboard.md).
+    fastdds_profile
+    exec railsan-dashboard --domain "$domain" --bind 0.0.0.0 --port "${RAILSAN_DASHBOARD_PORT:-8080}" \
+      --log-level "$log_level" "${security[@]}" "$@" ;;
   discovery)
     exec fast-discovery-server -i 0 -l "$(own_address)" -p "${RAILSAN_DISCOVERY_PORT:-11811}" "$@" ;;
   health)

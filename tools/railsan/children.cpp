@@ -73,6 +73,23 @@ wifi::WifiOptions run_wifi_defaults() {
   return w;
 }
 
+void add_dashboard_option(CLI::App& cmd, LaunchOptions& launch) {
+  cmd.add_option("--dashboard", launch.dashboard_port,
+                 "start railsan-dashboard beside the run, on this port (8080 when none is given; 0: a free one), and "
+                 "print its URL (docs/dashboard.md)")
+      ->expected(0, 1)->default_str("8080")->check(CLI::Range(0, 65535));
+}
+
+// The dashboard watches the run's domain over its transport (the launcher's profile, through the
+// environment), as identity "dashboard" of the run's PKI.
+dashboard::DashboardOptions dashboard_options_for(const LaunchOptions& opt, int domain) {
+  dashboard::DashboardOptions d;
+  d.domain = domain;
+  d.port = opt.dashboard_port;
+  d.security_dir = opt.dds.security_dir;
+  return d;
+}
+
 wifi::WifiOptions wifi_options_for(const LaunchOptions& opt, int domain) {
   wifi::WifiOptions w = opt.wifi;
   w.command = w.recording.empty() ? wifi::WifiCommand::simulate : wifi::WifiCommand::replay;

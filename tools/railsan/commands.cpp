@@ -139,6 +139,7 @@ struct RunCommand {
                                          "in-process: the same simulation in this process")
         ->check(CLI::IsMember({"dds", "in-process"}))->capture_default_str();
     launch.dds.add_to(cmd);
+    add_dashboard_option(cmd, launch);
     launch.server.add_to(cmd, {"--mode", "--action-timeout-ms", "--tick-ms"});
   }
 

@@ -150,6 +150,7 @@ void check_security(const LaunchOptions& opt) {
   }
   dds::check_security_files({opt.dds.security_dir, "server"});
   if (opt.server.crowd == server::CrowdKind::wifi) dds::check_security_files({opt.dds.security_dir, "wifi"});
+  if (opt.dashboard_port >= 0) dds::check_security_files({opt.dds.security_dir, "dashboard"});
   for (int k = 0; k < opt.robots; ++k) dds::check_security_files({opt.dds.security_dir, dds::agent_identity(static_cast<unsigned>(k))});
 }
 
@@ -226,6 +227,13 @@ class Fleet {
           logs_ / fmt::format("agent-{}.log", k), -1);
     }
     reported_.assign(agents_.size(), false);
+    // The dashboard prints its URL on the launcher's stdout itself (with the port it got for 0).
+    if (opt_.dashboard_port >= 0) {
+      dashboard_.emplace("railsan-dashboard",
+                         recorded(command_line(bin / "railsan-dashboard", dashboard_options_for(opt_, domain).to_argv(),
+                                               opt_.log_level)),
+                         env_, logs_ / "dashboard.log", STDOUT_FILENO);
+    }
   }
 
   // Reads progress lines from `progress_fd` until the server ends; forwards a stop request once.
@@ -274,6 +282,11 @@ class Fleet {
       any_killed = any_killed || a.signalled();
     }
     if (wifi_) any_killed = stop_wifi() || any_killed;
+    if (dashboard_) {
+      dashboard_->signal(SIGINT);
+      if (!dashboard_->wait_for(std::chrono::milliseconds(3000))) dashboard_->stop(std::chrono::milliseconds(2000));
+      any_killed = any_killed || dashboard_->signalled();
+    }
     if (discovery_) {
       discovery_->signal(SIGINT);  // its graceful shutdown
       if (!discovery_->wait_for(std::chrono::milliseconds(3000))) discovery_->stop(std::chrono::milliseconds(2000));
@@ -322,6 +335,7 @@ class Fleet {
     observe(*server_);
     for (auto& a : agents_) observe(a);
     if (wifi_) observe(*wifi_);
+    if (dashboard_) observe(*dashboard_);
     if (discovery_) observe(*discovery_);
   }
 
@@ -378,7 +392,7 @@ class Fleet {
   const fs::path logs_;
   std::ofstream commands_;
   std::vector<std::string> env_;
-  std::optional<Child> discovery_, wifi_, server_;
+  std::optional<Child> discovery_, wifi_, server_, dashboard_;
   std::vector<Child> agents_;
   std::vector<bool> reported_;
   dds::ShmOwnership shm_owned_;

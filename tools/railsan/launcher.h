@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "agent_options.h"
+#include "dashboard_options.h"
 #include "server_options.h"
 #include "sim/episode.h"
 #include "wifi_options.h"
@@ -59,13 +60,20 @@ struct LaunchOptions {
   // (docs/wifi.md): a recording replayed or, by default, the simulated crowd of 8 to 24 h at 15
   // station seconds per wall second. The launcher sets its map, seed, domain and report.
   wifi::WifiOptions wifi = run_wifi_defaults();
+  // --dashboard [PORT]: a railsan-dashboard beside the run on this TCP port (0: a free one); it
+  // prints its URL. -1: none.
+  int dashboard_port = -1;
 };
+
+// `--dashboard [PORT]` on a command that launches a run (run, train, eval).
+void add_dashboard_option(CLI::App& cmd, LaunchOptions& launch);
 
 // The options each child of a run is started with, on DDS domain `domain` (the launcher writes
 // them with to_argv()).
 server::ServerOptions server_options_for(const LaunchOptions& options, int domain);
 agent::AgentOptions agent_options_for(const LaunchOptions& options, int robot, int domain);
 wifi::WifiOptions wifi_options_for(const LaunchOptions& options, int domain);
+dashboard::DashboardOptions dashboard_options_for(const LaunchOptions& options, int domain);
 
 struct LaunchProgress {
   int episode = 0, episodes = 0, step = 0, max_steps = 0;

@@ -85,6 +85,7 @@ struct LearnOptions {
     cmd.add_option("--out", out, "run folder (default runs/<UTC time>-<command>-<robots>r)");
     launch.server.add_to(cmd, {"--force", "--frame-every"});
     launch.dds.add_to(cmd);
+    add_dashboard_option(cmd, launch);
     launch.server.add_to(cmd, {"--action-timeout-ms"});
     cmd.add_flag("--no-progress", no_progress, "no live progress bar");
   }
