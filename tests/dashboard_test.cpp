@@ -8,7 +8,9 @@
 #include <sys/socket.h>
 
 #include <cerrno>
+#include <atomic>
 #include <chrono>
+#include <deque>
 #include <cmath>
 #include <map>
 #include <memory>
@@ -87,12 +89,18 @@ Exposition parse_exposition(const std::string& text) {
     }
     Sample s;
     const std::size_t brace = line.find('{'), space = line.rfind(' ');
-    ASSERT_NE(space, std::string::npos) << line;
+    if (space == std::string::npos) {
+      ADD_FAILURE() << "not a sample line: " << line;
+      continue;
+    }
     s.name = line.substr(0, std::min(brace, space));
     EXPECT_TRUE(std::regex_match(s.name, kName)) << line;
     if (brace != std::string::npos && brace < space) {
       const std::size_t close = line.rfind('}');
-      ASSERT_NE(close, std::string::npos) << line;
+      if (close == std::string::npos) {
+        ADD_FAILURE() << "labels not closed: " << line;
+        continue;
+      }
       std::string labels = line.substr(brace + 1, close - brace - 1);
       for (std::sregex_iterator it(labels.begin(), labels.end(), kLabel), end; it != end; ++it) s.labels[(*it)[1]] = (*it)[2];
       EXPECT_FALSE(s.labels.empty()) << line;
@@ -186,6 +194,12 @@ class Dashboard : public ::testing::Test {
     EXPECT_TRUE(eventually([&] { out = read_file(dir_ / "dashboard.out"); return std::regex_search(out, m, url); }, 10s))
         << read_file(dir_ / "dashboard.log");
     return std::regex_search(out, m, url) ? std::stoi(m[1]) : 0;
+  }
+  // SIGINT, its graceful stop: it leaves the domain and exits 130, leaving nothing in /dev/shm.
+  void stop_dashboard() {
+    dashboard_->signal(SIGINT);
+    ASSERT_TRUE(dashboard_->wait_for(10s)) << read_file(dir_ / "dashboard.log");
+    EXPECT_EQ(dashboard_->status(), 130) << read_file(dir_ / "dashboard.log");
   }
   nlohmann::json state(int port) {
     httplib::Client c("127.0.0.1", port);
@@ -323,7 +337,9 @@ TEST_F(Dashboard, ShowsWhatTheRunFolderSays) {
   EXPECT_EQ(buckets.back().labels.at("le"), "+Inf");
   for (std::size_t i = 1; i < buckets.size(); ++i) {
     EXPECT_LE(buckets[i - 1].value, buckets[i].value);
-    if (i + 1 < buckets.size()) EXPECT_LT(std::stod(buckets[i - 1].labels.at("le")), std::stod(buckets[i].labels.at("le")));
+    if (i + 1 < buckets.size()) {
+      EXPECT_LT(std::stod(buckets[i - 1].labels.at("le")), std::stod(buckets[i].labels.at("le")));
+    }
   }
   const double count = x.value("railsan_lockstep_round_trip_seconds_count");
   EXPECT_EQ(buckets.back().value, count);
@@ -334,8 +350,11 @@ TEST_F(Dashboard, ShowsWhatTheRunFolderSays) {
   const double p50_s = summary["lockstep_round_trip_us"]["p50"].get<double>() * 1e-6;
   for (const Sample& b : buckets) {
     if (b.labels.at("le") == "+Inf") continue;
-    if (std::stod(b.labels.at("le")) < p50_s) EXPECT_LE(b.value, count / 2 + 1) << b.labels.at("le");
-    if (std::stod(b.labels.at("le")) >= p50_s) EXPECT_GE(b.value, count / 2 - 1) << b.labels.at("le");
+    if (std::stod(b.labels.at("le")) < p50_s) {
+      EXPECT_LE(b.value, count / 2 + 1) << b.labels.at("le");
+    } else {
+      EXPECT_GE(b.value, count / 2 - 1) << b.labels.at("le");
+    }
   }
 
   // /frame.png: a PNG of the map's size at 4 pixels per cell (Termini: 100 x 172 cells).
@@ -359,6 +378,7 @@ TEST_F(Dashboard, ShowsWhatTheRunFolderSays) {
   EXPECT_EQ(ev["grid"]["priority"].get<std::string>().size(), (end["map"]["rows"].get<std::size_t>() * end["map"]["cols"].get<std::size_t>() + 2) / 3 * 4);
   EXPECT_TRUE(ev.contains("episodes"));
   EXPECT_EQ(ev["robots"].size(), 2u);
+  stop_dashboard();
 }
 
 TEST_F(Dashboard, BadClientsChangeNothingInTheRunAndTheDashboardKeepsAnswering) {
@@ -368,43 +388,65 @@ TEST_F(Dashboard, BadClientsChangeNothingInTheRunAndTheDashboardKeepsAnswering) 
 
   const int port = start_dashboard(domain);
   ASSERT_GT(port, 0);
-  std::vector<int> held;  // connections left open until the end
+  // Streams that never read, up to the limit, held through the run; one more is refused with 503
+  // and a reason.
+  std::vector<int> streams;
+  for (int i = 0; i < kMaxStreams; ++i) {
+    const int fd = connect_to(port);
+    send_text(fd, "GET /events HTTP/1.1\r\nHost: x\r\n\r\n");
+    streams.push_back(fd);
+  }
+  std::this_thread::sleep_for(300ms);
   int refused_streams = 0;
   std::string refusal;
-  play(domain, "watched", [&] {
-    // Streams that never read, up to the limit; one more is refused with 503 and a reason.
-    for (int i = 0; i < kMaxStreams; ++i) {
-      const int fd = connect_to(port);
-      send_text(fd, "GET /events HTTP/1.1\r\nHost: x\r\n\r\n");
-      held.push_back(fd);
-    }
-    std::this_thread::sleep_for(300ms);
+  {
     httplib::Client c("127.0.0.1", port);
     c.set_read_timeout(5, 0);
     if (auto r = c.Get("/events"); r && r->status == 503) {
       ++refused_streams;
       refusal = r->body;
     }
-    // A flood of idle connections, garbage, an oversized header, a slow loris.
-    for (int i = 0; i < 200; ++i) {
-      if (const int fd = connect_to(port, 0ms); fd >= 0) held.push_back(fd);
-    }
-    for (const std::string& junk : {std::string("\x16\x03\x01\x02\x00garbage\r\n\r\n", 16), std::string("GET\r\n\r\n"),
-                                    "GET / HTTP/1.1\r\nX: " + std::string(20000, 'a') + "\r\n\r\n",
-                                    std::string("POST /metrics HTTP/1.1\r\nContent-Length: 99999999\r\n\r\n")}) {
-      if (const int fd = connect_to(port); fd >= 0) {
-        send_text(fd, junk);
-        held.push_back(fd);
+  }
+  // For as long as the run plays, round after round: a flood of idle connections, garbage, an
+  // oversized header, a huge announced body, a slow loris. At most 400 are open at once.
+  std::atomic<bool> run_over{false};
+  std::atomic<int> rounds{0};
+  std::thread hostile([&] {
+    std::deque<int> held;
+    auto hold = [&](int fd) {
+      if (fd < 0) return;
+      held.push_back(fd);
+      while (held.size() > 400) {
+        close(held.front());
+        held.pop_front();
       }
+    };
+    while (!run_over) {
+      for (int i = 0; i < 100; ++i) hold(connect_to(port, 0ms));
+      for (const std::string& junk : {std::string("\x16\x03\x01\x02\x00garbage\r\n\r\n", 16), std::string("GET\r\n\r\n"),
+                                      "GET / HTTP/1.1\r\nX: " + std::string(20000, 'a') + "\r\n\r\n",
+                                      std::string("POST /metrics HTTP/1.1\r\nContent-Length: 99999999\r\n\r\n")}) {
+        const int fd = connect_to(port, 200ms);
+        send_text(fd, junk);
+        hold(fd);
+      }
+      const int loris = connect_to(port, 200ms);
+      for (char ch : std::string("GET /metrics HTTP/1.1\r\nHost: x\r\n")) {
+        if (run_over) break;
+        send_text(loris, std::string(1, ch));
+        std::this_thread::sleep_for(20ms);
+      }
+      hold(loris);
+      ++rounds;
     }
-    const int loris = connect_to(port);
-    for (char ch : std::string("GET /metrics HTTP/1.1\r\nHost: x\r\n")) {
-      send_text(loris, std::string(1, ch));
-      std::this_thread::sleep_for(20ms);
-    }
-    held.push_back(loris);
+    for (int fd : held) close(fd);
   });
-  for (int fd : held) close(fd);
+  play(domain, "watched");
+  run_over = true;
+  hostile.join();
+  for (int fd : streams) close(fd);
+  std::printf("hostile rounds during the run: %d\n", rounds.load());
+  EXPECT_GE(rounds.load(), 1);
 
   // The run is the run without the dashboard, byte for byte.
   for (const char* file : {"episodes.csv", "steps.csv", "timeline.csv"}) {
@@ -433,6 +475,38 @@ TEST_F(Dashboard, BadClientsChangeNothingInTheRunAndTheDashboardKeepsAnswering) 
   ASSERT_TRUE(std::regex_search(status, rss, std::regex("VmRSS:\\s+([0-9]+) kB")));
   std::printf("dashboard resident memory after the hostile clients: %s kB\n", rss[1].str().c_str());
   EXPECT_LT(std::stol(rss[1]), 300 * 1024);
+  stop_dashboard();
+}
+
+// `railsan run --dashboard 0`: the dashboard starts beside the run, prints its URL on the run's
+// stdout, watches the run's domain, and is stopped with the run (nothing of it is left).
+TEST_F(Dashboard, RailsanRunStartsOneBesideTheRunWhenAsked) {
+  ShmGuard shm;
+  const int domain = test_domain(41);
+  const fs::path out = dir_ / "launched";
+  const std::string command = bin("railsan") + " run --robots 2 --policy greedy --episodes 1 --seed 3 --set "
+                              "episode.max_steps=20 --frame-every 0 --no-progress --log-level warn --domain " +
+                              std::to_string(domain) + " --dashboard 0 --out " + out.string() + " >" +
+                              (dir_ / "launched.out").string() + " 2>" + (dir_ / "launched.err").string();
+  ASSERT_EQ(std::system(command.c_str()), 0) << read_file(dir_ / "launched.err");
+  const std::string printed = read_file(dir_ / "launched.out");
+  EXPECT_TRUE(std::regex_search(printed, std::regex("railsan-dashboard: http://127\\.0\\.0\\.1:[0-9]+/ \\(domain " +
+                                                             std::to_string(domain) + "\\)")))
+      << printed;
+  const std::string commands = read_file(out / "logs" / "commands.txt");
+  EXPECT_NE(commands.find("railsan-dashboard --domain " + std::to_string(domain) + " --port 0"), std::string::npos)
+      << commands;
+  // It was stopped with the run: no process of it is left.
+  EXPECT_TRUE(fs::exists(out / "logs" / "dashboard.log"));
+  EXPECT_TRUE(eventually([&] {
+    for (const auto& e : fs::directory_iterator("/proc")) {
+      if (read_file(e.path() / "cmdline").find("railsan-dashboard") != std::string::npos &&
+          read_file(e.path() / "environ").find(owner_mark()) != std::string::npos) {
+        return false;
+      }
+    }
+    return true;
+  }, 5s));
 }
 
 }  // namespace
