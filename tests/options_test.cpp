@@ -332,5 +332,32 @@ TEST(Launcher, StartsRailsanWifiWithTheRunsCrowdOnItsDomainAndItsReportInTheRunF
   EXPECT_EQ(replay.updates, expected.updates);
 }
 
+TEST(DashboardOptions, EveryOptionChangedParsesBackToTheSameOptions) {
+  dashboard::DashboardOptions o;
+  o.domain = 9;
+  o.transport = dashboard::Transport::udp;
+  o.bind = "0.0.0.0";
+  o.port = 0;
+  o.max_streams = 2;
+  o.workers = 5;
+  o.max_rate_hz = 2.5;
+  o.cell_px = 3;
+  o.security_dir = "/pki";
+  EXPECT_EQ(parse<dashboard::DashboardOptions>(o.to_argv()), o);
+  EXPECT_TRUE(dashboard::DashboardOptions{}.to_argv().empty());
+  EXPECT_NE(refusal<dashboard::DashboardOptions>({"--port", "65536"}).find("--port"), std::string::npos);
+  EXPECT_NE(refusal<dashboard::DashboardOptions>({"--transport", "tcp"}).find("--transport"), std::string::npos);
+}
+
+TEST(Launcher, StartsTheDashboardOnTheRunsDomainAndPortAsItsReadOnlyIdentity) {
+  cli::LaunchOptions l = a_run();
+  l.dashboard_port = 8081;
+  const auto d = parse<dashboard::DashboardOptions>(cli::dashboard_options_for(l, 42).to_argv());
+  EXPECT_EQ(d.domain, 42);
+  EXPECT_EQ(d.port, 8081);
+  EXPECT_EQ(d.security_dir, "/pki");
+  EXPECT_EQ(d.bind, "127.0.0.1");
+}
+
 }  // namespace
 }  // namespace railsan
