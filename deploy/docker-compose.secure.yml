@@ -7,9 +7,9 @@
 #     -f deploy/docker-compose.secure.yml -p railsan up --scale agent=4
 #
 # The folder is mounted read-only at /pki in every container; each process uses its own identity
-# there (server, wifi, agent-<id>). The server and wifi containers get only their own identity; the
-# agent replicas are one service, so each sees every agent identity (never the CA keys, which a
-# tmpfs hides). On the robots of a real fleet give each host only its own identity folder and the
+# there (server, wifi, dashboard, agent-<id>). The server, wifi and dashboard containers get only
+# their own identity; the agent replicas are one service, so each sees every agent identity (never
+# the CA keys, which a tmpfs hides). On the robots of a real fleet give each host only its own identity folder and the
 # CA certificates (docs/security.md).
 version: "2.4"
 
@@ -30,6 +30,14 @@ services:
       - ${RAILSAN_PKI}/permissions_ca.pem:/pki/permissions_ca.pem:ro
       - ${RAILSAN_PKI}/governance.p7s:/pki/governance.p7s:ro
       - ${RAILSAN_PKI}/wifi:/pki/wifi:ro
+  dashboard:
+    environment:
+      RAILSAN_SECURITY: /pki
+    volumes:
+      - ${RAILSAN_PKI}/identity_ca.pem:/pki/identity_ca.pem:ro
+      - ${RAILSAN_PKI}/permissions_ca.pem:/pki/permissions_ca.pem:ro
+      - ${RAILSAN_PKI}/governance.p7s:/pki/governance.p7s:ro
+      - ${RAILSAN_PKI}/dashboard:/pki/dashboard:ro
   agent:
     environment:
       RAILSAN_SECURITY: /pki
