@@ -139,7 +139,7 @@ void ServerCore::on_clusters(const protocol::ClusterObservation& o) {
     ++wifi_.rejected["too_many_clusters"];
     return;
   }
-  std::vector<sim::Cell> cells;
+  std::vector<sim::ObservedGroup> cells;
   for (const protocol::ObservedCluster& c : o.clusters) {
     const char* why = nullptr;
     const auto cell = protocol::observed_cluster_cell(*map_, c, &why);
@@ -147,7 +147,7 @@ void ServerCore::on_clusters(const protocol::ClusterObservation& o) {
       ++wifi_.rejected[why];
       continue;
     }
-    cells.push_back(*cell);
+    cells.push_back({*cell, c.people});
   }
   wifi_.last_seq = o.seq;
   wifi_.latest = std::move(cells);

@@ -210,7 +210,7 @@ void ServerCore::count_step(const EpisodePlay& play, bool all_in, Clock::time_po
 // Folds the newest observed clusters into the heatmap (wifi crowd only).
 void ServerCore::fold_observed(sim::Episode& ep) {
   if (opt_.crowd != CrowdKind::wifi) return;
-  std::vector<sim::Cell> cells;
+  std::vector<sim::ObservedGroup> cells;
   {
     std::lock_guard<std::mutex> lock(wifi_mutex_);
     if (wifi_.observations == 0) return;  // nothing seen yet

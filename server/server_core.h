@@ -98,7 +98,7 @@ class ServerCore {
   struct WifiState {
     std::uint64_t samples = 0, observations = 0, last_seq = 0, updates_folded = 0, clusters_folded = 0;
     std::map<std::string, std::uint64_t> rejected;
-    std::vector<sim::Cell> latest;
+    std::vector<sim::ObservedGroup> latest;
   };
   struct EpisodePlay;
 

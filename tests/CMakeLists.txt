@@ -23,7 +23,7 @@ endfunction()
 
 railsan_test(stats_test stats_test.cpp)
 target_link_libraries(stats_test PRIVATE railsan_base)
-railsan_test(sim_test sim_rules_test.cpp sim_episode_test.cpp sim_snapshot_test.cpp)
+railsan_test(sim_test sim_rules_test.cpp sim_episode_test.cpp sim_snapshot_test.cpp sim_crowd_test.cpp)
 target_link_libraries(sim_test PRIVATE railsan_sim railsan_mapio)
 railsan_test(mapio_test mapio_test.cpp)
 target_link_libraries(mapio_test PRIVATE railsan_mapio OpenCV::imgcodecs GTest::gmock)

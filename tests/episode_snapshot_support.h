@@ -41,10 +41,12 @@ inline std::shared_ptr<const sim::StationMap> snapshot_station() {
 }
 
 // Case study 2: 30 clusters walking about, a WiFi update every 15 steps, spreading every 2 steps.
+// Their groups are heavy (0.1 per person) so that the small station stays dirty for the tests' steps.
 inline sim::SimConfig moving_crowd_world() {
   sim::SimConfig c;
   c.clusters.count = 30;
   c.crowd.moving = true;
+  c.crowd.deposit_per_person = 0.1;
   c.crowd.update_period_steps = 15;
   c.spreading.period_steps = 2;
   return c;

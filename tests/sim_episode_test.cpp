@@ -255,6 +255,7 @@ TEST(MovingCrowd, ReDepositsAtEveryWifiUpdateWithUpTo30PercentAbsent) {
   SimConfig c;
   c.clusters.count = 200;
   c.crowd.moving = true;
+  c.crowd.deposit_per_person = 0.0;  // the saturating profile: a present cluster's centre holds the peak
   Episode ep(map, c, 0, 21);
   const std::vector<Cell> start = [&] {
     std::vector<Cell> v;
@@ -360,16 +361,17 @@ TEST(BadInput, ABodyOutOfRangeOrOneTooFewIsRefused) {
   }
 }
 
-TEST(ObservedClusters, EachFreeCentreGetsOneClusterProfileAndTheMetricsFollow) {
+TEST(ObservedClusters, WithZeroPerPersonEachFreeCentreGetsOneClusterProfileAndTheMetricsFollow) {
   const auto map = drawn_map({".......",
                               "...#...",
                               "......."});
   SimConfig c = still_world();
+  c.crowd.deposit_per_person = 0.0;  // the group deposit: tests/sim_crowd_test.cpp
   c.clusters.sigma_cells = 1.0;
   c.clusters.radius_cells = 1.0;  // the centre and its 4 neighbours: 1 and exp(-1/2)
   Episode ep(map, c, 0, 1);
   EXPECT_DOUBLE_EQ(ep.metrics().priority_left, 0.0);
-  const std::vector<Cell> centres{{1, 1}, {1, 3}, {5, 5}};  // a free cell, an obstacle, off the map
+  const std::vector<ObservedGroup> centres{{{1, 1}, 9}, {{1, 3}, 1}, {{5, 5}, 1}};  // free, an obstacle, off the map
   EXPECT_EQ(ep.deposit_observed(centres), 1u);
   EXPECT_FLOAT_EQ(ep.priority()(1, 1), 1.0f);
   EXPECT_FLOAT_EQ(ep.priority()(0, 1), static_cast<float>(std::exp(-0.5)));

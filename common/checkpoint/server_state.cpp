@@ -57,6 +57,7 @@ pb::EpisodeSnapshot episode_message(const fs::path& file, const sim::EpisodeSnap
     g->set_col(k.cell.col);
     g->set_heading(k.heading);
     g->set_rank(k.rank);
+    g->set_people(k.people);
   }
   crowd->set_reduction(s.crowd.reduction);
   m.set_done(s.done);
@@ -94,7 +95,7 @@ sim::EpisodeSnapshot episode_of(const fs::path& file, const pb::EpisodeSnapshot&
     }
   }
   for (int w = 0; w < 4; ++w) s.crowd.rng[static_cast<std::size_t>(w)] = m.crowd().rng_state(w);
-  for (const pb::Cluster& k : m.crowd().clusters()) s.crowd.clusters.push_back({{k.row(), k.col()}, k.heading(), k.rank()});
+  for (const pb::Cluster& k : m.crowd().clusters()) s.crowd.clusters.push_back({{k.row(), k.col()}, k.heading(), k.rank(), k.has_people() ? k.people() : 1});
   s.crowd.reduction = m.crowd().reduction();
   s.done = m.done();
   s.reached_goal = m.reached_goal();

@@ -1,5 +1,6 @@
 #include "sim/crowd.h"
 
+#include <algorithm>
 #include <stdexcept>
 
 #include <fmt/format.h>
@@ -12,6 +13,7 @@ namespace railsan::sim {
 Crowd::Crowd(const StationMap& map, const SimConfig& config, std::uint64_t seed)
     : config_(config.crowd),
       stamp_(cluster_stamp(config.clusters.peak, config.clusters.sigma_cells, config.clusters.radius_cells)),
+      group_stamp_(cluster_stamp(1.0, config.crowd.sigma_cells, config.crowd.radius_cells)),
       rng_(seed) {
   auto add = [&](Cell c) {
     Cluster k;
@@ -33,6 +35,20 @@ Crowd::Crowd(const StationMap& map, const SimConfig& config, std::uint64_t seed)
       for (int c = 0; c < map.cols(); ++c)
         if (map.free(r, c) && rng_.bernoulli(config.clusters.probability)) add({r, c});
   }
+  // Drawn after every cell, heading and rank, so that those are the same whatever the deposit model;
+  // static crowds and the saturating model draw nothing here (case study 1 is unchanged by it).
+  if (config_.moving && config_.deposit_per_person > 0.0) {
+    const auto most = static_cast<std::uint64_t>(config_.max_people);
+    for (Cluster& k : clusters_) k.people = 1 + static_cast<int>(rng_.below(most));
+    for (int r = 0; r < map.rows(); ++r)
+      for (int c = 0; c < map.cols(); ++c)
+        if (map.free(r, c) && rng_.bernoulli(config_.start_probability)) start_dirt_.push_back({r, c});
+  }
+}
+
+void Crowd::deposit_start(cv::Mat1f& priority, const StationMap& map) const {
+  for (const Cell& c : start_dirt_) deposit(priority, map, stamp_, c);
+  deposit_onto(priority, map);
 }
 
 std::size_t Crowd::present() const {
@@ -42,6 +58,12 @@ std::size_t Crowd::present() const {
 }
 
 CrowdState Crowd::state() const { return {rng_.state(), clusters_, reduction_}; }
+
+void Crowd::deposit_group(cv::Mat1f& priority, const StationMap& map, std::uint64_t people, Cell centre) const {
+  // Above 1 / deposit_per_person people a group saturates its centre anyway.
+  const double share = std::min(1.0, static_cast<double>(people) * config_.deposit_per_person);
+  deposit_adding(priority, map, group_stamp_, share, centre);
+}
 
 void Crowd::restore(const CrowdState& state, const StationMap& map) {
   if (state.rng == std::array<std::uint64_t, 4>{}) {
@@ -63,6 +85,10 @@ void Crowd::restore(const CrowdState& state, const StationMap& map) {
     if (!(k.rank >= 0.0 && k.rank < 1.0)) {
       throw std::invalid_argument(fmt::format("cluster {} has rank {}, outside [0, 1)", i, k.rank));
     }
+    if (k.people < 1 || k.people > config_.max_people) {
+      throw std::invalid_argument(
+          fmt::format("cluster {} holds {} people, outside 1..{} (crowd.max_people)", i, k.people, config_.max_people));
+    }
   }
   rng_.set_state(state.rng);
   clusters_ = state.clusters;
@@ -70,13 +96,25 @@ void Crowd::restore(const CrowdState& state, const StationMap& map) {
 }
 
 void Crowd::deposit_onto(cv::Mat1f& priority, const StationMap& map) const {
+  const bool groups = config_.moving && config_.deposit_per_person > 0.0;
   for (const Cluster& k : clusters_) {
-    if (k.rank < 1.0 - reduction_) deposit(priority, map, stamp_, k.cell);
+    if (!(k.rank < 1.0 - reduction_)) continue;
+    if (groups) {
+      deposit_group(priority, map, static_cast<std::uint64_t>(k.people), k.cell);
+    } else {
+      deposit(priority, map, stamp_, k.cell);
+    }
   }
 }
 
-void Crowd::deposit_at(cv::Mat1f& priority, const StationMap& map, std::span<const Cell> centres) const {
-  for (const Cell& c : centres) deposit(priority, map, stamp_, c);
+void Crowd::deposit_at(cv::Mat1f& priority, const StationMap& map, std::span<const ObservedGroup> groups) const {
+  for (const ObservedGroup& g : groups) {
+    if (config_.deposit_per_person > 0.0) {
+      deposit_group(priority, map, g.people, g.cell);
+    } else {
+      deposit(priority, map, stamp_, g.cell);
+    }
+  }
 }
 
 bool Crowd::advance(const StationMap& map, int step) {

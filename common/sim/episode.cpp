@@ -89,7 +89,7 @@ Episode::Episode(std::shared_ptr<const StationMap> map, const SimConfig& config,
                                               robots_[i].row, robots_[i].col));
     }
   }
-  crowd_.deposit_onto(priority_, *map_);
+  crowd_.deposit_start(priority_, *map_);
   finish_step_bookkeeping();
 }
 
@@ -175,10 +175,10 @@ void Episode::restore_priority(const cv::Mat1f& priority) {
   finish_step_bookkeeping();
 }
 
-std::size_t Episode::deposit_observed(std::span<const Cell> centres) {
-  std::vector<Cell> on_floor;
-  for (const Cell& c : centres)
-    if (map_->is_free(c)) on_floor.push_back(c);
+std::size_t Episode::deposit_observed(std::span<const ObservedGroup> groups) {
+  std::vector<ObservedGroup> on_floor;
+  for (const ObservedGroup& g : groups)
+    if (map_->is_free(g.cell)) on_floor.push_back(g);
   crowd_.deposit_at(priority_, *map_, on_floor);
   finish_step_bookkeeping();
   return on_floor.size();

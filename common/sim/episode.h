@@ -94,10 +94,10 @@ class Episode {
   // and does not clean: cp 0, reward 0, acted false.
   StepOutcome step(std::span<const std::optional<Action>> actions);
 
-  // Observed clusters (railsan-wifi): deposits a cluster's profile at each free cell of `centres`
-  // (cells off the map or on obstacles are skipped) and updates the metrics. Returns how many
-  // were deposited.
-  std::size_t deposit_observed(std::span<const Cell> centres);
+  // Observed clusters (railsan-wifi): deposits each group whose centre is a free cell as the crowd
+  // deposits a group of that many people (Crowd::deposit_at; centres off the map or on obstacles
+  // are skipped) and updates the metrics. Returns how many were deposited.
+  std::size_t deposit_observed(std::span<const ObservedGroup> groups);
 
   // A deep copy of what changes as the episode is played.
   EpisodeSnapshot snapshot() const;

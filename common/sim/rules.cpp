@@ -90,6 +90,21 @@ void deposit(cv::Mat1f& priority, const StationMap& map, const cv::Mat1f& stamp,
   }
 }
 
+void deposit_adding(cv::Mat1f& priority, const StationMap& map, const cv::Mat1f& stamp, double scale, Cell centre) {
+  const int half = stamp.rows / 2;
+  const cv::Rect placed(centre.col - half, centre.row - half, stamp.cols, stamp.rows);
+  const cv::Rect on_map = placed & cv::Rect(0, 0, priority.cols, priority.rows);
+  const auto k = static_cast<float>(scale);
+  for (int r = on_map.y; r < on_map.y + on_map.height; ++r) {
+    float* out = priority[r];
+    const float* in = stamp[r - placed.y];
+    const unsigned char* free = map.free[r];
+    for (int c = on_map.x; c < on_map.x + on_map.width; ++c) {
+      if (free[c]) out[c] = std::min(1.0f, out[c] + k * in[c - placed.x]);
+    }
+  }
+}
+
 // Compared in float, the type the heatmap holds: a cell at exactly the threshold (0.05f) is clean.
 bool is_clean(float priority, double clean_threshold) { return priority <= static_cast<float>(clean_threshold); }
 

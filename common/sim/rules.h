@@ -46,6 +46,11 @@ cv::Mat1f cluster_stamp(double peak, double sigma_cells, double radius_cells);
 // value (contamination saturates at the maximum; it does not add up past 1). Obstacle cells stay 0.
 void deposit(cv::Mat1f& priority, const StationMap& map, const cv::Mat1f& stamp, Cell centre);
 
+// Deposits an observed group of people: each free cell gains scale * the stamp's value, capped at
+// 1, so contamination accumulates where groups pass often and a bigger group leaves more.
+// Obstacle cells stay 0.
+void deposit_adding(cv::Mat1f& priority, const StationMap& map, const cv::Mat1f& stamp, double scale, Cell centre);
+
 // Clean: a free cell whose priority is at most the threshold.
 bool is_clean(float priority, double clean_threshold);
 

@@ -38,6 +38,18 @@ std::vector<ConfigField> config_fields(SimConfig& c) {
        "probability that a cluster moves one cell in a step"},
       {"crowd.turn_probability", &c.crowd.turn_probability, 0.0, 1.0,
        "probability that a cluster picks a new random heading in a step"},
+      {"crowd.deposit_per_person", &c.crowd.deposit_per_person, 0.0, 1.0,
+       "priority an observed group adds at its centre per person (moving and WiFi crowds); 0 = deposit the "
+       "clusters.* profile, saturating, at every update"},
+      {"crowd.sigma_cells", &c.crowd.sigma_cells, 0.1, 50.0,
+       "standard deviation of an observed group's Gaussian deposit, in cells (with crowd.deposit_per_person > 0)"},
+      {"crowd.radius_cells", &c.crowd.radius_cells, 0.0, 100.0,
+       "cut-off radius of an observed group's deposit, in cells (with crowd.deposit_per_person > 0)"},
+      {"crowd.max_people", &c.crowd.max_people, 1, 100'000,
+       "a simulated moving cluster holds a uniform 1..max_people people (with crowd.deposit_per_person > 0)"},
+      {"crowd.start_probability", &c.crowd.start_probability, 0.0, 1.0,
+       "a moving crowd (with crowd.deposit_per_person > 0) starts from static clusters.* dirt: each free cell starts "
+       "one with this probability"},
   };
 }
 

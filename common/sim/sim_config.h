@@ -39,6 +39,17 @@ struct CrowdConfig {
   double max_reduction = 0.3;       // paper: cluster counts randomly reduced by up to 30%
   double speed_cells_per_step = 0.5;  // probability that a cluster moves one cell in a step
   double turn_probability = 0.1;      // probability that a moving cluster picks a new heading
+  // What a group of people deposits when it is observed (the moving crowd's updates and the WiFi
+  // crowd's clusters). 0 keeps the saturating profile of `clusters.*` at every update; > 0 adds
+  // people * deposit_per_person * exp(-d^2 / 2 sigma^2) onto what the cell holds, capped at 1.
+  double deposit_per_person = 0.005;  // calibrated: docs/simulation.md, case study 2
+  double sigma_cells = 1.0;         // Gaussian profile of a moving group's deposit (calibrated)
+  double radius_cells = 3.0;        // cut-off of a moving group's deposit (calibrated)
+  int max_people = 10;              // a simulated moving cluster holds 1..max_people people
+  // With deposit_per_person > 0 a moving crowd starts from the dirt the day has left so far: each
+  // free cell starts a static clusters.* cluster with this probability (the WiFi crowd keeps the
+  // config's clusters.* for the same reason). Without it the station is 98% clean at step 0.
+  double start_probability = 0.02;
 };
 
 struct SimConfig {
