@@ -109,7 +109,7 @@ TEST(SimConfigDefaults, CalibratedValuesDocumentedInHeader) {
 TEST(SimConfigSchema, KeysAreUniqueAndPointIntoTheConfig) {
   SimConfig c;
   const auto fields = sim::config_fields(c);
-  EXPECT_EQ(fields.size(), 17u);  // 5 + 2 + 3 + 2 + 5 members of the five sections
+  EXPECT_EQ(fields.size(), 22u);  // 5 + 2 + 3 + 2 + 10 members of the five sections
   for (std::size_t i = 0; i < fields.size(); ++i) {
     EXPECT_NE(fields[i].key.find('.'), std::string_view::npos) << fields[i].key;
     EXPECT_LE(fields[i].min, fields[i].max) << fields[i].key;
@@ -255,6 +255,11 @@ TEST(ConfigParse, OutOfRange) {
               AllOf(HasSubstr("my.yaml"), HasSubstr("episode.max_steps"), HasSubstr("outside")));
   EXPECT_THAT(parse_error("clusters:\n  probability: 1.0000001\n", "my.yaml"),
               AllOf(HasSubstr("my.yaml"), HasSubstr("clusters.probability"), HasSubstr("outside")));
+  // The moving crowd's group deposit (case study 2).
+  EXPECT_THAT(parse_error("crowd:\n  deposit_per_person: 2\n", "my.yaml"),
+              AllOf(HasSubstr("my.yaml"), HasSubstr("crowd.deposit_per_person = 2 is outside [0, 1]")));
+  EXPECT_THAT(parse_error("crowd:\n  max_people: 0\n", "my.yaml"),
+              AllOf(HasSubstr("my.yaml"), HasSubstr("crowd.max_people = 0 is outside [1, 100000]")));
   // An integer far beyond int (and beyond long long) is an error, not a wrap-around.
   EXPECT_THAT(parse_error("episode:\n  max_steps: 4294967697\n", "my.yaml"),
               AllOf(HasSubstr("my.yaml"), HasSubstr("episode.max_steps")));
