@@ -20,3 +20,8 @@ crowd:
   max_reduction: 0.3
   speed_cells_per_step: 0.5
   turn_probability: 0.1
+  deposit_per_person: 0.005
+  sigma_cells: 1
+  radius_cells: 3
+  max_people: 10
+  start_probability: 0.02
