@@ -190,6 +190,21 @@ class BrokenServerState : public ::testing::Test {
   std::string good_;
 };
 
+// The moving crowd's group sizes (case study 2's deposit) are saved; a state written before groups
+// had a size holds one person in each.
+TEST_F(BrokenServerState, GroupSizesAreKeptAndAStateWithoutThemHoldsOnePersonEach) {
+  pb::ServerState m = good_message();
+  ASSERT_GE(m.episode().crowd().clusters_size(), 2);
+  m.mutable_episode()->mutable_crowd()->mutable_clusters(0)->set_people(7);
+  m.mutable_episode()->mutable_crowd()->mutable_clusters(1)->set_people(2);
+  const ServerState sized = load_server_state(framed("sized.state", m), *test::snapshot_station());
+  EXPECT_EQ(sized.episode.crowd.clusters[0].people, 7);
+  EXPECT_EQ(sized.episode.crowd.clusters[1].people, 2);
+  for (pb::Cluster& k : *m.mutable_episode()->mutable_crowd()->mutable_clusters()) k.clear_people();
+  const ServerState older = load_server_state(framed("older.state", m), *test::snapshot_station());
+  for (const sim::Cluster& k : older.episode.crowd.clusters) EXPECT_EQ(k.people, 1);
+}
+
 TEST_F(BrokenServerState, MissingFile) { expect_refused(dir_ / "absent.state", "cannot read the server state"); }
 
 TEST_F(BrokenServerState, TruncatedAtAnyLength) {
