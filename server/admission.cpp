@@ -90,6 +90,20 @@ std::set<std::uint32_t> ServerCore::on_participant_lost(const std::string& owner
   return fleet;
 }
 
+void ServerCore::on_participant_seen(const std::string& owner) {
+  std::vector<std::uint32_t> back;
+  {
+    std::lock_guard<std::mutex> lock(state_mutex_);
+    back = registry_.revive(owner);
+  }
+  for (std::uint32_t id : back) {
+    if (port_) port_->agent_joined(id);
+    spdlog::warn("server: agent {} is back (its participant, dropped when its lease expired, was discovered again); "
+                 "it plays from the next episode",
+                 id);
+  }
+}
+
 // One row of telemetry.csv per agent and finished episode, from agents of this run only.
 void ServerCore::on_telemetry(const protocol::AgentTelemetry& t, const std::string& owner) {
   bool known = false;

@@ -66,6 +66,17 @@ std::vector<std::uint32_t> AgentRegistry::lose(const std::string& owner) {
   return lost;
 }
 
+std::vector<std::uint32_t> AgentRegistry::revive(const std::string& owner) {
+  std::vector<std::uint32_t> back;
+  for (auto& [id, info] : agents_) {
+    if (info.alive || info.owner != owner) continue;
+    if (max_live_ > 0 && live_agents().size() >= max_live_) break;
+    info.alive = true;
+    back.push_back(id);
+  }
+  return back;
+}
+
 std::vector<std::uint32_t> AgentRegistry::live_agents() const {
   std::vector<std::uint32_t> ids;
   for (const auto& [id, info] : agents_)

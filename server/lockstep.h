@@ -82,6 +82,10 @@ class AgentRegistry {
   std::optional<Rejection> offer(const Hello& hello, const sim::RobotBody& body);
   // A participant is gone: its agents are no longer alive. Returns their ids.
   std::vector<std::uint32_t> lose(const std::string& owner);
+  // The same participant is heard from again (discovery saw one of its writers): its lost agents
+  // are alive again, as they were admitted, unless another participant has taken an id meanwhile
+  // (then it is not this participant's any more) or the fleet is full. Returns the revived ids.
+  std::vector<std::uint32_t> revive(const std::string& owner);
 
   std::vector<std::uint32_t> live_agents() const;  // ascending
   const AgentInfo* find(std::uint32_t id) const;

@@ -151,6 +151,7 @@ class Server final : public ServerPort {
   }
 
   void on_writer_seen(const dds::Node::DiscoveredWriter& w) {
+    core_.on_participant_seen(w.owner);
     if (auto refused = agent_readers_.writer_seen(w)) {
       core_.reject(*refused == AgentReaders::Refusal::kParticipantLimit ? Rejection::kParticipantLimit
                                                                         : Rejection::kReaderLimit,

@@ -81,6 +81,10 @@ class ServerCore {
   // A participant left: its agents are lost. Returns every agent id the server has known (the
   // fleet, whose reader sets stay open).
   std::set<std::uint32_t> on_participant_lost(const std::string& owner);
+  // Discovery saw a writer of `owner`: a participant dropped when its lease expired (a machine too
+  // loaded to announce in time) is back, and so are its agents, from the next episode. The agent
+  // itself may never have noticed (it kept hearing the server), so it would not say hello again.
+  void on_participant_seen(const std::string& owner);
   void on_clusters(const protocol::ClusterObservation& observation);
   // A sample that an agent's guarded reader refused; `telemetry`: it was a telemetry sample.
   void on_guard_drop(const char* topic, bool telemetry, protocol::GuardDrop drop, std::uint32_t named_id);

@@ -9,6 +9,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <fmt/format.h>
@@ -56,7 +57,8 @@ class Rogue : public ::testing::Test {
     dir_ = scratch_->path();
   }
 
-  std::unique_ptr<Process> server(int domain, const fs::path& out, std::vector<std::string> extra = {}) {
+  std::unique_ptr<Process> server(int domain, const fs::path& out, std::vector<std::string> extra = {},
+                                  const std::string& profile = kProfile) {
     // The defaults, unless `extra` gives the option (CLI11 refuses an option given twice).
     std::vector<std::pair<std::string, std::string>> defaults{
         {"--frame-every", "0"}, {"--agents", "2"}, {"--episodes", "2"}, {"--seed", "7"},
@@ -68,7 +70,7 @@ class Rogue : public ::testing::Test {
     }
     argv.insert(argv.end(), extra.begin(), extra.end());
     if (!pki_.empty()) argv.insert(argv.end(), {"--security", pki_});
-    return std::make_unique<Process>(argv, out.string() + ".out", out.string() + ".log", std::vector<std::string>{kProfile});
+    return std::make_unique<Process>(argv, out.string() + ".out", out.string() + ".log", std::vector<std::string>{profile});
   }
   std::unique_ptr<Process> agent(int domain, int id, const fs::path& out, std::vector<std::string> extra = {},
                                  const std::string& profile = kProfile) {
@@ -323,6 +325,45 @@ TEST_F(Rogue, ARunWhoseRobotsDidNotPlayFailsInsteadOfExitingZero) {
   EXPECT_TRUE(a0->wait_for(20s));
   a1->signal(SIGINT);
   EXPECT_TRUE(a1->wait_for(20s));
+}
+
+// The server drops a robot whose lease expired (its process was stopped for 3 s), while the robot,
+// woken, still hears the server (whose lease is long): it never notices and never says hello again.
+// Discovery seeing its writers again brings it back into the team.
+TEST_F(Rogue, ARobotDroppedByAnExpiredLeaseRejoinsTheTeamWhenItIsHeardAgain) {
+  ShmGuard shm;
+  const int domain = test_domain(46);
+  const fs::path out = dir_ / "revived";
+  auto s = server(domain, out, {"--episodes", "100000", "--set", "episode.max_steps=100", "--action-timeout-ms", "100"},
+                  long_lease_profile());
+  auto a0 = agent(domain, 0, out), a1 = agent(domain, 1, out);
+  ASSERT_TRUE(eventually([&] { return contains(out.string() + ".log", "starts with agents [0,1]"); }, 30s))
+      << read_file(out.string() + ".log");
+  a1->signal(SIGSTOP);
+  const bool dropped = eventually([&] { return contains(out.string() + ".log", "agent 1 lost"); }, 20s);
+  std::this_thread::sleep_for(500ms);
+  a1->signal(SIGCONT);
+  ASSERT_TRUE(dropped) << read_file(out.string() + ".log");
+  ASSERT_TRUE(eventually([&] { return contains(out.string() + ".log", "agent 1 is back"); }, 30s))
+      << read_file(out.string() + ".log");
+  // An episode after its return has both robots again.
+  const auto back_then_both = [&] {
+    const std::string log = read_file(out.string() + ".log");
+    const auto back = log.find("agent 1 is back");
+    return back != std::string::npos && log.find("starts with agents [0,1]", back) != std::string::npos;
+  };
+  EXPECT_TRUE(eventually(back_then_both, 30s)) << read_file(out.string() + ".log");
+  s->signal(SIGINT);
+  EXPECT_TRUE(s->wait_for(30s));
+  EXPECT_EQ(s->status(), 130);
+  // Robot 1 did not need a new participant: it was never told it had been dropped.
+  EXPECT_FALSE(contains(fmt::format("{}.agent1.log", out.string()), "rejoining the domain"))
+      << read_file(fmt::format("{}.agent1.log", out.string()));
+  EXPECT_TRUE(a0->wait_for(20s));
+  if (!a1->wait_for(20s)) {
+    a1->signal(SIGINT);
+    EXPECT_TRUE(a1->wait_for(20s));
+  }
 }
 
 }  // namespace

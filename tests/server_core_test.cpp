@@ -2,6 +2,7 @@
 // every frame as scripted, and delivers hellos, losses and stray samples at chosen moments. The
 // episodes are 4 steps long (a station that cannot be cleaned in 4 steps: 100% clean at threshold
 // 0 is the goal), so that every count below follows from the script.
+#include <algorithm>
 #include <atomic>
 #include <cstdint>
 #include <deque>
@@ -343,6 +344,74 @@ TEST(ServerCore, AnAgentLostMidStepIsNotWaitedForAndStaysOutOfTheEpisode) {
   EXPECT_EQ(core.rejections(Rejection::kNotInTeam), 0u);
   core.on_action(port.action(2, 1, 2));
   EXPECT_EQ(core.rejections(Rejection::kNotInTeam), 1u);
+}
+
+// A participant dropped when its lease expired, whose process went on (it never noticed, so it
+// never says hello again): discovery seeing its writers again brings its agents back for the next
+// episode. An id another participant took meanwhile stays that participant's.
+TEST(ServerCore, AnAgentDroppedByAnExpiredLeaseIsBackWhenItsParticipantIsSeenAgain) {
+  ScratchDir dir("server_core");
+  ServerOptions o = options(dir, 2, 2);
+  std::atomic<bool> stop{false};
+  ServerCore core(o, stop, 0x1234);
+  FakePort port(core);
+  join(port, core, {1, 2});
+  port.after_frame = [&](const protocol::HeatmapFrame& f) {
+    if (f.episode != 1) return;
+    if (f.step == 1) port.events.push_back([&] { core.on_participant_lost("p2"); });
+    if (f.step == 2) {
+      port.events.push_back([&] {
+        core.on_participant_seen("p9");  // nobody's: nothing happens
+        EXPECT_EQ(core.live_agents(), (std::vector<std::uint32_t>{1}));
+        core.on_participant_seen("p2");
+        EXPECT_EQ(core.live_agents(), (std::vector<std::uint32_t>{1, 2}));
+        core.on_participant_seen("p2");  // a second writer of the same participant: no change
+      });
+    }
+  };
+  ASSERT_EQ(core.run(port), 0);
+  EXPECT_EQ(core.agents_lost(), 1u);
+  // Its readers' way out was set up again (agent_joined), once for the join and once for the return.
+  EXPECT_EQ(std::count(port.joined.begin(), port.joined.end(), 2u), 2);
+  std::vector<std::vector<std::uint32_t>> teams;
+  for (const auto& c : port.controls) {
+    if (c.event != protocol::EpisodeEvent::kStart) continue;
+    teams.emplace_back();
+    for (const auto& m : c.team) teams.back().push_back(m.agent_id);
+  }
+  EXPECT_EQ(teams, (std::vector<std::vector<std::uint32_t>>{{1, 2}, {1, 2}}));
+  // Episode 1 went on without it after step 1; episode 2 has its actions again.
+  const protocol::AgentResult& last = port.results.back();
+  EXPECT_EQ(last.agent_id, 2u);
+  EXPECT_EQ(last.episode, 2u);
+  EXPECT_TRUE(last.acted);
+}
+
+TEST(AgentRegistry, ReviveBringsBackOnlyTheSameParticipantsAgentsWithinTheFleetLimit) {
+  AgentRegistry r(2);
+  auto hello = [](std::uint32_t id, std::string owner) {
+    Hello h;
+    h.agent_id = id;
+    h.owner = std::move(owner);
+    h.policy = "greedy";
+    return h;
+  };
+  ASSERT_FALSE(r.offer(hello(1, "a"), {}));
+  ASSERT_FALSE(r.offer(hello(2, "b"), {}));
+  EXPECT_EQ(r.lose("a"), (std::vector<std::uint32_t>{1}));
+  EXPECT_TRUE(r.revive("b").empty());  // alive already
+  EXPECT_EQ(r.revive("a"), (std::vector<std::uint32_t>{1}));
+  EXPECT_EQ(r.live_agents(), (std::vector<std::uint32_t>{1, 2}));
+  // Id 1 restarted as another participant while "a" was away: "a" has no agent left to revive.
+  EXPECT_EQ(r.lose("a"), (std::vector<std::uint32_t>{1}));
+  ASSERT_FALSE(r.offer(hello(1, "c"), {}));
+  EXPECT_TRUE(r.revive("a").empty());
+  EXPECT_EQ(r.find(1)->owner, "c");
+  // A full fleet: agent 3 of "d" took the free place, so 2 of "b" cannot come back.
+  EXPECT_EQ(r.lose("b"), (std::vector<std::uint32_t>{2}));
+  ASSERT_FALSE(r.offer(hello(3, "d"), {}));
+  EXPECT_TRUE(r.revive("b").empty());
+  EXPECT_EQ(r.live_agents(), (std::vector<std::uint32_t>{1, 3}));
 }
 
 // A run of agent 4 stopped (Ctrl-C) right after its first episode: a folder to resume.
