@@ -4,8 +4,9 @@ namespace railsan::dashboard {
 
 // The page follows /events: each event is the whole state (the first one too, so a page opened
 // mid-run catches up); the histories come only when they grew, and the page keeps its copy.
-const std::string& page_html() {
-  static const std::string kPage = R"HTML(<!doctype html>
+namespace {
+
+constexpr const char kPage[] = R"HTML(<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><title>railsan dashboard</title>
 <meta name="viewport" content="width=device-width, initial-scale=1">
 <style>
@@ -115,7 +116,12 @@ es.addEventListener("state",ev=>show(JSON.parse(ev.data)));
 es.onerror=()=>{$("conn").textContent="disconnected (retrying)";};
 </script></body></html>
 )HTML";
-  return kPage;
+
+}  // namespace
+
+const std::string& page_html() {
+  static const std::string page = kPage;
+  return page;
 }
 
 }  // namespace railsan::dashboard
