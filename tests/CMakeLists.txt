@@ -79,6 +79,8 @@ railsan_test(nn_test nn_test.cpp gemm_test.cpp)
 target_link_libraries(nn_test PRIVATE railsan_nn)
 railsan_test(dqn_test dqn_test.cpp)
 target_link_libraries(dqn_test PRIVATE railsan_dqn railsan_protocol)
+railsan_test(learner_options_test learner_options_test.cpp)
+target_link_libraries(learner_options_test PRIVATE railsan_dqn railsan_protocol)
 railsan_test(learning_test learning_test.cpp)
 target_link_libraries(learning_test PRIVATE railsan_runner railsan_dqn)
 

@@ -397,5 +397,117 @@ TEST(ReplaySnapshot, RefusesAnotherCapacityOrStationAndCellsOutside) {
   EXPECT_EQ(same.size(), 30u);
 }
 
+// The stronger learners' options (dqn::DqnConfig): each, and all together, on the test's config.
+std::vector<std::pair<std::string, dqn::DqnConfig>> option_configs() {
+  dqn::DqnConfig nstep = config(), per = config(), dueling = config(), all = config();
+  nstep.n_step = all.n_step = 3;
+  per.per_alpha = all.per_alpha = 0.6;
+  dueling.dueling = all.dueling = true;
+  return {{"n-step", nstep}, {"prioritized", per}, {"dueling", dueling}, {"all three", all}};
+}
+
+TEST(CheckpointOptions, EachOptionRoundTripsWithItsReplayAndResumesExactly) {
+  for (const auto& [name, c] : option_configs()) {
+    SCOPED_TRACE(name);
+    ScratchDir dir("ckpt");
+    auto a = learner(1, c);
+    World w(9);
+    play(*a, w, 150);  // ends with a done step: no n-step steps pending
+    save(dir / "a.ckpt", *a, kFootprint, provenance());
+    save_replay(dir / "a.replay", a->replay(), kRows, kCols);
+    // Version 2 when the buffer holds priorities or horizons beyond 1 (the dueling one has neither).
+    EXPECT_EQ(test::read_file(dir / "a.replay")[8], c.n_step > 1 || c.per_alpha > 0 ? 2 : 1);
+
+    auto b = learner(5, c);
+    load(dir / "a.ckpt", *b, kFootprint);
+    load_replay(dir / "a.replay", b->replay(), kRows, kCols);
+    ASSERT_EQ(b->replay().slots(), a->replay().slots());
+    for (std::size_t i = 0; i < a->replay().slots(); ++i) {
+      EXPECT_EQ(b->replay().slot(i).horizon, a->replay().slot(i).horizon);
+      EXPECT_EQ(b->replay().slot(i).reward, a->replay().slot(i).reward);
+      if (c.per_alpha > 0) {
+        EXPECT_EQ(b->replay().priority(i), a->replay().priority(i));
+      }
+    }
+    if (c.per_alpha > 0) {
+      EXPECT_EQ(b->replay().max_priority(), a->replay().max_priority());
+    }
+    if (c.n_step > 1) {
+      int longer = 0;
+      for (std::size_t i = 0; i < a->replay().slots(); ++i) longer += a->replay().slot(i).horizon > 1 ? 1 : 0;
+      EXPECT_GT(longer, 0);
+    }
+    World wa(33), wb(33);
+    const Trace ta = play(*a, wa, 200);
+    const Trace tb = play(*b, wb, 200);
+    EXPECT_EQ(tb.actions, ta.actions);
+    EXPECT_EQ(tb.losses, ta.losses);
+    EXPECT_EQ(flat(b->main_network()), flat(a->main_network()));
+  }
+}
+
+TEST(CheckpointOptions, ADuelingCheckpointAndAPlainOneRefuseEachOtherNamingBoth) {
+  ScratchDir dir("ckpt");
+  dqn::DqnConfig dueling = config();
+  dueling.dueling = true;
+  auto d = learner(1, dueling);
+  auto p = learner(1);
+  save(dir / "dueling.ckpt", *d, kFootprint, provenance());
+  save(dir / "plain.ckpt", *p, kFootprint, provenance());
+  expect_refused(dir / "dueling.ckpt", "holds a dueling network and this agent's is plain");
+  expect_refused(dir / "dueling.ckpt", "Dueling(V: 800 -> 128 -> 1");  // the checkpoint's architecture
+  expect_refused(dir / "plain.ckpt", "holds a plain network and this agent's is dueling", dueling);
+  expect_refused(dir / "plain.ckpt", "Linear(800 -> 128) | ReLU | Linear(128 -> 8)", dueling);
+  // The other options differ field by field.
+  dqn::DqnConfig nstep = config(), per = config();
+  nstep.n_step = 3;
+  per.per_alpha = 0.6;
+  expect_refused(dir / "plain.ckpt", "n_step", nstep);
+  expect_refused(dir / "plain.ckpt", "per_alpha", per);
+}
+
+TEST(CheckpointOptions, ReplayFilesOfEitherVersionLoadIntoEitherKindOfBuffer) {
+  ScratchDir dir("ckpt");
+  auto plain = learner(1);
+  World w(9);
+  play(*plain, w, 30);
+  save_replay(dir / "v1.replay", plain->replay(), kRows, kCols);
+  ASSERT_EQ(test::read_file(dir / "v1.replay")[8], 1);  // as before the options existed
+  // A prioritized buffer from a file without priorities: every slot at 1.
+  dqn::ReplayBuffer prioritized(config().replay_capacity, 0.6);
+  load_replay(dir / "v1.replay", prioritized, kRows, kCols);
+  ASSERT_EQ(prioritized.slots(), 30u);
+  for (std::size_t i = 0; i < 30; ++i) EXPECT_EQ(prioritized.priority(i), 1.0);
+  EXPECT_EQ(prioritized.max_priority(), 1.0);
+
+  dqn::DqnConfig per = config();
+  per.per_alpha = 0.6;
+  per.n_step = 2;
+  auto a = learner(1, per);
+  World w2(9);
+  play(*a, w2, 150);
+  int updated = 0;
+  for (std::size_t i = 0; i < a->replay().slots(); ++i) updated += a->replay().priority(i) != 1.0 ? 1 : 0;
+  ASSERT_GT(updated, 0);  // training steps have set priorities of their own
+  save_replay(dir / "v2.replay", a->replay(), kRows, kCols);
+  // A uniform buffer ignores the priorities and keeps the horizons.
+  dqn::ReplayBuffer uniform(config().replay_capacity);
+  load_replay(dir / "v2.replay", uniform, kRows, kCols);
+  ASSERT_EQ(uniform.slots(), a->replay().slots());
+  for (std::size_t i = 0; i < uniform.slots(); ++i) EXPECT_EQ(uniform.slot(i).horizon, a->replay().slot(i).horizon);
+  EXPECT_FALSE(uniform.prioritized());
+
+  std::string bad = test::read_file(dir / "v2.replay");
+  bad[8] = 3;
+  write_bytes(dir / "v3.replay", bad);
+  try {
+    load_replay(dir / "v3.replay", uniform, kRows, kCols);
+    ADD_FAILURE() << "loaded a version 3 replay";
+  } catch (const CheckpointError& e) {
+    EXPECT_NE(std::string(e.what()).find("schema version 3; this railsan reads version 1 to 2"), std::string::npos)
+        << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace railsan::checkpoint

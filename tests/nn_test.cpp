@@ -241,6 +241,57 @@ TEST(Losses, MseAndHuberByHand) {
   EXPECT_EQ(h.grad, (Matrix(1, 4) << 0.0f, 0.125f, 0.25f, -0.25f).finished());  // clip(e, -1, 1) / n
 }
 
+TEST(DuelingCombination, IsValuePlusAdvantageLessItsMeanByHand) {
+  Matrix value(2, 1), advantage(2, 4);
+  value << 2.0f, -1.0f;
+  advantage << 1.0f, 2.0f, 3.0f, 6.0f,  // mean 3
+               0.0f, 0.0f, 0.0f, 4.0f;  // mean 1
+  EXPECT_EQ(dueling_combine(value, advantage), (Matrix(2, 4) << 0.0f, 1.0f, 2.0f, 5.0f, -2.0f, -2.0f, -2.0f, 2.0f).finished());
+  // A gradient on Q(s, a0) alone: V gets all of it, A_a0 three quarters, the other three -1/4 each.
+  Matrix dq(2, 4), dv, da;
+  dq << 1.0f, 0.0f, 0.0f, 0.0f,
+        1.0f, 2.0f, 3.0f, 2.0f;  // sum 8, mean 2
+  dueling_gradients(dq, dv, da);
+  EXPECT_EQ(dv, (Matrix(2, 1) << 1.0f, 8.0f).finished());
+  EXPECT_EQ(da, (Matrix(2, 4) << 0.75f, -0.25f, -0.25f, -0.25f, -1.0f, 0.0f, 1.0f, 0.0f).finished());
+  EXPECT_THROW(dueling_combine(Matrix(3, 1), advantage), std::invalid_argument);
+}
+
+TEST(DuelingHead, GradientsMatchFiniteDifferencesAndTheMeanAdvantageIsZero) {
+  base::Rng rng(31);
+  DuelingHead head(10, 6, 8, rng);
+  EXPECT_EQ(head.output_shape(), (Shape{8, 1, 1}));
+  EXPECT_EQ(head.params().size(), 8u);  // two Linear layers per stream, weight and bias each
+  const Matrix x = random_matrix(3, 10, rng);
+  check_gradients(head, x, rng);
+  // Q - mean_a Q is A - mean A, and mean_a Q is V: so the head's Q shifted by its row mean sums to
+  // zero, and backward_params gives backward's parameter gradients.
+  const Matrix q = head.forward(x);
+  for (Eigen::Index i = 0; i < q.rows(); ++i) EXPECT_NEAR((q.row(i).array() - q.row(i).mean()).sum(), 0.0f, 1e-5);
+  const Matrix dy = random_matrix(3, 8, rng);
+  for (Param* p : head.params()) p->grad.setZero();
+  head.forward(x);
+  head.backward(dy);
+  std::vector<Matrix> full;
+  for (Param* p : head.params()) full.push_back(p->grad);
+  for (Param* p : head.params()) p->grad.setZero();
+  head.backward_params(dy);
+  const auto params = head.params();
+  for (std::size_t i = 0; i < params.size(); ++i) EXPECT_EQ(params[i]->grad, full[i]) << i;
+}
+
+TEST(Losses, WeightedHuberScalesEachTermByHand) {
+  Matrix p(1, 3), t(1, 3), w(1, 3);
+  p << 0.5f, 3.0f, -2.0f;
+  t << 0.0f, 0.0f, 0.0f;  // errors 0.5, 3, -2: Huber terms 0.125, 2.5, 1.5
+  w << 1.0f, 0.5f, 0.25f;
+  const Loss l = weighted_huber(p, t, w, 1.0);
+  EXPECT_NEAR(l.value, (0.125 + 0.5 * 2.5 + 0.25 * 1.5) / 3.0, 1e-6);
+  // clip(e, -1, 1) / n, times the weight
+  EXPECT_EQ(l.grad, (Matrix(1, 3) << 0.5f / 3.0f, 0.5f / 3.0f, -0.25f / 3.0f).finished());
+  EXPECT_THROW(weighted_huber(p, t, Matrix(3, 1), 1.0), std::invalid_argument);
+}
+
 TEST(AdamOptimiser, MatchesTheUpdateRuleComputedByHand) {
   Param p{Matrix::Constant(1, 2, 1.0f), Matrix::Zero(1, 2), "p"};
   Adam adam({&p}, AdamConfig{0.1, 0.9, 0.999, 1e-8});

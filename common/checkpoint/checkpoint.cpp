@@ -23,6 +23,9 @@ using framing::get_le;
 using framing::put_le;
 using framing::write_framed;
 
+// The longest n-step horizon a replay file may hold (far beyond any useful n).
+constexpr int kMaxHorizon = 1000;
+
 std::string utc_now() {
   const std::time_t t = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
   std::tm tm{};
@@ -58,6 +61,14 @@ pb::Hyperparameters hyperparameters_of(dqn::DqnLearner& learner, int footprint_r
   h.add_input_shape(in.cols);
   h.set_footprint_radius_cells(footprint_radius_cells);
   h.set_architecture(learner.main_network().describe());
+  if (c.n_step != 1) h.set_n_step(c.n_step);
+  if (c.per_alpha > 0.0) {
+    h.set_per_alpha(c.per_alpha);
+    h.set_per_beta_start(c.per_beta_start);
+    h.set_per_beta_steps(c.per_beta_steps);
+    h.set_per_epsilon(c.per_epsilon);
+  }
+  h.set_dueling(c.dueling);
   return h;
 }
 
@@ -164,6 +175,14 @@ void save(const fs::path& file, dqn::DqnLearner& learner, int footprint_radius_c
 Provenance load(const fs::path& file, dqn::DqnLearner& learner, int footprint_radius_cells) {
   const pb::Checkpoint c = parse_checkpoint(file);
   const pb::Hyperparameters want = hyperparameters_of(learner, footprint_radius_cells);
+  if (c.config().dueling() != want.dueling()) {
+    auto head = [](const pb::Hyperparameters& h) {
+      return fmt::format("preset '{}', {} head: {}", h.preset(), h.dueling() ? "a dueling" : "a plain", h.architecture());
+    };
+    throw CheckpointError(fmt::format("{} holds a {} network and this agent's is {} (checkpoint: {}; this agent: {})",
+                                      file.string(), c.config().dueling() ? "dueling" : "plain",
+                                      want.dueling() ? "dueling" : "plain", head(c.config()), head(want)));
+  }
   google::protobuf::util::MessageDifferencer diff;
   std::string report;
   diff.ReportDifferencesToString(&report);
@@ -232,7 +251,10 @@ void export_weights_only(const fs::path& from, const fs::path& to) {
 void save_replay(const fs::path& file, const dqn::ReplayBuffer& replay, int rows, int cols) {
   const auto map_cells = static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols);
   pb::ReplaySnapshot s;
-  s.set_schema_version(kSchemaVersion);
+  bool needs_v2 = replay.prioritized();
+  for (std::size_t i = 0; i < replay.slots() && !needs_v2; ++i) needs_v2 = replay.slot(i).horizon != 1;
+  const std::uint32_t version = needs_v2 ? kReplaySchemaVersion : 1;
+  s.set_schema_version(version);
   s.set_capacity(replay.capacity());
   s.set_next_slot(replay.next_slot());
   s.set_map_cells(static_cast<std::uint32_t>(map_cells));
@@ -261,15 +283,27 @@ void save_replay(const fs::path& file, const dqn::ReplayBuffer& replay, int rows
     st->set_next_row(t.next.cell.row);
     st->set_next_col(t.next.cell.col);
     st->set_done(t.done);
+    if (t.horizon != 1) st->set_horizon(t.horizon);
+    if (replay.prioritized()) s.add_priorities(replay.priority(i));
   }
-  write_framed(file, framing::kReplayFile, kSchemaVersion, s);
+  if (replay.prioritized()) s.set_max_priority(replay.max_priority());
+  write_framed(file, framing::kReplayFile, version, s);
 }
 
 void load_replay(const fs::path& file, dqn::ReplayBuffer& replay, int rows, int cols) {
   const auto map_cells = static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols);
   pb::ReplaySnapshot s;
-  if (!s.ParseFromString(framing::read_framed(file, framing::kReplayFile, kSchemaVersion))) {
+  std::uint32_t version = 0;
+  if (!s.ParseFromString(framing::read_framed(file, framing::kReplayFile, 1, kReplaySchemaVersion, &version))) {
     throw CheckpointError(fmt::format("{}: the replay payload does not parse", file.string()));
+  }
+  if (s.schema_version() != version) {
+    throw CheckpointError(fmt::format("{}: payload schema version {} does not match its header", file.string(),
+                                      s.schema_version()));
+  }
+  if (s.priorities_size() != 0 && s.priorities_size() != s.items_size()) {
+    throw CheckpointError(fmt::format("{}: {} priorities for {} transitions", file.string(), s.priorities_size(),
+                                      s.items_size()));
   }
   if (s.capacity() != replay.capacity()) {
     throw CheckpointError(fmt::format("{}: replay capacity {}, this agent's is {}", file.string(), s.capacity(),
@@ -303,14 +337,21 @@ void load_replay(const fs::path& file, dqn::ReplayBuffer& replay, int rows, int 
       throw CheckpointError(fmt::format("{}: transition {} has action {} and reward {}", file.string(), slots.size(),
                                         st.action(), st.reward()));
     }
+    const int horizon = st.horizon() == 0 ? 1 : st.horizon();
+    if (horizon < 1 || horizon > kMaxHorizon) {
+      throw CheckpointError(fmt::format("{}: transition {} has horizon {}, outside 1 to {}", file.string(), slots.size(),
+                                        horizon, kMaxHorizon));
+    }
     slots.push_back({{maps[st.state_map()], {st.state_row(), st.state_col()}},
                      st.action(),
                      st.reward(),
                      {maps[st.next_map()], {st.next_row(), st.next_col()}},
-                     st.done()});
+                     st.done(),
+                     horizon});
   }
+  std::vector<double> priorities(s.priorities().begin(), s.priorities().end());
   try {
-    replay.restore(std::move(slots), s.next_slot());
+    replay.restore(std::move(slots), s.next_slot(), std::move(priorities), s.max_priority());
   } catch (const std::invalid_argument& e) {
     throw CheckpointError(fmt::format("{}: {}", file.string(), e.what()));
   }

@@ -18,6 +18,9 @@
 namespace railsan::checkpoint {
 
 inline constexpr std::uint32_t kSchemaVersion = 1;
+// Replay snapshots: 1 (one-step transitions, uniform replay), 2 (n-step horizons, priorities).
+// A buffer that needs neither is still written as 1; both are read.
+inline constexpr std::uint32_t kReplaySchemaVersion = 2;
 
 // Where the learner comes from: informative, shown by `railsan team` and in logs.
 struct Provenance {
@@ -58,7 +61,9 @@ Info inspect(const std::filesystem::path& file);
 // Copies a checkpoint without its target network, optimiser and random state (to ship a team).
 void export_weights_only(const std::filesystem::path& from, const std::filesystem::path& to);
 
-// The replay buffer, slot by slot, its observation maps (rows x cols) stored once each.
+// The replay buffer, slot by slot, its observation maps (rows x cols) stored once each, with the
+// slots' priorities when it is prioritized. A prioritized buffer loaded from a file without
+// priorities gives every slot priority 1; a uniform one ignores stored priorities.
 void save_replay(const std::filesystem::path& file, const dqn::ReplayBuffer& replay, int rows, int cols);
 void load_replay(const std::filesystem::path& file, dqn::ReplayBuffer& replay, int rows, int cols);
 

@@ -74,6 +74,11 @@ void write_framed(const fs::path& file, const FileKind& kind, std::uint32_t sche
 }
 
 std::string read_framed(const fs::path& file, const FileKind& kind, std::uint32_t schema_version) {
+  return read_framed(file, kind, schema_version, schema_version, nullptr);
+}
+
+std::string read_framed(const fs::path& file, const FileKind& kind, std::uint32_t oldest, std::uint32_t newest,
+                        std::uint32_t* version) {
   const std::string_view what = kind.what;
   // Protobuf reads messages of at most 2 GiB: a larger file is refused before it is read.
   constexpr std::uintmax_t kMaxBytes = (std::uintmax_t{1} << 31) + kHeaderBytes + kTrailerBytes;
@@ -98,10 +103,11 @@ std::string read_framed(const fs::path& file, const FileKind& kind, std::uint32_
                                       data.size(), kHeaderBytes + kTrailerBytes, what));
   }
   const auto schema = static_cast<std::uint32_t>(get_le(data, 8, 4));
-  if (schema != schema_version) {
+  if (schema < oldest || schema > newest) {
     throw CheckpointError(fmt::format("{} has schema version {}; this railsan reads version {}", file.string(), schema,
-                                      schema_version));
+                                      oldest == newest ? fmt::format("{}", oldest) : fmt::format("{} to {}", oldest, newest)));
   }
+  if (version != nullptr) *version = schema;
   const std::uint64_t length = get_le(data, 16, 8);
   const std::uint64_t holds = data.size() - kHeaderBytes - kTrailerBytes;
   if (length != holds) {

@@ -32,6 +32,9 @@ void write_framed(const std::filesystem::path& file, const FileKind& kind, std::
 // Reads and checks the frame; returns the payload. Throws CheckpointError naming the file when it
 // is missing, over 2 GiB, of another kind, truncated, of another schema version or corrupt.
 std::string read_framed(const std::filesystem::path& file, const FileKind& kind, std::uint32_t schema_version);
+// The same for a kind read in several versions, oldest to newest; *version gets the file's.
+std::string read_framed(const std::filesystem::path& file, const FileKind& kind, std::uint32_t oldest,
+                        std::uint32_t newest, std::uint32_t* version);
 
 std::uint64_t fnv1a(const std::string& bytes);
 // `bytes` little-endian bytes of v appended to out; read back from in[at...].

@@ -10,8 +10,10 @@ DqnPolicy::DqnPolicy(DqnConfig config, std::shared_ptr<const sim::StationMap> ma
 
 void DqnPolicy::reset(std::uint64_t) {
   // The learner keeps its networks, replay and exploration schedule across episodes; only the
-  // half-built transition of the last episode is dropped (it ended with feedback(done)).
+  // half-built transition of the last episode is dropped (it ended with feedback(done)), and so
+  // are its n-step steps if it ended without one.
   last_obs_.reset();
+  learner_.discard_pending();
   pending_reward_.reset();
   episode_return_ = 0.0;
 }

@@ -1,5 +1,7 @@
 #include "dqn/learner.h"
 
+#include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 #include <fmt/format.h>
@@ -18,6 +20,7 @@ DqnConfig paper_preset() {
   c.learn_start = 1'000;
   c.epsilon = {1.0, 0.1, 100'000};
   c.encoder = "full";
+  c.network = "paper";
   return c;
 }
 
@@ -37,6 +40,7 @@ DqnConfig fast_preset() {
   c.encoder = "egocentric";
   c.window_half = 10;
   c.window_scale = 4;
+  c.network = "fast";
   return c;
 }
 
@@ -51,7 +55,53 @@ DqnConfig small_preset() {
   c.epsilon = {1.0, 0.05, 4'000};
   c.window_half = 5;
   c.window_scale = 2;
+  c.network = "small";
   return c;
+}
+
+// The ablation's variants: fast with one option each, and with all three. The values are the
+// papers' usual ones, scaled to fast's budget: 3 steps (Hessel et al. 2018 found 3 best on Atari),
+// alpha 0.6 and beta from 0.4 (Schaul et al.), beta reaching 1 after 25 000 training steps (about
+// 100 000 transitions per robot, roughly the length of the shipped teams' training).
+DqnConfig fast_nstep_preset() {
+  DqnConfig c = fast_preset();
+  c.preset = "fast-nstep";
+  c.version = 1;
+  c.n_step = 3;
+  return c;
+}
+
+DqnConfig fast_per_preset() {
+  DqnConfig c = fast_preset();
+  c.preset = "fast-per";
+  c.version = 1;
+  c.per_alpha = 0.6;
+  c.per_beta_start = 0.4;
+  c.per_beta_steps = 25'000;
+  c.per_epsilon = 1e-3;
+  return c;
+}
+
+DqnConfig fast_dueling_preset() {
+  DqnConfig c = fast_preset();
+  c.preset = "fast-dueling";
+  c.version = 1;
+  c.dueling = true;
+  return c;
+}
+
+DqnConfig fast_plus_preset() {
+  DqnConfig c = fast_per_preset();
+  c.preset = "fast-plus";
+  c.n_step = 3;
+  c.dueling = true;
+  return c;
+}
+
+double DqnConfig::per_beta(long train_steps) const {
+  if (per_beta_steps <= 0 || train_steps >= per_beta_steps) return 1.0;
+  return per_beta_start + (1.0 - per_beta_start) * static_cast<double>(std::max(0L, train_steps)) /
+                              static_cast<double>(per_beta_steps);
 }
 
 void PresetRegistry::add(std::string name, DqnConfig (*make)()) {
@@ -82,6 +132,10 @@ const PresetRegistry& presets() {
     r.add("fast", fast_preset);
     r.add("paper", paper_preset);
     r.add("small", small_preset);
+    r.add("fast-nstep", fast_nstep_preset);
+    r.add("fast-per", fast_per_preset);
+    r.add("fast-dueling", fast_dueling_preset);
+    r.add("fast-plus", fast_plus_preset);
     return r;
   }();
   return registry;
@@ -93,15 +147,22 @@ std::vector<std::string> preset_names() { return presets().names(); }
 
 nn::Network build_network(const DqnConfig& config, nn::Shape input, base::Rng& rng) {
   nn::Network net(input);
-  if (config.preset == "paper") {
+  int hidden = 128;
+  if (config.network == "paper") {
     net.conv(32, 8, 4, 0, rng).relu().conv(64, 4, 2, 0, rng).relu().conv(64, 3, 1, 0, rng).relu().flatten();
-    net.linear(512, rng).relu().linear(8, rng);
-  } else if (config.preset == "fast") {
+    hidden = 512;
+  } else if (config.network == "fast") {
     // 21 x 21 window: 16 x 21 x 21, 32 x 10 x 10, 32 x 4 x 4, then 128 and 8.
     net.conv(16, 3, 1, 1, rng).relu().conv(32, 3, 2, 0, rng).relu().conv(32, 3, 2, 0, rng).relu().flatten();
-    net.linear(128, rng).relu().linear(8, rng);
+  } else if (config.network == "small") {
+    net.conv(16, 3, 1, 1, rng).relu().conv(32, 3, 2, 0, rng).relu().flatten();
   } else {
-    net.conv(16, 3, 1, 1, rng).relu().conv(32, 3, 2, 0, rng).relu().flatten().linear(128, rng).relu().linear(8, rng);
+    throw std::invalid_argument("unknown network '" + config.network + "' (available: paper, fast, small)");
+  }
+  if (config.dueling) {
+    net.dueling(hidden, 8, rng);
+  } else {
+    net.linear(hidden, rng).relu().linear(8, rng);
   }
   return net;
 }
@@ -118,6 +179,13 @@ std::unique_ptr<Encoder> build_encoder(const DqnConfig& config, std::shared_ptr<
 std::vector<float> td_targets(const nn::Matrix& q_next_target, const nn::Matrix& q_next_main,
                               const std::vector<float>& rewards, const std::vector<bool>& done, double gamma,
                               bool double_dqn) {
+  return td_targets(q_next_target, q_next_main, rewards, done,
+                    std::vector<double>(static_cast<std::size_t>(q_next_target.rows()), gamma), double_dqn);
+}
+
+std::vector<float> td_targets(const nn::Matrix& q_next_target, const nn::Matrix& q_next_main,
+                              const std::vector<float>& rewards, const std::vector<bool>& done,
+                              const std::vector<double>& discounts, bool double_dqn) {
   const auto n = static_cast<std::size_t>(q_next_target.rows());
   std::vector<float> y(n);
   for (std::size_t i = 0; i < n; ++i) {
@@ -128,10 +196,43 @@ std::vector<float> td_targets(const nn::Matrix& q_next_target, const nn::Matrix&
     } else {
       q_next_target.row(row).maxCoeff(&best);
     }
-    const double bootstrap = done[i] ? 0.0 : gamma * q_next_target(row, best);
+    const double bootstrap = done[i] ? 0.0 : discounts[i] * q_next_target(row, best);
     y[i] = static_cast<float>(rewards[i] + bootstrap);
   }
   return y;
+}
+
+NStepAccumulator::NStepAccumulator(int n, double gamma) : n_(n), gamma_(gamma) {
+  if (n < 1) throw std::invalid_argument(fmt::format("n_step is {}; it must be >= 1", n));
+}
+
+Transition NStepAccumulator::fold(std::size_t first, bool done) const {
+  Transition t = pending_[first];
+  double ret = 0.0, discount = 1.0;
+  for (std::size_t k = first; k < pending_.size(); ++k) {
+    ret += discount * static_cast<double>(pending_[k].reward);
+    discount *= gamma_;
+  }
+  t.reward = static_cast<float>(ret);
+  t.next = pending_.back().next;
+  t.done = done;
+  t.horizon = static_cast<int>(pending_.size() - first);
+  return t;
+}
+
+std::vector<Transition> NStepAccumulator::push(Transition step) {
+  if (n_ == 1) return {std::move(step)};  // one-step DQN: the transition as it came
+  const bool done = step.done;
+  pending_.push_back(std::move(step));
+  std::vector<Transition> out;
+  if (done) {
+    for (std::size_t first = 0; first < pending_.size(); ++first) out.push_back(fold(first, true));
+    pending_.clear();
+  } else if (pending_.size() == static_cast<std::size_t>(n_)) {
+    out.push_back(fold(0, false));
+    pending_.erase(pending_.begin());
+  }
+  return out;
 }
 
 namespace {
@@ -140,16 +241,34 @@ nn::Network initial_network(const DqnConfig& config, nn::Shape input, std::uint6
   base::Rng init(base::derive_seed(seed, 1));
   return build_network(config, input, init);
 }
+
+// The options' ranges, checked before anything is built (a bad preset names its field).
+const DqnConfig& checked(const DqnConfig& c) {
+  auto refuse = [&](const std::string& what) {
+    throw std::invalid_argument(fmt::format("DQN preset '{}': {}", c.preset, what));
+  };
+  if (c.n_step < 1) refuse(fmt::format("n_step is {}; it must be >= 1", c.n_step));
+  if (!(c.per_alpha >= 0.0 && c.per_alpha <= 1.0)) refuse(fmt::format("per_alpha is {}; it must be in [0, 1]", c.per_alpha));
+  if (!(c.per_beta_start >= 0.0 && c.per_beta_start <= 1.0)) {
+    refuse(fmt::format("per_beta_start is {}; it must be in [0, 1]", c.per_beta_start));
+  }
+  if (c.per_beta_steps < 0) refuse(fmt::format("per_beta_steps is {}; it must be >= 0", c.per_beta_steps));
+  if (!(c.per_epsilon > 0.0) || !std::isfinite(c.per_epsilon)) {
+    refuse(fmt::format("per_epsilon is {}; it must be > 0", c.per_epsilon));
+  }
+  return c;
+}
 }  // namespace
 
 DqnLearner::DqnLearner(DqnConfig config, std::unique_ptr<Encoder> encoder, std::uint64_t seed)
-    : config_(std::move(config)),
+    : config_(checked(config)),
       encoder_(std::move(encoder)),
       rng_(seed),
       main_(initial_network(config_, encoder_->shape(), seed)),
       target_(initial_network(config_, encoder_->shape(), seed)),
       adam_(main_.params(), nn::AdamConfig{config_.learning_rate}),
-      replay_(config_.replay_capacity) {}
+      replay_(config_.replay_capacity, config_.per_alpha),
+      n_step_(config_.n_step, config_.gamma) {}
 
 nn::Matrix DqnLearner::encode_batch(const std::vector<const RawObservation*>& obs) const {
   nn::Matrix x(static_cast<Eigen::Index>(obs.size()), encoder_->shape().size());
@@ -166,7 +285,7 @@ int DqnLearner::act(const RawObservation& obs, bool explore) {
 }
 
 bool DqnLearner::observe(Transition t) {
-  replay_.add(std::move(t));
+  for (Transition& ready : n_step_.push(std::move(t))) replay_.add(std::move(ready));
   ++env_steps_;
   if (env_steps_ < config_.learn_start || env_steps_ % config_.train_every != 0) return false;
   train_step();
@@ -174,20 +293,30 @@ bool DqnLearner::observe(Transition t) {
 }
 
 double DqnLearner::train_step() {
-  const auto batch = replay_.sample(static_cast<std::size_t>(config_.batch_size), rng_);
+  const auto size = static_cast<std::size_t>(config_.batch_size);
+  std::vector<const Transition*> batch;
+  PrioritizedBatch drawn;
+  if (replay_.prioritized()) {
+    drawn = replay_.sample_prioritized(size, config_.per_beta(train_steps_), rng_);
+    for (std::size_t s : drawn.slots) batch.push_back(&replay_.slot(s));
+  } else {
+    batch = replay_.sample(size, rng_);
+  }
   std::vector<const RawObservation*> states, nexts;
   std::vector<float> rewards;
   std::vector<bool> done;
+  std::vector<double> discounts;
   for (const Transition* t : batch) {
     states.push_back(&t->state);
     nexts.push_back(&t->next);
     rewards.push_back(t->reward);
     done.push_back(t->done);
+    discounts.push_back(t->horizon == 1 ? config_.gamma : std::pow(config_.gamma, t->horizon));
   }
   const nn::Matrix next_x = encode_batch(nexts);
   const nn::Matrix q_next_target = target_.forward(next_x);
   const nn::Matrix q_next_main = config_.double_dqn ? main_.forward(next_x) : q_next_target;
-  const std::vector<float> y = td_targets(q_next_target, q_next_main, rewards, done, config_.gamma, config_.double_dqn);
+  const std::vector<float> y = td_targets(q_next_target, q_next_main, rewards, done, discounts, config_.double_dqn);
 
   const nn::Matrix q = main_.forward(encode_batch(states));
   // The loss is the Huber loss of Q(s, a) for the action taken, averaged over the batch; its
@@ -198,7 +327,20 @@ double DqnLearner::train_step() {
     q_taken(i, 0) = q(i, batch[static_cast<std::size_t>(i)]->action);
     y_taken(i, 0) = y[static_cast<std::size_t>(i)];
   }
-  const nn::Loss loss = nn::huber(q_taken, y_taken, config_.huber_delta);
+  nn::Loss loss;
+  if (replay_.prioritized()) {
+    // Each sample's update is scaled by its importance weight, and its priority becomes its new
+    // |TD error| + epsilon (Schaul et al. 2016, Algorithm 1).
+    nn::Matrix w(n, 1);
+    for (Eigen::Index i = 0; i < n; ++i) w(i, 0) = static_cast<float>(drawn.weights[static_cast<std::size_t>(i)]);
+    loss = nn::weighted_huber(q_taken, y_taken, w, config_.huber_delta);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double delta = std::fabs(static_cast<double>(y_taken(i, 0)) - static_cast<double>(q_taken(i, 0)));
+      replay_.set_priority(drawn.slots[static_cast<std::size_t>(i)], delta + config_.per_epsilon);
+    }
+  } else {
+    loss = nn::huber(q_taken, y_taken, config_.huber_delta);
+  }
   nn::Matrix grad = nn::Matrix::Zero(q.rows(), q.cols());
   for (Eigen::Index i = 0; i < n; ++i) grad(i, batch[static_cast<std::size_t>(i)]->action) = loss.grad(i, 0);
   main_.backward(grad);

@@ -34,6 +34,26 @@ struct DqnConfig {
   std::string encoder = "full";
   int window_half = 10;
   int window_scale = 4;
+  // The network family build_network makes: "paper", "fast" or "small" (the preset it came from;
+  // the checkpoint records the network through its description).
+  std::string network = "fast";
+
+  // Options of the stronger learners, each off by default (docs/learning.md, "Design").
+  // n-step returns: transitions of n steps, r_t + gamma r_{t+1} + ... + gamma^(n-1) r_{t+n-1},
+  // bootstrapped from s_{t+n} by gamma^n; shorter at an episode's end. 1: one-step DQN.
+  int n_step = 1;
+  // Prioritized replay (Schaul et al. 2016), proportional: per_alpha > 0 turns it on; slots drawn
+  // with probability p^alpha / sum p^alpha, p = |TD error| + per_epsilon; importance weights with
+  // beta rising linearly from per_beta_start to 1 over per_beta_steps training steps.
+  double per_alpha = 0.0;
+  double per_beta_start = 0.4;
+  long per_beta_steps = 100'000;
+  double per_epsilon = 1e-3;
+  // A dueling head (Wang et al. 2016) instead of the last two dense layers: value and advantage
+  // streams of the same hidden width, Q = V + A - mean(A).
+  bool dueling = false;
+
+  double per_beta(long train_steps) const;  // the importance-sampling exponent at a training step
 };
 
 // The paper-family network and hyperparameters: conv 32 8x8/4, conv 64 4x4/2, conv 64 3x3/1,
@@ -44,6 +64,11 @@ DqnConfig paper_preset();
 DqnConfig fast_preset();
 // For small maps (tests, demos): the fast design with an 11 x 11 window and a quick schedule.
 DqnConfig small_preset();
+// The fast preset with one option each (for the ablation in docs/learning.md) and with all three.
+DqnConfig fast_nstep_preset();
+DqnConfig fast_per_preset();
+DqnConfig fast_dueling_preset();
+DqnConfig fast_plus_preset();
 
 // The presets by name: one registration each (learner.cpp, presets()); the CLIs' --dqn-preset
 // choices and the checkpoint's preset check read it.
@@ -65,11 +90,35 @@ nn::Network build_network(const DqnConfig& config, nn::Shape input, base::Rng& r
 std::unique_ptr<Encoder> build_encoder(const DqnConfig& config, std::shared_ptr<const sim::StationMap> map,
                                        int footprint_radius_cells);
 
-// The TD targets of a batch: y = r + gamma * (1 - done) * Q_target(s', a*), where a* is the argmax
-// of Q_target(s', .) (DQN) or of Q_main(s', .) (Double DQN).
+// The TD targets of a batch: y = r + discount * (1 - done) * Q_target(s', a*), where a* is the
+// argmax of Q_target(s', .) (DQN) or of Q_main(s', .) (Double DQN), and discount is gamma^horizon
+// per transition (gamma for one-step transitions).
+std::vector<float> td_targets(const nn::Matrix& q_next_target, const nn::Matrix& q_next_main,
+                              const std::vector<float>& rewards, const std::vector<bool>& done,
+                              const std::vector<double>& discounts, bool double_dqn);
+// One-step transitions: every discount is gamma.
 std::vector<float> td_targets(const nn::Matrix& q_next_target, const nn::Matrix& q_next_main,
                               const std::vector<float>& rewards, const std::vector<bool>& done, double gamma,
                               bool double_dqn);
+
+// Folds one robot's consecutive one-step transitions into n-step ones. push takes the next step
+// (its s is the previous one's s') and returns what is complete: nothing until n steps are
+// pending, then the n-step transition of the oldest. A done step (the goal or the timeout: the
+// episode is over either way, and a one-step done transition is not bootstrapped either) flushes
+// every pending one, each with the rest of the episode's rewards, done and not bootstrapped.
+class NStepAccumulator {
+ public:
+  NStepAccumulator(int n, double gamma);  // n >= 1
+  std::vector<Transition> push(Transition step);
+  void clear() { pending_.clear(); }     // an episode left unfinished: its steps are dropped
+  std::size_t pending() const { return pending_.size(); }
+
+ private:
+  Transition fold(std::size_t first, bool done) const;  // pending_[first..] into one transition
+  int n_;
+  double gamma_;
+  std::vector<Transition> pending_;
+};
 
 class DqnLearner {
  public:
@@ -77,8 +126,11 @@ class DqnLearner {
 
   // Epsilon-greedy (explore) or greedy (evaluation) action for an observation.
   int act(const RawObservation& obs, bool explore);
-  // Stores a transition; trains and syncs the target when due. Returns true when it trained.
+  // Stores a one-step transition (folded into n-step ones when n_step > 1); trains and syncs the
+  // target when due. Returns true when it trained.
   bool observe(Transition t);
+  // Drops the n-step steps still pending (an episode that ends without a done transition).
+  void discard_pending() { n_step_.clear(); }
   // One training step on a sampled batch (public for tests); returns the loss.
   double train_step();
 
@@ -123,6 +175,7 @@ class DqnLearner {
   nn::Network target_;
   nn::Adam adam_;
   ReplayBuffer replay_;
+  NStepAccumulator n_step_;
   long env_steps_ = 0;
   long train_steps_ = 0;
   double last_loss_ = 0.0;

@@ -359,3 +359,83 @@ Matrix ReLU::backward(const Matrix& dy) {
 }
 
 }  // namespace railsan::nn
+
+namespace railsan::nn {
+
+Matrix dueling_combine(const Matrix& value, const Matrix& advantage) {
+  if (value.cols() != 1 || value.rows() != advantage.rows()) {
+    throw std::invalid_argument("dueling_combine: value must be batch x 1 beside a batch x actions advantage");
+  }
+  Matrix q(advantage.rows(), advantage.cols());
+  for (Eigen::Index i = 0; i < q.rows(); ++i) {
+    const float shift = value(i, 0) - advantage.row(i).mean();
+    q.row(i) = advantage.row(i).array() + shift;
+  }
+  return q;
+}
+
+void dueling_gradients(const Matrix& dq, Matrix& dvalue, Matrix& dadvantage) {
+  dvalue.resize(dq.rows(), 1);
+  dadvantage.resize(dq.rows(), dq.cols());
+  for (Eigen::Index i = 0; i < dq.rows(); ++i) {
+    const float sum = dq.row(i).sum();
+    dvalue(i, 0) = sum;
+    dadvantage.row(i) = dq.row(i).array() - sum / static_cast<float>(dq.cols());
+  }
+}
+
+DuelingHead::DuelingHead(int in, int hidden, int actions, base::Rng& rng)
+    : in_(in),
+      hidden_(hidden),
+      actions_(actions),
+      value_hidden_(in, hidden, rng),
+      value_out_(hidden, 1, rng),
+      advantage_hidden_(in, hidden, rng),
+      advantage_out_(hidden, actions, rng),
+      value_relu_(Shape{hidden, 1, 1}),
+      advantage_relu_(Shape{hidden, 1, 1}) {}
+
+Matrix DuelingHead::forward(const Matrix& x) {
+  value_pre_ = value_hidden_.forward(x);
+  value_act_ = value_relu_.forward(value_pre_);
+  advantage_pre_ = advantage_hidden_.forward(x);
+  advantage_act_ = advantage_relu_.forward(advantage_pre_);
+  return dueling_combine(value_out_.forward(value_act_), advantage_out_.forward(advantage_act_));
+}
+
+Matrix DuelingHead::stream_gradients(const Matrix& dy, bool input_gradient) {
+  if (dy.cols() != actions_ || dy.rows() != value_act_.rows()) {
+    throw std::invalid_argument("DuelingHead: gradient does not match the last forward");
+  }
+  Matrix dvalue, dadvantage;
+  dueling_gradients(dy, dvalue, dadvantage);
+  const Matrix dv_hidden = value_relu_.backward(value_out_.backward(dvalue));
+  const Matrix da_hidden = advantage_relu_.backward(advantage_out_.backward(dadvantage));
+  if (!input_gradient) {
+    value_hidden_.backward_params(dv_hidden);
+    advantage_hidden_.backward_params(da_hidden);
+    return {};
+  }
+  // Both streams read the same features: their input gradients add.
+  Matrix dx = value_hidden_.backward(dv_hidden);
+  dx += advantage_hidden_.backward(da_hidden);
+  return dx;
+}
+
+Matrix DuelingHead::backward(const Matrix& dy) { return stream_gradients(dy, true); }
+
+void DuelingHead::backward_params(const Matrix& dy) { stream_gradients(dy, false); }
+
+std::vector<Param*> DuelingHead::params() {
+  std::vector<Param*> all;
+  for (Layer* l : std::initializer_list<Layer*>{&value_hidden_, &value_out_, &advantage_hidden_, &advantage_out_}) {
+    for (Param* p : l->params()) all.push_back(p);
+  }
+  return all;
+}
+
+std::string DuelingHead::describe() const {
+  return fmt::format("Dueling(V: {} -> {} -> 1, A: {} -> {} -> {})", in_, hidden_, in_, hidden_, actions_);
+}
+
+}  // namespace railsan::nn

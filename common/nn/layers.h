@@ -152,6 +152,34 @@ class Flatten final : public Layer {
   Shape in_;
 };
 
+// The dueling combination (Wang et al. 2016, Eq. 9): Q(s, a) = V(s) + A(s, a) - mean_a' A(s, a').
+// value: batch x 1, advantage: batch x actions; returns batch x actions.
+Matrix dueling_combine(const Matrix& value, const Matrix& advantage);
+// Its gradients for dq (batch x actions): dV = sum_a dq_a, dA_a = dq_a - mean_a' dq_a'.
+void dueling_gradients(const Matrix& dq, Matrix& dvalue, Matrix& dadvantage);
+
+// A dueling head on the shared layers' features: a value stream (Linear in -> hidden, ReLU,
+// Linear hidden -> 1) and an advantage stream (Linear in -> hidden, ReLU, Linear hidden ->
+// actions), combined by dueling_combine. Parameters: the value stream's, then the advantage's.
+class DuelingHead final : public Layer {
+ public:
+  DuelingHead(int in, int hidden, int actions, base::Rng& rng);
+  Shape output_shape() const override { return {actions_, 1, 1}; }
+  Matrix forward(const Matrix& x) override;
+  Matrix backward(const Matrix& dy) override;
+  void backward_params(const Matrix& dy) override;
+  std::vector<Param*> params() override;
+  std::string describe() const override;
+
+ private:
+  Matrix stream_gradients(const Matrix& dy, bool input_gradient);
+  int in_, hidden_, actions_;
+  Linear value_hidden_, value_out_, advantage_hidden_, advantage_out_;
+  ReLU value_relu_, advantage_relu_;
+  // The last forward's intermediate activations, which the sub-layers keep references to.
+  Matrix value_pre_, value_act_, advantage_pre_, advantage_act_;
+};
+
 // Draws N(0, 1) values from the simulation's generator (Box-Muller), for He initialisation.
 float standard_normal(base::Rng& rng);
 

@@ -24,6 +24,11 @@ Network& Network::linear(int out, base::Rng& rng) {
   return *this;
 }
 
+Network& Network::dueling(int hidden, int actions, base::Rng& rng) {
+  layers_.push_back(std::make_unique<DuelingHead>(output_shape().size(), hidden, actions, rng));
+  return *this;
+}
+
 Matrix Network::forward(const Matrix& x) {
   inputs_.resize(layers_.size() + 1);
   inputs_[0] = x;
@@ -123,6 +128,21 @@ Loss huber(const Matrix& p, const Matrix& t, double delta) {
   }
   grad /= static_cast<float>(n);
   return {value / n, grad};
+}
+
+Loss weighted_huber(const Matrix& p, const Matrix& t, const Matrix& w, double delta) {
+  if (w.rows() != p.rows() || w.cols() != p.cols()) throw std::invalid_argument("weighted_huber: weights of another shape");
+  Loss plain = huber(p, t, delta);
+  // Both the value and the gradient are means of per-element terms: weighting each term weights both.
+  const Matrix e = p - t;
+  double value = 0.0;
+  for (Eigen::Index i = 0; i < e.size(); ++i) {
+    const double x = std::fabs(static_cast<double>(e.data()[i]));
+    value += w.data()[i] * (x <= delta ? 0.5 * x * x : delta * (x - 0.5 * delta));
+  }
+  plain.value = value / static_cast<double>(e.size());
+  plain.grad = plain.grad.cwiseProduct(w);
+  return plain;
 }
 
 Adam::Adam(std::vector<Param*> params, AdamConfig config) : params_(std::move(params)), config_(config) {

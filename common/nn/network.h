@@ -16,6 +16,7 @@ class Network {
   Network& relu();
   Network& flatten();
   Network& linear(int out, base::Rng& rng);
+  Network& dueling(int hidden, int actions, base::Rng& rng);  // DuelingHead on the flat features
 
   // Keeps every layer's input until the next forward (for backward); an rvalue input is moved in.
   Matrix forward(const Matrix& x);
@@ -52,6 +53,8 @@ struct Loss {
 Loss mse(const Matrix& prediction, const Matrix& target);
 // Huber loss with threshold delta: 0.5 e^2 for |e| <= delta, delta (|e| - 0.5 delta) beyond; mean.
 Loss huber(const Matrix& prediction, const Matrix& target, double delta = 1.0);
+// The same with a weight per element (prioritized replay's importance weights): mean(w * huber).
+Loss weighted_huber(const Matrix& prediction, const Matrix& target, const Matrix& weights, double delta = 1.0);
 
 struct AdamConfig {
   double learning_rate = 2.5e-4;
