@@ -89,6 +89,13 @@ TEST(NStepReturns, TheLearnerStoresTheFoldedTransitionsAndBootstrapsByGammaToThe
   expect_transition(learner.replay().at(1), 1, 2 + 0.5f * 4, 3, true, 2);
   expect_transition(learner.replay().at(2), 2, 4, 3, true, 1);
   EXPECT_EQ(learner.env_steps(), 3);  // steps, not stored transitions, drive the schedules
+  // Training due at the first step, when nothing is stored yet, waits for a stored transition.
+  DqnConfig eager = c;
+  eager.learn_start = 0;
+  eager.train_every = 1;
+  DqnLearner early(eager, build_encoder(eager, map, 1), 1);
+  EXPECT_FALSE(early.observe(step(0, 1)));
+  EXPECT_EQ(early.train_steps(), 0);
 
   // Targets: r + gamma^h * Q_target(s', a*) unless done. Q_target rows' maxima 4 and 2.
   nn::Matrix q(3, 2);

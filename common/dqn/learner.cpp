@@ -288,6 +288,7 @@ bool DqnLearner::observe(Transition t) {
   for (Transition& ready : n_step_.push(std::move(t))) replay_.add(std::move(ready));
   ++env_steps_;
   if (env_steps_ < config_.learn_start || env_steps_ % config_.train_every != 0) return false;
+  if (replay_.size() == 0) return false;  // n-step: the first n - 1 steps store nothing yet
   train_step();
   return true;
 }
