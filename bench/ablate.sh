@@ -64,9 +64,9 @@ print("|---|---|---|---|---|---|")
 for v in variants:
     runs = [mean_steps(f"eval-{v}-s{s}") for s in range(1, int(seeds) + 1)]
     steps = [r[0] for r in runs]
-    spread = statistics.stdev(steps) if len(steps) > 1 else float("nan")
     mean = statistics.fmean(steps)
-    print(f"| {v} | {len(steps)} | {mean:.1f} ± {spread:.1f} | {min(steps):.1f}–{max(steps):.1f} | "
+    spread = f"{mean:.1f} ± {statistics.stdev(steps):.1f}" if len(steps) > 1 else f"{mean:.1f} (one seed: no spread)"
+    print(f"| {v} | {len(steps)} | {spread} | {min(steps):.1f}–{max(steps):.1f} | "
           f"{mean / greedy:.3f} | {sum(r[1] for r in runs)}/{sum(r[2] for r in runs)} |")
 print(f"| greedy | - | {greedy:.1f} | - | 1.000 | {greedy_goal}/{n} |")
 PY
