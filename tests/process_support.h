@@ -205,7 +205,12 @@ class ShmGuard {
         if (!mine) continue;  // asked again at the next look
         known = ours_.insert_or_assign(pid, std::make_pair(exe, *mine)).first;
       }
-      if (known->second.second) owned_.observe(pid);
+      if (!known->second.second) continue;
+      // A process of ours may exec another program before its files are read (`env -u MARK prog`
+      // runs foreign code in the same pid): what it holds counts only if it is still the program
+      // that was judged ours. Otherwise it is judged again at the next look.
+      const auto held = dds::shm_families_held_by(pid);
+      if (std::filesystem::read_symlink(e.path() / "exe", link_ec).string() == exe) owned_.add(held);
     }
     for (auto it = ours_.begin(); it != ours_.end();) it = alive.count(it->first) ? std::next(it) : ours_.erase(it);
   }

@@ -35,6 +35,8 @@ class ShmOwnership {
  public:
   explicit ShmOwnership(std::filesystem::path shm_dir = "/dev/shm") : shm_dir_(std::move(shm_dir)) {}
   void observe(pid_t pid);
+  // What a look elsewhere found one process of the set to hold (shm_families_held_by).
+  void add(const std::set<std::string>& held) { families_.insert(held.begin(), held.end()); }
   const std::set<std::string>& families() const { return families_; }
 
  private:
