@@ -41,7 +41,7 @@ if [[ $rebuild -eq 1 ]] || ! docker image inspect "$image" >/dev/null 2>&1; then
   # The binaries the test suite built and tested go into the image (PREBUILT), when they are
   # there and not older than any source file; otherwise the image compiles them itself.
   prebuilt=()
-  bins=(railsan railsan-server railsan-agent railsan-wifi)
+  bins=(railsan railsan-server railsan-agent railsan-wifi railsan-dashboard)
   if [[ "${RAILSAN_FAULTS_COMPILE:-0}" != 1 ]] && all_built "${bins[@]}"; then
     prebuilt=(--build-arg PREBUILT=build/bin)
   fi
