@@ -135,14 +135,14 @@ TEST(PolicyRegistry, RefusesANameTwice) {
 
 TEST(DqnPresets, AreRegisteredOnceEachAndNamedInTheError) {
   EXPECT_EQ(dqn::preset_names(), (std::vector<std::string>{"fast", "paper", "small", "fast-nstep", "fast-per",
-                                                           "fast-dueling", "fast-plus"}));
+                                                           "fast-dueling", "fast-plus", "fast-wide"}));
   for (const std::string& name : dqn::preset_names()) EXPECT_EQ(dqn::preset(name).preset, name);
   try {
     dqn::preset("tiny");
     FAIL() << "an unknown preset was made";
   } catch (const std::invalid_argument& e) {
     EXPECT_STREQ(e.what(), "unknown DQN preset 'tiny' (available: fast, paper, small, fast-nstep, fast-per, "
-                 "fast-dueling, fast-plus)");
+                 "fast-dueling, fast-plus, fast-wide)");
   }
 }
 

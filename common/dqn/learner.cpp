@@ -98,6 +98,16 @@ DqnConfig fast_plus_preset() {
   return c;
 }
 
+// `fast` with a coarser second view: blocks of 8 instead of 4, so the window shows 84 cells each
+// way (all of Termini from anywhere on it) at half the detail beyond the near view.
+DqnConfig fast_wide_preset() {
+  DqnConfig c = fast_preset();
+  c.preset = "fast-wide";
+  c.version = 1;
+  c.window_scale = 8;
+  return c;
+}
+
 double DqnConfig::per_beta(long train_steps) const {
   if (per_beta_steps <= 0 || train_steps >= per_beta_steps) return 1.0;
   return per_beta_start + (1.0 - per_beta_start) * static_cast<double>(std::max(0L, train_steps)) /
@@ -136,6 +146,7 @@ const PresetRegistry& presets() {
     r.add("fast-per", fast_per_preset);
     r.add("fast-dueling", fast_dueling_preset);
     r.add("fast-plus", fast_plus_preset);
+    r.add("fast-wide", fast_wide_preset);
     return r;
   }();
   return registry;

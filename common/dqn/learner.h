@@ -69,6 +69,8 @@ DqnConfig fast_nstep_preset();
 DqnConfig fast_per_preset();
 DqnConfig fast_dueling_preset();
 DqnConfig fast_plus_preset();
+// `fast` whose coarse view averages blocks of 8 cells (84 cells each way instead of 42).
+DqnConfig fast_wide_preset();
 
 // The presets by name: one registration each (learner.cpp, presets()); the CLIs' --dqn-preset
 // choices and the checkpoint's preset check read it.
