@@ -22,6 +22,8 @@ packages=(
   libcpp-httplib-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
+  # the dashboard's page as a person sees it: headless chromium (tests/dashboard_browser_test.cpp)
+  chromium
   # fuzzing (tests/fuzz/run.sh): clang with libFuzzer and the sanitizer runtimes
   clang-14 libclang-rt-14-dev
 )

@@ -7,18 +7,19 @@ function(railsan_test name)
   target_link_libraries(${name} PRIVATE GTest::gtest_main railsan_warnings)
   target_compile_definitions(${name} PRIVATE RAILSAN_SOURCE_DATA_DIR="${RAILSAN_DATA_DIR}"
                              RAILSAN_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 endfunction()
 
 # Tests that start real railsan processes over DDS: one at a time (RUN_SERIAL), so that their
 # /dev/shm checks and timings are not disturbed by other tests; built after the binaries they start.
+# Labelled `process` (the in-process ones above `unit`): tests/sanitize.sh picks by label.
 function(railsan_process_test name timeout)
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE GTest::gtest_main railsan_dds nlohmann_json::nlohmann_json railsan_warnings)
   target_compile_definitions(${name} PRIVATE RAILSAN_SOURCE_DATA_DIR="${RAILSAN_DATA_DIR}"
                              RAILSAN_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
   add_dependencies(${name} railsan railsan-server railsan-agent railsan-wifi)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE TIMEOUT ${timeout})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE TIMEOUT ${timeout} LABELS process)
 endfunction()
 
 railsan_test(stats_test stats_test.cpp)
@@ -113,7 +114,7 @@ target_link_libraries(wifi_hostile_test PRIVATE GTest::gtest_main railsan_dds nl
 target_compile_definitions(wifi_hostile_test PRIVATE RAILSAN_SOURCE_DATA_DIR="${RAILSAN_DATA_DIR}"
                            RAILSAN_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
 add_dependencies(wifi_hostile_test railsan-wifi)
-gtest_discover_tests(wifi_hostile_test DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE TIMEOUT 600)
+gtest_discover_tests(wifi_hostile_test DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE TIMEOUT 600 LABELS process)
 
 # DDS-Security over real processes: a PKI from deploy/security/make-pki.sh, outsiders, an agent
 # passing for another, tampered files.
@@ -156,3 +157,7 @@ target_link_libraries(dashboard_test PRIVATE PkgConfig::HTTPLIB)
 add_dependencies(dashboard_test railsan-dashboard)
 railsan_test(dashboard_state_test dashboard_state_test.cpp)
 target_link_libraries(dashboard_state_test PRIVATE railsan_dashboard_state)
+# The dashboard's page in Debian's chromium (headless, over the DevTools protocol) during a real run.
+railsan_process_test(dashboard_browser_test 180)
+target_link_libraries(dashboard_browser_test PRIVATE OpenCV::imgcodecs)
+add_dependencies(dashboard_browser_test railsan-dashboard)

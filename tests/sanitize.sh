@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
-# The whole test suite under AddressSanitizer + UndefinedBehaviorSanitizer (and LeakSanitizer):
+# The test suite under AddressSanitizer + UndefinedBehaviorSanitizer (and LeakSanitizer):
 # configures build-sanitize/ (-DRAILSAN_SANITIZE=address,undefined, -O1 with line tables),
-# builds it and runs every CTest test. Needs what deploy/build.sh installs (gcc's libasan/libubsan).
+# builds it and runs the tests with it. Needs what deploy/build.sh installs (gcc's libasan/libubsan).
 #
-#   tests/sanitize.sh                 build, then run every test
+#   tests/sanitize.sh                 build, then every in-process test (ctest label `unit`) and a
+#                                     sample of the multi-process ones (the list below) (CI)
+#   tests/sanitize.sh --all           build, then every test, all multi-process ones too
 #   tests/sanitize.sh -R DdsRuntime   extra arguments go to ctest (one run, complete leak stacks)
 #
 # Every process the tests start (railsan, railsan-server, railsan-agent, railsan-wifi, and what
@@ -66,10 +68,45 @@ canary_check leak "detected memory leaks"
 shopt -u nullglob
 echo "sanitize: the canaries' heap overflow, signed overflow and leak were each reported to a file"
 
+# The multi-process tests run under the sanitizers by default (docs/sanitizers.md): one per path
+# through the processes' code that the in-process tests do not take, hostile input first. The
+# others are timing tests (leases, late joiners, paced ticks) that ASan's 5x slowdown turns into
+# waits of minutes and flaky failures, not findings; the Release stage runs them all, and --all
+# runs them here too.
+process_sample=(
+  'DdsRuntime\.LearningAgentsOverDdsEqualTheInProcessRunToo'                   # server + learning agents over DDS
+  'DdsRuntime\.HostileMessagesAreRejectedCountedAndTheRunGoesOn'               # every hostile sample kind
+  'DdsRuntime\.AKilledServerResumesItsRunFromThePersistedStateWithNothingLostOrDoubled'  # resume
+  'Rogue\.FreeTextInAHelloIsRefusedAndNeverReachesTheRunFolder'                # a participant of its own
+  'Rogue\.AFloodOfActionsIsAccountedForSampleBySample'
+  'Rogue\.InstanceExhaustionOfTheServersReadersDoesNotStopTheFleet'
+  'WifiE2e\.HostileClusterSamplesAreDroppedAndCounted'                         # railsan-wifi into the server
+  'Train\.ResumingFromCheckpointsEqualsTrainingWithoutAStop'                   # railsan train, checkpoints
+  'Train\.AnAgentStartedByHandOnACorruptCheckpointStopsWithTheReasonAndTheRunGoesOn'
+  'Dashboard\.BadClientsChangeNothingInTheRunAndTheDashboardKeepsAnswering'    # railsan-dashboard, bad clients
+  'RailsanWifi\.'                                                              # railsan-wifi alone
+)
+security_sample=(
+  'Security\.AnAgentsPermissionsAllowOnlyItsOwnPartitionAndTopics'
+  'Security\.BrokenOrTamperedFilesAreRefusedAtStartWithTheFileNamed'
+)
+join() { local IFS='|'; echo "^($*)"; }
+
 status=0
+all=0
+if [[ "${1:-}" == --all ]]; then
+  all=1
+  shift
+fi
 if (($# > 0)); then
   # Tests chosen by hand: one ctest run, with complete allocation stacks for every process.
   ASAN_OPTIONS="$ASAN_OPTIONS:fast_unwind_on_malloc=0" ctest --test-dir "$build" --output-on-failure -j2 "$@" || status=$?
+elif ((all == 0)); then
+  ctest --test-dir "$build" --output-on-failure -j2 -L '^unit$' || status=$?
+  ctest --test-dir "$build" --output-on-failure -j2 -R "$(join "${process_sample[@]}")" || status=$?
+  # The Security.* ones with complete allocation stacks, as below.
+  ASAN_OPTIONS="$ASAN_OPTIONS:fast_unwind_on_malloc=0" ctest --test-dir "$build" --output-on-failure -j2 \
+    -R "$(join "${security_sample[@]}")" || status=$?
 else
   # Every test. The Security.* tests run apart with complete allocation stacks (about twice as
   # slow): tests/sanitize.supp recognises Fast DDS's leaked certificates by a frame that the fast
