@@ -19,6 +19,12 @@ function(railsan_process_test name timeout)
   target_compile_definitions(${name} PRIVATE RAILSAN_SOURCE_DATA_DIR="${RAILSAN_DATA_DIR}"
                              RAILSAN_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
   add_dependencies(${name} railsan railsan-server railsan-agent railsan-wifi)
+  # Sanitized binaries run about 5 times slower, and the tests' own waits scale by
+  # RAILSAN_TEST_TIME_SCALE (tests/sanitize.sh sets 5): ctest's limit scales alike, so that a test
+  # stuck on a wait fails with its own message instead of being killed without one.
+  if(RAILSAN_SANITIZE)
+    math(EXPR timeout "${timeout} * 5")
+  endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE TIMEOUT ${timeout} LABELS process)
 endfunction()
 
