@@ -34,6 +34,7 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastdds/rtps/flowcontrol/FlowControllerDescriptor.hpp>
 
 #include "railsanPubSubTypes.h"
 
@@ -108,6 +109,8 @@ class MapListener : public fdds::DataReaderListener {
   std::optional<StationMap> map_;
 };
 
+constexpr const char* kPaced = "rogue_paced";
+
 class Rogue {
  public:
   explicit Rogue(const Options& o) : o_(o) {
@@ -127,6 +130,15 @@ class Rogue {
       p.emplace_back("dds.sec.access.builtin.Access-Permissions.governance", d + "governance.p7s");
       p.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions", me + "permissions.p7s");
       p.emplace_back("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+      // Secured writes go out through a flow controller of 16 KB per 2 ms. Without it, the
+      // repairs of a flood of small secured samples were grouped into one RTPS message filled to
+      // its maximum, and Fast DDS 2.9.1 itself aborted the rogue (add_statistics_submessage's
+      // assertion that the statistics submessage still fits), on a loaded host every time.
+      auto paced = std::make_shared<eprosima::fastdds::rtps::FlowControllerDescriptor>();
+      paced->name = kPaced;
+      paced->max_bytes_per_period = 16 * 1024;
+      paced->period_ms = 2;
+      pq.flow_controllers().push_back(paced);
     }
     participant_ = factory->create_participant(o.domain, pq);
     if (!participant_) throw std::runtime_error("rogue: cannot create a participant");
@@ -169,7 +181,12 @@ class Rogue {
     if (!partition.empty()) pq.partition().push_back(partition.c_str());
     auto* pub = participant_->create_publisher(pq);
     const auto [name, tl, depth] = topic_spec();
-    auto* w = pub ? pub->create_datawriter(topic_, writer_qos(tl, depth, o_.attack == "flood")) : nullptr;
+    fdds::DataWriterQos wq = writer_qos(tl, depth, o_.attack == "flood");
+    if (!o_.security_dir.empty()) {
+      wq.publish_mode().kind = fdds::ASYNCHRONOUS_PUBLISH_MODE;
+      wq.publish_mode().flow_controller_name = kPaced;
+    }
+    auto* w = pub ? pub->create_datawriter(topic_, wq) : nullptr;
     if (!w) throw std::runtime_error("rogue: cannot create a writer of " + name + " in partition " + partition);
     writers_[partition] = w;
     return w;
