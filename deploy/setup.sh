@@ -24,6 +24,9 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   # the dashboard's page as a person sees it: headless chromium (tests/dashboard_browser_test.cpp)
   chromium
+  # figures a reader trusts (tools/plot/railsan_plot.py): axes, ticks, error bars and legends from
+  # matplotlib instead of hand-drawn OpenCV charts; railsan falls back to OpenCV without it
+  python3-matplotlib
   # fuzzing (tests/fuzz/run.sh): clang with libFuzzer and the sanitizer runtimes
   clang-14 libclang-rt-14-dev
 )
