@@ -144,6 +144,21 @@ if(NOT RAILSAN_SANITIZE)
   set_tests_properties(BehaviourUnchanged PROPERTIES TIMEOUT 900)
 endif()
 
+# The figures: the C++ side's two paths (matplotlib script, OpenCV fallback), and the script on
+# hand-made run and experiment folders, run by Debian's python3 (where python3-matplotlib is);
+# skipped (77) without matplotlib.
+railsan_test(figures_test figures_test.cpp)
+target_link_libraries(figures_test PRIVATE railsan_figures railsan_runlog OpenCV::imgcodecs)
+find_program(RAILSAN_DEBIAN_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT RAILSAN_DEBIAN_PYTHON)
+  find_program(RAILSAN_DEBIAN_PYTHON python3)
+endif()
+if(RAILSAN_DEBIAN_PYTHON)
+  add_test(NAME PlotScript COMMAND ${RAILSAN_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/plot/test_railsan_plot.py
+           ${CMAKE_BINARY_DIR}/share/railsan/railsan_plot.py)
+  set_tests_properties(PlotScript PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+endif()
+
 # Small rooms (docs/architecture.md): no function over 80 lines, no process source file over 500.
 find_package(Python3 COMPONENTS Interpreter)
 if(Python3_Interpreter_FOUND)

@@ -33,12 +33,14 @@ RUN mkdir -p /opt/railsan/bin /opt/railsan/share/deploy \
             /build/bin/railsan-dashboard /opt/railsan/bin/; \
     fi \
  && cp -r /src/maps /src/teams /opt/railsan/share/ \
- && cp -r /src/deploy/fastdds /opt/railsan/share/deploy/
+ && cp -r /src/deploy/fastdds /opt/railsan/share/deploy/ \
+ && mkdir -p /opt/railsan/share/railsan && cp /src/tools/plot/railsan_plot.py /opt/railsan/share/railsan/
 
 FROM ${BASE} AS runtime
 ENV DEBIAN_FRONTEND=noninteractive
 # The shared libraries of the five binaries (and the Discovery Server, fastdds-tools); nothing to
-# build with.
+# build with. No python3-matplotlib (about 150 MB with numpy): railsan in the image draws its
+# figures with OpenCV; adding the package to this list makes share/railsan/railsan_plot.py draw them.
 RUN apt-get update -qq \
  && apt-get install -y -qq --no-install-recommends \
       libfastrtps2.9 libfastcdr1 libopencv-core406 libopencv-imgproc406 libopencv-imgcodecs406 \

@@ -11,6 +11,7 @@
 #include "base/stats.h"
 #include "experiment.h"
 #include "plot.h"
+#include "plot_script.h"
 #include "render/heatmap_image.h"
 #include "runlog/rows.h"
 
@@ -141,6 +142,48 @@ std::string policy_note(const std::string& p) {
   return p;
 }
 
+// The plot-free path of case 1's figures (plot_script.h): mean steps by team size, one line per
+// policy; the mean curves, one panel per team size.
+void case1_opencv(const fs::path& out, const Plan& plan, const std::vector<CellResult>& cells) {
+  // Steps by team size, one line per policy.
+  std::vector<plot::Series> by_policy;
+  for (std::size_t i = 0; i < plan.policies.size(); ++i) {
+    plot::Series s{plan.policies[i], plot::colour(i), {}};
+    for (const auto& c : cells)
+      if (c.cell.policy == plan.policies[i])
+        s.points.emplace_back(c.cell.robots, stat_of(c.episodes, [](const EpisodeResult& e) { return e.steps; }).mean);
+    by_policy.push_back(std::move(s));
+  }
+  render::write_png((out / "steps.png").string(),
+                    plot::panel("mean steps to 98% clean", by_policy, 1000, 260, "robots"), kDocsPng);
+  std::vector<std::pair<std::string, std::vector<const CellResult*>>> groups;
+  for (int n : plan.robots) {
+    std::vector<const CellResult*> members;
+    for (const auto& c : cells)
+      if (c.cell.robots == n) members.push_back(&c);
+    groups.emplace_back(fmt::format("{} robots", n), members);
+  }
+  render::write_png((out / "clean_over_time.png").string(), curves("clean fraction (mean)", groups, false, true), kDocsPng);
+  render::write_png((out / "priority_over_time.png").string(), curves("priority left (mean)", groups, true, true), kDocsPng);
+}
+
+// The plot-free path of case 2's figures: per policy, one panel per crowd size, one line per team size.
+void case2_opencv(const fs::path& out, const Plan& plan, const std::vector<CellResult>& cells) {
+  for (const auto& p : plan.policies) {
+    std::vector<std::pair<std::string, std::vector<const CellResult*>>> groups;
+    for (int k : plan.clusters) {
+      std::vector<const CellResult*> members;
+      for (const auto& c : cells)
+        if (c.cell.clusters == k && (c.cell.policy == p || c.cell.robots == 0)) members.push_back(&c);
+      groups.emplace_back(fmt::format("{}, {} clusters", p, k), members);
+    }
+    render::write_png((out / fmt::format("clean_over_time-{}.png", p)).string(),
+                      curves("clean fraction (mean)", groups, false, false), kDocsPng);
+    render::write_png((out / fmt::format("priority_over_time-{}.png", p)).string(),
+                      curves("priority left (mean)", groups, true, false), kDocsPng);
+  }
+}
+
 void write_case1(const fs::path& out, const Plan& plan, const std::vector<CellResult>& cells, int max_steps) {
   std::string md = fmt::format(
       "# Case study 1: scaling with robots\n\n"
@@ -188,26 +231,6 @@ void write_case1(const fs::path& out, const Plan& plan, const std::vector<CellRe
       md += fmt::format("- {}: {:.1f} against {:.1f}, {:+.1f}%\n", p, sb, sa, 100.0 * (sb - sa) / sa);
     }
   }
-  // Steps by team size, one line per policy.
-  std::vector<plot::Series> by_policy;
-  for (std::size_t i = 0; i < plan.policies.size(); ++i) {
-    plot::Series s{plan.policies[i], plot::colour(i), {}};
-    for (const auto& c : cells)
-      if (c.cell.policy == plan.policies[i])
-        s.points.emplace_back(c.cell.robots, stat_of(c.episodes, [](const EpisodeResult& e) { return e.steps; }).mean);
-    by_policy.push_back(std::move(s));
-  }
-  render::write_png((out / "steps.png").string(),
-                    plot::panel("mean steps to 98% clean", by_policy, 1000, 260, "robots"), kDocsPng);
-  std::vector<std::pair<std::string, std::vector<const CellResult*>>> groups;
-  for (int n : plan.robots) {
-    std::vector<const CellResult*> members;
-    for (const auto& c : cells)
-      if (c.cell.robots == n) members.push_back(&c);
-    groups.emplace_back(fmt::format("{} robots", n), members);
-  }
-  render::write_png((out / "clean_over_time.png").string(), curves("clean fraction (mean)", groups, false, true), kDocsPng);
-  render::write_png((out / "priority_over_time.png").string(), curves("priority left (mean)", groups, true, true), kDocsPng);
   md += "\n![steps to 98% by team size](steps.png)\n\n![clean fraction over time](clean_over_time.png)\n\n"
         "![priority left over time](priority_over_time.png)\n\n";
   for (const auto& p : plan.policies) md += "- " + policy_note(p) + "\n";
@@ -242,19 +265,7 @@ void write_case2(const fs::path& out, const Plan& plan, const std::vector<CellRe
                           pm(left, 1), ci(left, 1));
       }
   md += "\n";
-  // Per policy: one panel per crowd size, one line per team size.
   for (const auto& p : plan.policies) {
-    std::vector<std::pair<std::string, std::vector<const CellResult*>>> groups;
-    for (int k : plan.clusters) {
-      std::vector<const CellResult*> members;
-      for (const auto& c : cells)
-        if (c.cell.clusters == k && (c.cell.policy == p || c.cell.robots == 0)) members.push_back(&c);
-      groups.emplace_back(fmt::format("{}, {} clusters", p, k), members);
-    }
-    render::write_png((out / fmt::format("clean_over_time-{}.png", p)).string(),
-                      curves("clean fraction (mean)", groups, false, false), kDocsPng);
-    render::write_png((out / fmt::format("priority_over_time-{}.png", p)).string(),
-                      curves("priority left (mean)", groups, true, false), kDocsPng);
     md += fmt::format(
         "![{0}: clean fraction over time](clean_over_time-{0}.png)\n\n"
         "![{0}: priority left over time](priority_over_time-{0}.png)\n\n",
@@ -264,7 +275,7 @@ void write_case2(const fs::path& out, const Plan& plan, const std::vector<CellRe
   std::ofstream(out / "summary.md") << md;
 }
 
-void write_figure2(const fs::path& out, const Plan& plan, const std::vector<CellResult>& cells) {
+void figure2_opencv(const fs::path& out, const Plan& plan, const std::vector<CellResult>& cells) {
   std::vector<cv::Mat3b> images;
   std::vector<std::string> captions;
   for (const auto& c : cells) {
@@ -276,6 +287,9 @@ void write_figure2(const fs::path& out, const Plan& plan, const std::vector<Cell
     captions.push_back(fmt::format("{} robots ({}): {:.1f}% clean", c.cell.robots, c.cell.policy, 100.0 * clean));
   }
   render::write_png((out / "figure2.png").string(), render::side_by_side(images, captions), kDocsPng);
+}
+
+void write_figure2(const fs::path& out, const Plan& plan, const std::vector<CellResult>& cells) {
   std::string md = fmt::format(
       "# Figure 2: team sizes side by side\n\n"
       "{} moving clusters, the same episode (seed {} of run seed {}) for every team, after {} steps. Generated by "
@@ -298,6 +312,14 @@ void write_results(const fs::path& dir, const Plan& p, const std::vector<CellRes
   if (p.kind == "case1") write_case1(dir, p, results, max_steps);
   if (p.kind == "case2") write_case2(dir, p, results, max_steps);
   if (p.kind == "figure2") write_figure2(dir, p, results);
+  // The figures: from the folder's CSV files by tools/plot/railsan_plot.py, or with OpenCV.
+  if (plot::drawn_by_matplotlib({"experiment", dir.string(), "--max-steps", std::to_string(max_steps)},
+                                fmt::format("{} figures", p.kind))) {
+    return;
+  }
+  if (p.kind == "case1") case1_opencv(dir, p, results);
+  if (p.kind == "case2") case2_opencv(dir, p, results);
+  if (p.kind == "figure2") figure2_opencv(dir, p, results);
 }
 
 }  // namespace railsan::cli::experiment

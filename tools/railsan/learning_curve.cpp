@@ -12,6 +12,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "plot.h"
+#include "plot_script.h"
 #include "render/heatmap_image.h"
 #include "runlog/rows.h"
 
@@ -21,12 +22,8 @@ namespace fs = std::filesystem;
 using plot::panel;
 using plot::Series;
 
-}  // namespace
-
-// An interrupted run is plotted too: a row it was killed in the middle of writing is left out.
-void write_learning_curve(const std::string& run_dir, const std::string& png_path) {
-  const fs::path dir(run_dir);
-  if (!fs::exists(dir / "telemetry.csv")) throw std::runtime_error(fmt::format("{} has no telemetry.csv", run_dir));
+// The plot-free path (plot_script.h): five OpenCV panels.
+void draw_with_opencv(const fs::path& dir, const std::string& png_path) {
   const auto episodes = runlog::read_episodes(dir / "episodes.csv", runlog::LastLine::may_be_cut_off).rows;
   const auto tel = runlog::read_telemetry(dir / "telemetry.csv", runlog::LastLine::may_be_cut_off).rows;
   const int width = 900, height = 190;
@@ -69,6 +66,16 @@ void write_learning_curve(const std::string& run_dir, const std::string& png_pat
   cv::Mat out;
   cv::vconcat(panels, out);
   render::write_png(png_path, out);
+}
+
+}  // namespace
+
+// An interrupted run is plotted too: a row it was killed in the middle of writing is left out.
+void write_learning_curve(const std::string& run_dir, const std::string& png_path) {
+  const fs::path dir(run_dir);
+  if (!fs::exists(dir / "telemetry.csv")) throw std::runtime_error(fmt::format("{} has no telemetry.csv", run_dir));
+  if (plot::drawn_by_matplotlib({"learning-curve", run_dir, "--out", png_path}, "learning curve")) return;
+  draw_with_opencv(dir, png_path);
 }
 
 }  // namespace railsan::cli
