@@ -10,6 +10,9 @@ railsan="$here/build/bin/railsan"
 case1=${1:-20}
 case2=${2:-5}
 cd "$here"
+# The figures of docs/ are matplotlib's (tools/plot/railsan_plot.py): without it, stop rather than
+# commit the OpenCV fallback's charts. RAILSAN_PLOT=opencv bench/results.sh overrides.
+export RAILSAN_PLOT=${RAILSAN_PLOT:-matplotlib}
 "$railsan" experiment case1 --episodes "$case1" --out results/case1 --log-level warn
 "$railsan" experiment case2 --episodes "$case2" --out results/case2 --log-level warn
 "$railsan" experiment figure2 --out results/figure2 --log-level warn
@@ -31,6 +34,8 @@ mkdir -p "$docs"
   echo "The trained teams are the shipped ones (\`teams/termini-fast-<N>r\`, and \`teams/hetero/termini-fast-4r\`"
   echo "for the mixed team; docs/learning.md). The baselines are"
   echo "described under each table. docs/results/notes.md (kept by the script) says what the figures mean."
+  echo "The figures are drawn by \`tools/plot/railsan_plot.py\` (matplotlib) from the experiment folders' CSV files:"
+  echo "error bars and bands are ±1 sd over the episodes (docs/run-folder.md, \"Figures\")."
   echo
   if [ -f "$docs/notes.md" ]; then cat "$docs/notes.md"; echo; fi
   for kind in case1 case2 figure2 hetero; do
