@@ -132,6 +132,13 @@ class LearningCurve(unittest.TestCase):
         self.assertEqual(r.returncode, 2)
         self.assertIn("telemetry.csv:1: the header is", r.stderr)
 
+    def test_cr_lf_line_ends_are_refused(self):
+        run_dir = write_run_folder(self.dir / "run")
+        (run_dir / "episodes.csv").write_text((run_dir / "episodes.csv").read_text().replace("\n", "\r\n"))
+        r = run("learning-curve", run_dir)
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("episodes.csv:1: CR LF line ends", r.stderr)
+
     def test_a_cut_off_last_row_is_left_out(self):
         run_dir = write_run_folder(self.dir / "run")
         with open(run_dir / "telemetry.csv", "a") as f:

@@ -46,11 +46,13 @@ def read_csv(path, columns, last_may_be_cut_off=False):
     with `columns`. A last row without its line end (a process killed while writing it) is left out
     when `last_may_be_cut_off`, else refused."""
     try:
-        text = pathlib.Path(path).read_text(encoding="utf-8")
+        text = pathlib.Path(path).read_bytes().decode("utf-8")  # no newline translation: CR LF is seen
     except FileNotFoundError:
         raise FolderError(f"{path}: no such file") from None
     except (OSError, UnicodeDecodeError) as e:
         raise FolderError(f"{path}: cannot read it ({e})") from None
+    if "\r" in text:
+        raise FolderError(f"{path}:{text[:text.index(chr(13))].count(chr(10)) + 1}: CR LF line ends; railsan writes LF")
     lines = text.split("\n")
     if text.endswith("\n"):
         lines.pop()
@@ -380,8 +382,10 @@ def case2_figures(plt, out_dir, plan, cells, max_steps, skip_missing):
     for p in policies:
         groups = [(f"{p}, {k} moving clusters", [c for c in cells if c.clusters == k and (c.policy == p or c.robots == 0)])
                   for k in clusters]
-        curves_figure(plt, out_dir / f"clean_over_time-{p}.png", groups, False, False, f"{p}: clean fraction", 90)
-        curves_figure(plt, out_dir / f"priority_over_time-{p}.png", groups, True, False, f"{p}: priority left", 90)
+        curves_figure(plt, out_dir / f"clean_over_time-{p}.png", groups, False, False,
+                      f"{p}: clean fraction over time", 90)
+        curves_figure(plt, out_dir / f"priority_over_time-{p}.png", groups, True, False,
+                      f"{p}: priority left over time", 90)
 
 
 def curves_available(out_dir, cells, max_steps, skip_missing, names):
