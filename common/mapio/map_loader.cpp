@@ -166,8 +166,14 @@ cv::Mat1b classify_pixels(const cv::Mat& image, const MapMetadata& meta) {
   return free;
 }
 
-sim::StationMap load_station_map(const fs::path& yaml_path) {
-  const MapMetadata meta = load_map_metadata(yaml_path);
+namespace {
+// The image of a map, checked (a file, a PGM or PNG, within the size limits, 8 or 16 bits) and as
+// ROS reads it: one channel (the exact mean of the colour channels), and its fully transparent pixels.
+struct MapImage {
+  cv::Mat gray;
+  cv::Mat transparent;  // empty: no alpha channel
+};
+MapImage read_map_image(const fs::path& yaml_path, const MapMetadata& meta) {
   std::error_code ec;
   if (!fs::is_regular_file(meta.image, ec)) {
     const auto status = fs::status(meta.image, ec);
@@ -227,7 +233,13 @@ sim::StationMap load_station_map(const fs::path& yaml_path) {
     fail(yaml_path, fmt::format("image '{}' has {} channels (1, 3 or 4 expected)", meta.image.string(),
                                 image.channels()));
   }
+  return {gray, transparent};
+}
+}  // namespace
 
+sim::StationMap load_station_map(const fs::path& yaml_path) {
+  const MapMetadata meta = load_map_metadata(yaml_path);
+  const auto [gray, transparent] = read_map_image(yaml_path, meta);
   sim::StationMap map;
   map.free = classify_pixels(gray, meta);
   if (!transparent.empty()) map.free.setTo(0, transparent);
@@ -242,6 +254,41 @@ sim::StationMap load_station_map(const fs::path& yaml_path) {
     fail(yaml_path, e.what());
   }
   return map;
+}
+
+cv::Mat_<signed char> map_server_occupancy(const cv::Mat& image, const MapMetadata& meta) {
+  CV_Assert(image.channels() == 1 && (image.depth() == CV_8U || image.depth() == CV_32F));
+  cv::Mat1f gray;
+  image.convertTo(gray, CV_32F);
+  cv::Mat_<signed char> out(gray.rows, gray.cols, static_cast<signed char>(kOccupancyUnknown));
+  for (int r = 0; r < gray.rows; ++r) {
+    for (int c = 0; c < gray.cols; ++c) {
+      const double value = gray(r, c);
+      if (meta.mode == "raw") {  // the pixel is the occupancy; outside [0, 100] it is unknown
+        const double v = std::round(value);
+        out(r, c) = v >= 0.0 && v <= 100.0 ? static_cast<signed char>(v) : static_cast<signed char>(kOccupancyUnknown);
+        continue;
+      }
+      const double p = meta.negate ? value / 255.0 : (255.0 - value) / 255.0;
+      if (meta.occupied_thresh < p) {
+        out(r, c) = kOccupancyOccupied;
+      } else if (p < meta.free_thresh) {
+        out(r, c) = kOccupancyFree;
+      } else if (meta.mode == "scale") {
+        const double scaled = std::rint((p - meta.free_thresh) / (meta.occupied_thresh - meta.free_thresh) * 100.0);
+        out(r, c) = static_cast<signed char>(scaled);
+      }
+    }
+  }
+  return out;
+}
+
+cv::Mat_<signed char> load_map_server_occupancy(const fs::path& yaml_path) {
+  const MapMetadata meta = load_map_metadata(yaml_path);
+  const auto [gray, transparent] = read_map_image(yaml_path, meta);
+  cv::Mat_<signed char> occupancy = map_server_occupancy(gray, meta);
+  if (!transparent.empty()) occupancy.setTo(kOccupancyUnknown, transparent);
+  return occupancy;
 }
 
 }  // namespace railsan::mapio

@@ -45,6 +45,18 @@ cv::Mat1b classify_pixels(const cv::Mat& image, const MapMetadata& meta);
 // Loads the YAML and its image and validates the result (limits, at least one free cell).
 sim::StationMap load_station_map(const std::filesystem::path& yaml_path);
 
+// The cells as Nav2's map_server loads the image into a nav_msgs/OccupancyGrid (ROS 2 Humble's
+// map_io): occupancy p from the pixel as above; p > occupied_thresh: 100, p < free_thresh: 0,
+// between: -1 (trinary) or rint(100 (p - free_thresh) / (occupied_thresh - free_thresh)) (scale);
+// raw: the pixel value itself, -1 outside [0, 100]. Fully transparent pixels are -1. In image order
+// (row 0 = the image's top row); map_server's OccupancyGrid starts at the bottom row instead
+// (ros2/grid.h flips it).
+inline constexpr signed char kOccupancyFree = 0;
+inline constexpr signed char kOccupancyOccupied = 100;
+inline constexpr signed char kOccupancyUnknown = -1;
+cv::Mat_<signed char> map_server_occupancy(const cv::Mat& image, const MapMetadata& meta);
+cv::Mat_<signed char> load_map_server_occupancy(const std::filesystem::path& yaml_path);
+
 // Writes `map` as `yaml_path` and its image beside it (the same name with .pgm): a binary PGM (P5,
 // maxval 255, `comment` as its one comment line) with free cells 254 and obstacles 0, and the
 // YAML above with the map's resolution and origin, negate 0, the default thresholds and trinary
