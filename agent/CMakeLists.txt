@@ -10,5 +10,5 @@ target_include_directories(railsan_agent_options PUBLIC ${CMAKE_CURRENT_SOURCE_D
 target_link_libraries(railsan_agent_options PRIVATE railsan_app railsan_runner railsan_dqn CLI11::CLI11 fmt::fmt railsan_warnings)
 
 add_executable(railsan-agent main.cpp agent_app.cpp robot_learner.cpp)
-target_link_libraries(railsan-agent PRIVATE railsan_agent_options railsan_agent_core railsan_checkpoint railsan_dqn railsan_app railsan_dds
+target_link_libraries(railsan-agent PRIVATE railsan_agent_options railsan_agent_core railsan_checkpoint railsan_dqn railsan_app railsan_dds railsan_ros2
                       railsan_policy railsan_wire railsan_runner CLI11::CLI11 spdlog::spdlog fmt::fmt railsan_warnings)

@@ -21,6 +21,7 @@
 #include "dds/node.h"
 #include "protocol/wire.h"
 #include "robot_learner.h"
+#include "ros2/goal_bridge.h"
 
 namespace railsan::agent {
 namespace {
@@ -112,6 +113,9 @@ class Agent final : private SampleSink {
         stop_(stop),
         learner_(opt),
         core_(identity_of(opt), [this](const PolicyRequest& r) { return learner_.make(r); }, Clock::now()),
+        goals_(opt.ros2 ? std::make_unique<ros2::GoalBridge>(
+                              opt.ros_domain >= 0 ? opt.ros_domain : ros2::ros_domain_from_environment(), opt.id)
+                        : nullptr),
         session_(std::make_unique<Session>(opt_, sink())) {
     session_->start_readers(opt_.id, sink());
   }
@@ -156,6 +160,7 @@ class Agent final : private SampleSink {
               write(&Session::hello, v);
             } else if constexpr (std::is_same_v<T, protocol::AgentAction>) {
               write(&Session::action, v);
+              publish_goal(v);
             } else if constexpr (std::is_same_v<T, protocol::AgentTelemetry>) {
               learner_.report(v);
               write(&Session::telemetry, v);
@@ -174,6 +179,12 @@ class Agent final : private SampleSink {
     if (!session_) return;
     auto m = protocol::to_msg(sample);
     ((*session_).*writer).write(m);
+  }
+
+  // --ros2: where the chosen action leads, for ROS 2 (only observes; the robot has acted already).
+  void publish_goal(const protocol::AgentAction& a) {
+    if (!goals_ || !core_.map() || a.action < 0 || a.action >= sim::kActionCount) return;
+    goals_->publish(*core_.map(), core_.position(), static_cast<sim::Action>(a.action), core_.speed_cells());
   }
 
   void save(const SaveCheckpoint& request) {
@@ -233,6 +244,7 @@ class Agent final : private SampleSink {
   AgentCore core_;
   std::mutex mutex_;  // guards the core, the learner and session_; the readers' callbacks run on several threads
   std::condition_variable over_changed_;
+  std::unique_ptr<ros2::GoalBridge> goals_;  // --ros2: its own participant, on the ROS domain
   std::unique_ptr<Session> session_;
 };
 

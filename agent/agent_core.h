@@ -116,6 +116,9 @@ class AgentCore {
   // What a health check shows.
   std::string status_line() const;
   const std::shared_ptr<const sim::StationMap>& map() const { return map_; }
+  // Where the robot stood when it last acted, and how far it moves per step.
+  sim::Cell position() const { return position_; }
+  int speed_cells() const { return speed_; }
   std::uint32_t run_id() const { return run_id_; }
   std::uint32_t episode() const { return episode_; }
   std::uint64_t episodes_played() const { return episodes_played_; }

@@ -32,6 +32,9 @@ void declare(V& v, AgentOptions& o) {
            "run with DDS-Security from this folder (deploy/security/make-pki.sh), as identity agent-<id>");
   v.option("--identity", o.identity, "with --security: run as this identity of the folder instead of agent-<id>")
       .needs("--security");
+  v.flag("--ros2", o.ros2, "also publish this robot's goal to ROS 2 (/railsan/robot_<id>/goal; docs/ros2.md)");
+  v.option("--ros-domain", o.ros_domain, "ROS 2 domain of --ros2 (default: ROS_DOMAIN_ID, or 0)")
+      .check(CLI::Range(0, 232)).needs("--ros2");
 }
 
 // The declaration as a value, for app::add_declared and app::argv_of.

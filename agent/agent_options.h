@@ -32,6 +32,10 @@ struct AgentOptions {
   // in it to run as (empty: agent-<id>). Empty folder: no security.
   std::string security_dir;
   std::string identity;
+  // --ros2: publish this robot's goal (the cell its chosen action leads to) as a ROS 2 topic,
+  // /railsan/robot_<id>/goal (docs/ros2.md), on ros_domain (-1: ROS_DOMAIN_ID, or 0).
+  bool ros2 = false;
+  int ros_domain = -1;
 
   // Every option of railsan-agent except --log-level (app::add_log_level_option).
   void add_to(CLI::App& app);

@@ -18,5 +18,5 @@ target_include_directories(railsan_server_options PUBLIC ${CMAKE_CURRENT_SOURCE_
 target_link_libraries(railsan_server_options PRIVATE railsan_app CLI11::CLI11 fmt::fmt railsan_warnings)
 
 add_executable(railsan-server main.cpp server_app.cpp agent_readers.cpp)
-target_link_libraries(railsan-server PRIVATE railsan_server_core railsan_server_options railsan_dds railsan_app CLI11::CLI11 spdlog::spdlog fmt::fmt
+target_link_libraries(railsan-server PRIVATE railsan_server_core railsan_server_options railsan_dds railsan_ros2 railsan_app CLI11::CLI11 spdlog::spdlog fmt::fmt
                       nlohmann_json::nlohmann_json railsan_warnings)

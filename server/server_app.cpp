@@ -17,6 +17,7 @@
 #include "dds/node.h"
 #include "protocol/codec.h"
 #include "protocol/wire.h"
+#include "ros2/server_bridge.h"
 #include "server_core.h"
 
 namespace railsan::server {
@@ -88,6 +89,10 @@ class Server final : public ServerPort {
               core_.on_guard_drop(topic, std::string_view(topic) == dds::topics::AgentTelemetry::kName, d, id);
             }}) {
     node_.on_writer_discovered([this](dds::Node::DiscoveredWriter w) { events_.push(WriterSeen{std::move(w)}); });
+    if (opt.ros2) {
+      ros2_ = std::make_unique<ros2::ServerBridge>(
+          opt.ros_domain >= 0 ? opt.ros_domain : ros2::ros_domain_from_environment(), opt.map_path);
+    }
     if (opt.crowd == CrowdKind::wifi) {
       clusters_reader_ = node_.reader<dds::topics::Clusters>(
           [this](msg::ClusterObservation&& o, const auto&) { core_.on_clusters(protocol::from_msg(o)); });
@@ -103,8 +108,10 @@ class Server final : public ServerPort {
   void publish_map(const sim::StationMap& map, std::uint32_t run_id) override {
     msg::StationMap m = protocol::to_msg(map, run_id);
     map_writer_.write(m);
+    if (ros2_) ros2_->publish_map(map);
   }
   void publish_frame(protocol::HeatmapFrame frame) override {
+    if (ros2_) ros2_->publish_step(frame.priority_q, frame.robots);
     msg::HeatmapFrame m = protocol::to_msg(std::move(frame));
     frame_writer_.write(m);
   }
@@ -199,6 +206,7 @@ class Server final : public ServerPort {
   dds::Writer<dds::topics::ServerStatus> status_writer_;  // observers only (railsan-dashboard)
   std::unique_ptr<dds::Reader<dds::topics::Clusters>> clusters_reader_;  // --crowd wifi
   AgentReaders agent_readers_;
+  std::unique_ptr<ros2::ServerBridge> ros2_;  // --ros2: its own participant, on the ROS domain
 };
 
 }  // namespace

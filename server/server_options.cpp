@@ -73,6 +73,11 @@ void declare(V& v, ServerOptions& o) {
   v.flag("--progress", o.progress, "print machine-readable progress lines on stdout");
   v.option("--security", o.security_dir,
            "run with DDS-Security from this folder (deploy/security/make-pki.sh), as identity 'server'");
+  v.flag("--ros2", o.ros2,
+         "also publish the map, the heatmap and the robots to ROS 2 (/railsan/map, /railsan/heatmap, /railsan/robots; "
+         "docs/ros2.md)");
+  v.option("--ros-domain", o.ros_domain, "ROS 2 domain of --ros2 (default: ROS_DOMAIN_ID, or 0)")
+      .check(CLI::Range(0, 232)).needs("--ros2");
 }
 
 // The declaration as a value, for app::add_declared and app::argv_of.

@@ -59,6 +59,10 @@ struct ServerOptions {
   // DDS-Security (docs/security.md): the folder of deploy/security/make-pki.sh; the server runs as
   // its identity "server". Empty: no security.
   std::string security_dir;
+  // --ros2: also publish the map, the heatmap and the robots as ROS 2 topics (docs/ros2.md), on
+  // ros_domain (-1: ROS_DOMAIN_ID, or 0), beside railsan's own domain and transport.
+  bool ros2 = false;
+  int ros_domain = -1;
 
   // Every option of railsan-server except --log-level (app::add_log_level_option).
   void add_to(CLI::App& app);

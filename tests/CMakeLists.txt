@@ -64,6 +64,8 @@ railsan_test(domain_probe_test domain_probe_test.cpp)
 target_link_libraries(domain_probe_test PRIVATE railsan_dds)
 # Whose files in /dev/shm are whose, beside processes that are not the test's.
 railsan_process_test(shm_ownership_test 120)
+railsan_process_test(ros2_bridge_test 180)
+target_link_libraries(ros2_bridge_test PRIVATE railsan_ros2_idl railsan_runlog OpenCV::imgcodecs fmt::fmt)
 railsan_test(protocol_test protocol_test.cpp)
 target_link_libraries(protocol_test PRIVATE railsan_protocol)
 railsan_test(wire_types_test wire_types_test.cpp)

@@ -51,11 +51,15 @@ server::ServerOptions every_server_option_changed() {
   o.persist_every = 0;
   o.resume = true;
   o.security_dir = "/pki";
+  o.ros2 = true;
+  o.ros_domain = 42;
   return o;
 }
 
 agent::AgentOptions every_agent_option_changed() {
   agent::AgentOptions o;
+  o.ros2 = true;
+  o.ros_domain = 43;
   o.domain = 200;
   o.id = 65535;
   o.policy = "dqn";

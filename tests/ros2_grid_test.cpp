@@ -109,6 +109,15 @@ TEST(Ros2Grid, RobotPosesKeepTheOrderGivenAndGoalsStandAtTheCellCentre) {
   EXPECT_DOUBLE_EQ(goal.pose().position().y(), 2.75);  // 2 + 1.5 * 0.5
 }
 
+TEST(Ros2Grid, AGoalIsWhereTheMoveRuleTakesTheRobotAtItsSpeed) {
+  const sim::StationMap m = small_map();  // (0, 3) is an obstacle
+  EXPECT_EQ(goal_cell(m, {2, 0}, sim::Action::E, 1), (sim::Cell{2, 1}));
+  EXPECT_EQ(goal_cell(m, {2, 0}, sim::Action::E, 2), (sim::Cell{2, 2}));
+  EXPECT_EQ(goal_cell(m, {2, 0}, sim::Action::E, 5), (sim::Cell{2, 3}));   // the map's edge ends the move
+  EXPECT_EQ(goal_cell(m, {0, 1}, sim::Action::E, 3), (sim::Cell{0, 2}));   // the obstacle ends it
+  EXPECT_EQ(goal_cell(m, {0, 0}, sim::Action::N, 1), (sim::Cell{0, 0}));   // blocked: it stays
+}
+
 TEST(Ros2Grid, WallClockTimeSplitsIntoSecondsAndNanoseconds) {
   const Time t = time_of(std::chrono::system_clock::time_point(std::chrono::milliseconds(1'500)));
   EXPECT_EQ(t.sec(), 1);

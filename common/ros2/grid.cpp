@@ -3,6 +3,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "sim/rules.h"
+
 namespace railsan::ros2 {
 namespace {
 
@@ -97,6 +99,12 @@ PoseArray robot_poses(const sim::StationMap& map, std::span<const sim::Cell> rob
   poses.poses().reserve(robots.size());
   for (const sim::Cell& cell : robots) poses.poses().push_back(cell_centre(map, cell));
   return poses;
+}
+
+sim::Cell goal_cell(const sim::StationMap& map, sim::Cell from, sim::Action action, int speed_cells) {
+  std::vector<sim::Cell> path;
+  sim::append_move_path(map, from, action, speed_cells, path);
+  return path.empty() ? from : path.back();
 }
 
 PoseStamped goal_pose(const sim::StationMap& map, sim::Cell cell, Time stamp) {

@@ -16,6 +16,7 @@
 
 #include "geometry_msgsPubSubTypes.h"
 #include "nav_msgsPubSubTypes.h"
+#include "sim/actions.h"
 #include "sim/station_map.h"
 
 namespace railsan::ros2 {
@@ -51,6 +52,10 @@ OccupancyGrid occupancy_grid(const sim::StationMap& map, const cv::Mat_<signed c
 
 // One pose per robot, in the order given (agent-id order), at their cell centres.
 PoseArray robot_poses(const sim::StationMap& map, std::span<const sim::Cell> robots, Time stamp);
+
+// The cell a robot at `from` reaches with `action` in one step of `speed_cells` moves (the move
+// rule: sim::append_move_path).
+sim::Cell goal_cell(const sim::StationMap& map, sim::Cell from, sim::Action action, int speed_cells);
 
 // A goal at the centre of `cell`.
 PoseStamped goal_pose(const sim::StationMap& map, sim::Cell cell, Time stamp);

@@ -206,16 +206,10 @@ StepOutcome Episode::step(std::span<const std::optional<Action>> actions) {
     out.robots[i].acted = actions[i].has_value();
     paths_[i].clear();
     if (!actions[i]) continue;
-    Cell at = robots_[i];
-    for (int s = 0; s < bodies_[i].speed_cells; ++s) {
-      const Cell next = apply_move(*map_, at, *actions[i]);
-      if (next == at) break;  // blocked: the rest of the move is lost
-      at = next;
-      paths_[i].push_back(at);
-    }
+    append_move_path(*map_, robots_[i], *actions[i], bodies_[i].speed_cells, paths_[i]);
     out.robots[i].moved = !paths_[i].empty();
-    if (paths_[i].empty()) paths_[i].push_back(at);  // it cleans where it stands
-    robots_[i] = at;
+    if (paths_[i].empty()) paths_[i].push_back(robots_[i]);  // it cleans where it stands
+    robots_[i] = paths_[i].back();
   }
   // Ascending id: a lower id cleans first, so overlapping cells are counted once, for it.
   for (std::size_t i = 0; i < robots_.size(); ++i) {

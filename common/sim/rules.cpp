@@ -13,6 +13,16 @@ Cell apply_move(const StationMap& map, Cell from, Action action) {
   return map.is_free(to) ? to : from;
 }
 
+void append_move_path(const StationMap& map, Cell from, Action action, int speed_cells, std::vector<Cell>& path) {
+  Cell at = from;
+  for (int s = 0; s < speed_cells; ++s) {
+    const Cell next = apply_move(map, at, action);
+    if (next == at) break;
+    at = next;
+    path.push_back(at);
+  }
+}
+
 cv::Rect footprint_rect(Cell centre, int radius_cells, int rows, int cols) {
   const int side = 2 * radius_cells + 1;
   const cv::Rect square(centre.col - radius_cells, centre.row - radius_cells, side, side);

@@ -2,6 +2,7 @@
 // The rules of the paper's world, each in exactly one function. Episode composes them; tests name
 // the rule they check.
 #include <cstddef>
+#include <vector>
 
 #include <opencv2/core.hpp>
 
@@ -14,6 +15,11 @@ namespace railsan::sim {
 // robot where it is (the paper: "no motion is performed"). Only the destination is checked, so a
 // diagonal may pass between two obstacles that touch at a corner.
 Cell apply_move(const StationMap& map, Cell from, Action action);
+
+// A step's motion: up to `speed_cells` moves of apply_move, stopping at the first that leaves the
+// robot where it is (the rest of the move is lost). Appends the cells entered, in order, to `path`
+// (none: the robot did not move).
+void append_move_path(const StationMap& map, Cell from, Action action, int speed_cells, std::vector<Cell>& path);
 
 // The x channel: the square of side 2r+1 centred on the robot, clipped to the map. Obstacle cells
 // inside it belong to the footprint but always hold priority 0.

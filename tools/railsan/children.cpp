@@ -57,6 +57,8 @@ agent::AgentOptions agent_options_for(const LaunchOptions& opt, int robot, int d
   a.id = static_cast<std::uint32_t>(robot);
   a.domain = domain;
   a.security_dir = opt.dds.security_dir;
+  a.ros2 = opt.server.ros2;  // `railsan run --ros2`: the robots publish their goals too
+  a.ros_domain = opt.server.ros_domain;
   if (!opt.bodies.empty()) {
     const sim::RobotBody& b = opt.bodies.at(static_cast<std::size_t>(robot));
     a.footprint_radius_cells = b.footprint_radius_cells;

@@ -141,6 +141,7 @@ struct RunCommand {
     launch.dds.add_to(cmd);
     add_dashboard_option(cmd, launch);
     launch.server.add_to(cmd, {"--mode", "--action-timeout-ms", "--tick-ms"});
+    launch.server.add_to(cmd, {"--ros2", "--ros-domain"});
   }
 
   void add_wifi_options(CLI::App& cmd) {
@@ -236,6 +237,7 @@ struct RunCommand {
       run_distributed(launch_options(load_dir, dir), !no_progress);
       return;
     }
+    if (launch.server.ros2) throw std::invalid_argument("--ros2: only railsan-server publishes to ROS 2 (--runtime dds)");
     run_here(load_dir, dir);
   }
 

@@ -87,6 +87,7 @@ struct LearnOptions {
     launch.dds.add_to(cmd);
     add_dashboard_option(cmd, launch);
     launch.server.add_to(cmd, {"--action-timeout-ms"});
+    launch.server.add_to(cmd, {"--ros2", "--ros-domain"});
     cmd.add_flag("--no-progress", no_progress, "no live progress bar");
   }
 
