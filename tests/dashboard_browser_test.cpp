@@ -42,7 +42,7 @@ constexpr const char* kReadPage = R"JS(JSON.stringify({
   clean: document.getElementById("clean-fraction").textContent,
   priority: document.getElementById("priority-left").textContent,
   alive: document.getElementById("agents-alive").textContent,
-  robots: [...document.querySelectorAll("#robots tr")].map(r => [r.dataset.agent, r.children[1].textContent, r.children[2].textContent]),
+  robots: [...document.querySelectorAll("#robots tr")].map(r => [r.dataset.agent, r.children[1].textContent, r.children[2].textContent, r.children[3].textContent]),
   canvas: (() => { const c = document.getElementById("map"), b = c.getBoundingClientRect();
                    return [c.width, c.height, b.left, b.top, b.width, b.height]; })(),
   ratio: window.devicePixelRatio }))JS";
@@ -122,25 +122,34 @@ TEST(DashboardInChromium, ThePageShowsTheStationAndTheNumbersOfTheRunFolderForIt
     EXPECT_NEAR(std::stod(shown["priority"].get<std::string>()), std::stod(row[3]), 0.5e-2 + 1e-6) << shown.dump();
   }
   EXPECT_TRUE(found) << "no timeline.csv row for the step the page shows: " << shown.dump();
-  // The robots' table: each robot's cell at the step of its last result, as steps.csv has it
-  // (its columns agent, row and col, the cell after the action).
+  // The robots' table: each robot's cell is where the frame of the step shown has it, steps.csv's
+  // row and col (after the action) for that step; its reward is steps.csv's for the step of the
+  // robot's last result (its own column), to the page's 4 decimals.
   const auto steps = csv_rows(dir / "run" / "steps.csv");
   const auto header = split_csv(split_lines(read_file(dir / "run" / "steps.csv"))[0]);
   const auto column = [&](const std::string& name) {
     return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin());
   };
-  const std::size_t c_step = column("step"), c_agent = column("agent"), c_row = column("row"), c_col = column("col");
-  ASSERT_LT(std::max({c_step, c_agent, c_row, c_col}), header.size()) << "steps.csv header: " << read_file(dir / "run" / "steps.csv").substr(0, 200);
-  for (const auto& robot : shown["robots"]) {
-    const std::string agent = robot[0], cell = robot[1], result_step = robot[2];
-    bool seen = false;
+  const std::size_t c_step = column("step"), c_agent = column("agent"), c_row = column("row"), c_col = column("col"),
+                    c_reward = column("reward");
+  ASSERT_LT(std::max({c_step, c_agent, c_row, c_col, c_reward}), header.size())
+      << "steps.csv header: " << read_file(dir / "run" / "steps.csv").substr(0, 200);
+  const auto row_of = [&](const std::string& agent, int at) -> const std::vector<std::string>* {
     for (const auto& row : steps) {
-      if (row[0] == "1" && row[c_step] == result_step && row[c_agent] == agent) {
-        seen = true;
-        EXPECT_EQ(cell, row[c_row] + "," + row[c_col]) << "agent " << agent << " at step " << result_step;
-      }
+      if (row[0] == "1" && std::stoi(row[c_step]) == at && row[c_agent] == agent) return &row;
     }
-    EXPECT_TRUE(seen) << "no steps.csv row for agent " << agent << " step " << result_step;
+    return nullptr;
+  };
+  for (const auto& robot : shown["robots"]) {
+    const std::string agent = robot[0], cell = robot[1];
+    const int result_step = std::stoi(robot[2].get<std::string>());
+    const auto* at_frame = row_of(agent, step);
+    ASSERT_NE(at_frame, nullptr) << "no steps.csv row for agent " << agent << " step " << step;
+    EXPECT_EQ(cell, (*at_frame)[c_row] + "," + (*at_frame)[c_col]) << "agent " << agent << " at step " << step;
+    const auto* at_result = row_of(agent, result_step);
+    ASSERT_NE(at_result, nullptr) << "no steps.csv row for agent " << agent << " step " << result_step;
+    EXPECT_NEAR(std::stod(robot[3].get<std::string>()), std::stod((*at_result)[c_reward]), 0.5e-4 + 1e-6)
+        << "agent " << agent << "'s reward at step " << result_step;
   }
 
   // The screenshot: the station canvas is drawn, its walls where the PGM's are.
