@@ -85,6 +85,7 @@ process_sample=(
   'Train\.AnAgentStartedByHandOnACorruptCheckpointStopsWithTheReasonAndTheRunGoesOn'
   'Dashboard\.BadClientsChangeNothingInTheRunAndTheDashboardKeepsAnswering'    # railsan-dashboard, bad clients
   'RailsanWifi\.'                                                              # railsan-wifi alone
+  'Ros2Bridge\.ARosSubscriberGetsTheMapHeatmapRobotsAndGoalsOfARunAsTheRunFolderHasThem'  # --ros2: the ROS 2 bridge
 )
 security_sample=(
   'Security\.AnAgentsPermissionsAllowOnlyItsOwnPartitionAndTopics'
