@@ -33,10 +33,19 @@ inline std::string bin(const std::string& name) { return std::string(RAILSAN_BIN
 inline std::string default_map() { return std::string(RAILSAN_SOURCE_DATA_DIR) + "/maps/termini/termini.yaml"; }
 
 // A DDS domain for one test, distinct between test programs that CTest may run side by side, and
-// not one that a process on this host (a `railsan run` of another test) is using at the moment.
+// not one that a process on this host (a `railsan run` of another test) is using at the moment. It
+// is claimed until the test program exits (dds::DomainClaim): a test program started at the same
+// moment, or a `railsan run` choosing its own, does not take it before its participants are up.
 inline int test_domain(int offset) {
+  static std::vector<dds::DomainClaim> claims;
   int d = 100 + (static_cast<int>(getpid()) * 7 + offset) % 120;
-  for (int tries = 0; tries < 120 && dds::domain_in_use(d); ++tries) d = 100 + (d - 100 + 1) % 120;
+  for (int tries = 0; tries < 120; ++tries, d = 100 + (d - 100 + 1) % 120) {
+    if (dds::domain_in_use(d)) continue;
+    if (auto claim = dds::DomainClaim::try_claim(d)) {
+      claims.push_back(std::move(*claim));
+      return d;
+    }
+  }
   return d;
 }
 
@@ -185,6 +194,12 @@ class ShmGuard {
     std::lock_guard<std::mutex> lock(mutex_);
     return owned_.families();
   }
+  // For failure messages: the process of ours (pid and program) first seen holding `family`.
+  std::string seen_in(const std::string& family) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto it = seen_in_.find(family);
+    return it == seen_in_.end() ? "nobody" : it->second;
+  }
 
  private:
   void look() {  // with mutex_ held
@@ -210,7 +225,10 @@ class ShmGuard {
       // runs foreign code in the same pid): what it holds counts only if it is still the program
       // that was judged ours. Otherwise it is judged again at the next look.
       const auto held = dds::shm_families_held_by(pid);
-      if (std::filesystem::read_symlink(e.path() / "exe", link_ec).string() == exe) owned_.add(held);
+      if (std::filesystem::read_symlink(e.path() / "exe", link_ec).string() == exe) {
+        owned_.add(held);
+        for (const auto& f : held) seen_in_.emplace(f, std::to_string(pid) + " " + exe);
+      }
     }
     for (auto it = ours_.begin(); it != ours_.end();) it = alive.count(it->first) ? std::next(it) : ours_.erase(it);
   }
@@ -242,6 +260,7 @@ class ShmGuard {
   std::mutex mutex_;            // ours_ and owned_: the watcher and the test both look
   std::map<pid_t, std::pair<std::string, bool>> ours_;  // the pids in /proc: their program, started by this test or not
   dds::ShmOwnership owned_;
+  std::map<std::string, std::string> seen_in_;  // family -> "pid program" of its first sighting
   std::atomic<bool> stop_{false};
   std::thread watcher_;
 };

@@ -235,7 +235,7 @@ void check_steps(const std::vector<OccupancyGrid>& heatmaps, const std::vector<P
                  const std::vector<std::int8_t>& map, const std::vector<StepState>& states) {
   std::map<std::pair<std::int32_t, std::uint32_t>, std::vector<std::pair<int, int>>> robots_at;
   for (const PoseArray& r : robots) {
-    ASSERT_EQ(r.poses().size(), 2u);
+    ASSERT_EQ(r.poses().size(), 3u);
     robots_at[{r.header().stamp().sec(), r.header().stamp().nanosec()}] = cells_of(r);
   }
   std::size_t j = 0, paired = 0;
@@ -283,7 +283,7 @@ void check_graph(RosSubscriber& ros) {
   EXPECT_EQ(std::count(users.begin(), users.end(), "enclave=/;"), 3);
 }
 
-// The run of both tests: 2 greedy robots, 2 episodes of 60 steps.
+// The run of both tests: greedy robots, 2 episodes of 60 steps.
 const std::vector<std::string> kRun{"--episodes", "2", "--seed", "11", "--set", "episode.max_steps=60", "--frame-every", "0"};
 const std::string kProfile = "FASTRTPS_DEFAULT_PROFILES_FILE=" + std::string(RAILSAN_SOURCE_DATA_DIR) + "/deploy/fastdds/shm.xml";
 
@@ -296,13 +296,17 @@ class Ros2Bridge : public ::testing::Test {
 };
 
 // The processes by hand, as on a fleet: the server first, and the robots once the subscriber has
-// matched the server's writers (so that it follows the run from its first step).
+// matched the server's writers (so that it follows the run from its first step). The run waits for
+// three robots: the two with --ros2, and once the subscriber has matched both of their goal writers,
+// a third without (on a loaded host, discovery over UDP multicast can take longer than a whole
+// greedy run, and a robot started last would otherwise race its own discovery). The third one has
+// no ROS 2 node: the graph must not show it.
 TEST_F(Ros2Bridge, ARosSubscriberGetsTheMapHeatmapRobotsAndGoalsOfARunAsTheRunFolderHasThem) {
   ASSERT_NE(domain_, ros_domain_);
   auto ros = std::make_unique<RosSubscriber>(ros_domain_);
   const std::string rd = std::to_string(ros_domain_);
   std::vector<std::string> server_argv{bin("railsan-server"), "--domain", std::to_string(domain_), "--map", default_map(),
-                                       "--out", (dir_ / "run").string(), "--agents", "2", "--join-timeout", "30",
+                                       "--out", (dir_ / "run").string(), "--agents", "3", "--join-timeout", "60",
                                        "--ros2", "--ros-domain", rd};
   server_argv.insert(server_argv.end(), kRun.begin(), kRun.end());
   Process server(server_argv, dir_ / "server.out", dir_ / "server.log", {kProfile});
@@ -310,12 +314,19 @@ TEST_F(Ros2Bridge, ARosSubscriberGetsTheMapHeatmapRobotsAndGoalsOfARunAsTheRunFo
       << "the subscriber never matched the bridge's writers on ROS domain " << ros_domain_ << "; participants seen: "
       << ros->user_data_.seen().size() << "; map writers incompatible: " << ros->map_.incompatible_;
   std::vector<std::unique_ptr<Process>> agents;
-  for (int k = 0; k < 2; ++k) {
-    agents.push_back(std::make_unique<Process>(
-        std::vector<std::string>{bin("railsan-agent"), "--id", std::to_string(k), "--domain", std::to_string(domain_),
-                                 "--policy", "greedy", "--ros2", "--ros-domain", rd},
-        dir_ / fmt::format("agent{}.out", k), dir_ / fmt::format("agent{}.log", k), std::vector<std::string>{kProfile}));
-  }
+  auto start_agent = [&](int k, bool ros2) {
+    std::vector<std::string> argv{bin("railsan-agent"), "--id", std::to_string(k), "--domain", std::to_string(domain_),
+                                  "--policy", "greedy"};
+    if (ros2) argv.insert(argv.end(), {"--ros2", "--ros-domain", rd});
+    agents.push_back(std::make_unique<Process>(argv, dir_ / fmt::format("agent{}.out", k), dir_ / fmt::format("agent{}.log", k),
+                                               std::vector<std::string>{kProfile}));
+  };
+  start_agent(0, true);
+  start_agent(1, true);
+  ASSERT_TRUE(eventually([&] { return ros->goals_[0].matched_ > 0 && ros->goals_[1].matched_ > 0; }, 30s))
+      << "the subscriber never matched both robots' goal writers (robot 0: " << ros->goals_[0].matched_
+      << ", robot 1: " << ros->goals_[1].matched_ << "); participants seen: " << ros->user_data_.seen().size();
+  start_agent(2, false);
   ASSERT_TRUE(server.wait_for(120s)) << read_file(dir_ / "server.log");
   ASSERT_EQ(server.status(), 0) << read_file(dir_ / "server.log");
   for (auto& a : agents) ASSERT_TRUE(a->wait_for(30s));

@@ -55,6 +55,21 @@ std::string joined(const std::set<std::string>& names) {
   for (const auto& n : names) out += n + " ";
   return out;
 }
+// Of `families`, those with a file in /dev/shm now.
+std::set<std::string> on_disk(const std::set<std::string>& families) {
+  std::set<std::string> present;
+  for (const auto& f : families) {
+    for (const std::string& name : {f, f + "_el", f + "_sl", "sem." + f + "_mutex"}) {
+      if (fs::exists(fs::path("/dev/shm") / name)) present.insert(f);
+    }
+  }
+  return present;
+}
+std::string joined_with_holders(const std::set<std::string>& names, ShmGuard& guard) {
+  std::string out;
+  for (const auto& n : names) out += n + " (" + guard.seen_in(n) + ") ";
+  return out;
+}
 
 TEST(ShmFamily, NamesEachFastDdsFileAfterWhatItBelongsTo) {
   EXPECT_EQ(shm_family("fastrtps_port26660"), "fastrtps_port26660");
@@ -116,8 +131,11 @@ TEST(ShmGuard, ReportsWhatOurKilledProcessLeftAndNotWhatAForeignOneLeft) {
   auto foreign = server(foreign_domain, 1, dir / "foreign", true);
   const std::set<std::string> foreign_files = families_once_on(foreign->pid(), foreign_domain);
   const std::set<std::string> our_files = families_once_on(ours->pid(), ours_domain);
-  ASSERT_TRUE(eventually([&] { return guard.owned() == our_files; }, 5s))
-      << "the guard saw " << joined(guard.owned()) << "; our server holds " << joined(our_files);
+  // Fast DDS opens and at once removes a probe segment when a participant starts (it checks that
+  // shared memory works): the guard may see our server hold one, which is ours and is gone.
+  ASSERT_TRUE(eventually([&] { return on_disk(guard.owned()) == our_files; }, 5s))
+      << "the guard saw " << joined_with_holders(guard.owned(), guard) << "; our server (" << ours->pid() << ") holds "
+      << joined(our_files) << "; the foreign one " << joined(foreign_files);
   for (const auto& f : foreign_files) EXPECT_EQ(guard.owned().count(f), 0u) << f << " is not ours";
 
   ours->signal(SIGKILL);

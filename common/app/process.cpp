@@ -2,6 +2,9 @@
 
 #include <signal.h>
 #include <unistd.h>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 
 #include <cerrno>
 #include <csignal>
@@ -24,8 +27,21 @@ std::atomic<bool> g_stop{false};
 extern "C" void on_stop_signal(int) { g_stop.store(true); }
 }  // namespace
 
+bool keep_freed_memory() {
+  const char* setting = std::getenv("RAILSAN_KEEP_FREED_MEMORY");
+  if (setting != nullptr && std::string_view(setting) == "0") return false;
+#if defined(__GLIBC__)
+  // 32 MiB is the largest mmap threshold glibc takes on 64-bit; setting it also stops glibc from
+  // moving the threshold itself.
+  return mallopt(M_MMAP_THRESHOLD, 32 << 20) == 1 && mallopt(M_TRIM_THRESHOLD, 1 << 30) == 1;
+#else
+  return false;
+#endif
+}
+
 void init_process(const std::string& logger_name) {
   cv::setNumThreads(1);
+  keep_freed_memory();
   spdlog::set_default_logger(spdlog::stderr_color_mt(logger_name));
   spdlog::set_pattern("%^[%l]%$ %v");
 #if defined(__x86_64__) && defined(__AVX2__)

@@ -1,7 +1,7 @@
 #pragma once
 // What every railsan binary does at start: one OpenCV thread (a run shares two cores among many
-// processes, and it keeps results repeatable), levelled logs on stderr, a --log-level option, and
-// SIGINT/SIGTERM turned into a stop request.
+// processes, and it keeps results repeatable), freed memory kept by the allocator, levelled logs
+// on stderr, a --log-level option, and SIGINT/SIGTERM turned into a stop request.
 #include <atomic>
 #include <chrono>
 #include <filesystem>
@@ -15,6 +15,15 @@ class App;
 namespace railsan::app {
 
 void init_process(const std::string& logger_name);
+
+// Tells glibc's allocator to keep freed memory instead of handing it back to the kernel at once
+// (blocks up to 32 MiB from the heap, not mmap; the heap trimmed only past 1 GiB free at its top).
+// A learner allocates and frees the same activations and gradients at every training step; handed
+// back, each fresh page costs a fault when touched again, which on these VMs took a quarter of a
+// learning agent's CPU time (bench/train_throughput.sh, docs/learning.md). Results are unchanged:
+// only where memory comes from. init_process calls it; RAILSAN_KEEP_FREED_MEMORY=0 in the
+// environment leaves glibc's defaults. Returns whether the settings were applied.
+bool keep_freed_memory();
 
 // Adds --log-level to `app`; the level is applied as soon as the command line is parsed.
 void add_log_level_option(CLI::App& app);

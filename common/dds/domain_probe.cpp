@@ -8,7 +8,9 @@
 #include <vector>
 
 #include <fmt/format.h>
+#include <fcntl.h>
 #include <netinet/in.h>
+#include <sys/file.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -16,6 +18,14 @@ namespace railsan::dds {
 namespace fs = std::filesystem;
 
 namespace {
+fs::path claim_file(int domain, const fs::path& shm_dir) {
+  return shm_dir / ("railsan-domain-" + std::to_string(domain) + ".lock");
+}
+
+void check_domain(int domain) {
+  if (domain < 0 || domain > kMaxDomain) throw std::invalid_argument(fmt::format("DDS domain {}: expected 0..{}", domain, kMaxDomain));
+}
+
 // True if binding `port` on every IPv4 address fails because someone holds it. Other failures (no
 // sockets left, a sandbox without networking) say nothing about the domain.
 bool udp_port_taken(int port) {
@@ -32,7 +42,7 @@ bool udp_port_taken(int port) {
 }  // namespace
 
 bool domain_in_use(int domain, const fs::path& shm_dir, int participants) {
-  if (domain < 0 || domain > kMaxDomain) throw std::invalid_argument(fmt::format("DDS domain {}: expected 0..{}", domain, kMaxDomain));
+  check_domain(domain);
   std::error_code ec;
   for (int p = 0; p < participants; ++p) {
     const int port = metatraffic_unicast_port(domain, p);
@@ -41,7 +51,40 @@ bool domain_in_use(int domain, const fs::path& shm_dir, int participants) {
   return false;
 }
 
-int pick_free_domain(std::mt19937& rng, int first, int last, const fs::path& shm_dir) {
+DomainClaim::DomainClaim(DomainClaim&& other) noexcept : domain_(other.domain_), fd_(other.fd_) { other.fd_ = -1; }
+
+DomainClaim& DomainClaim::operator=(DomainClaim&& other) noexcept {
+  if (this != &other) {
+    if (fd_ >= 0) close(fd_);
+    domain_ = other.domain_;
+    fd_ = other.fd_;
+    other.fd_ = -1;
+  }
+  return *this;
+}
+
+DomainClaim::~DomainClaim() {
+  if (fd_ >= 0) close(fd_);  // closing the only descriptor of the open file releases its lock
+}
+
+std::optional<DomainClaim> DomainClaim::try_claim(int domain, const fs::path& shm_dir) {
+  check_domain(domain);
+  // Read-only is enough for a lock, and opens a lock file that another user made (0644 under umask 022).
+  const int fd = open(claim_file(domain, shm_dir).c_str(), O_RDONLY | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0666);
+  if (fd < 0) return DomainClaim(domain, -1);
+  if (flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    close(fd);
+    return std::nullopt;
+  }
+  return DomainClaim(domain, fd);
+}
+
+DomainClaim DomainClaim::unheld(int domain) {
+  check_domain(domain);
+  return DomainClaim(domain, -1);
+}
+
+DomainClaim claim_free_domain(std::mt19937& rng, int first, int last, const fs::path& shm_dir) {
   if (first < 0 || last > kMaxDomain || first > last) {
     throw std::invalid_argument(fmt::format("DDS domains {}..{}: expected a range within 0..{}", first, last, kMaxDomain));
   }
@@ -49,10 +92,12 @@ int pick_free_domain(std::mt19937& rng, int first, int last, const fs::path& shm
   std::iota(order.begin(), order.end(), first);
   std::shuffle(order.begin(), order.end(), rng);
   for (const int d : order) {
-    if (!domain_in_use(d, shm_dir)) return d;
+    if (domain_in_use(d, shm_dir)) continue;
+    // Claimed, then looked at again: a launcher that claimed it and started its processes since.
+    if (auto claim = DomainClaim::try_claim(d, shm_dir); claim && !domain_in_use(d, shm_dir)) return std::move(*claim);
   }
-  throw std::runtime_error(fmt::format("every DDS domain in {}..{} is in use on this host (or holds segments of killed "
-                                       "processes: `fastdds shm clean`); pass --domain", first, last));
+  throw std::runtime_error(fmt::format("every DDS domain in {}..{} is in use or claimed on this host (or holds segments of "
+                                       "killed processes: `fastdds shm clean`); pass --domain", first, last));
 }
 
 }  // namespace railsan::dds

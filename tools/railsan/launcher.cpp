@@ -154,18 +154,19 @@ void check_security(const LaunchOptions& opt) {
   for (int k = 0; k < opt.robots; ++k) dds::check_security_files({opt.dds.security_dir, dds::agent_identity(static_cast<unsigned>(k))});
 }
 
-// Unless told, a domain nobody on this host is using: two runs on one domain would mix.
-int choose_domain(const LaunchOptions& opt) {
+// Unless told, a domain nobody on this host is using, claimed for the run (two runs on one domain
+// would mix); the claim is held until the run ends. A domain given is used as it is (unclaimed).
+dds::DomainClaim choose_domain(const LaunchOptions& opt) {
   if (opt.dds.domain < 0) {
     std::mt19937 pick(std::random_device{}());
-    return dds::pick_free_domain(pick);
+    return dds::claim_free_domain(pick);
   }
   if (dds::domain_in_use(opt.dds.domain)) {
     spdlog::warn("run: DDS domain {} is already in use on this host; if another railsan run is on it, the two will mix "
                  "(leave --domain out to get a free one)",
                  opt.dds.domain);
   }
-  return opt.dds.domain;
+  return dds::DomainClaim::unheld(opt.dds.domain);
 }
 
 // A child's command line: its program, its options, the run's log level.
@@ -421,7 +422,8 @@ int launch_distributed(const LaunchOptions& opt, const std::atomic<bool>& stop,
   fs::create_directories(logs, ec);
   if (ec) throw std::runtime_error(fmt::format("{}: cannot create folder ({})", logs.string(), ec.message()));
   check_security(opt);
-  const int domain = choose_domain(opt);
+  const dds::DomainClaim claim = choose_domain(opt);
+  const int domain = claim.domain();
   Fleet fleet(opt, logs);
   fleet.start_transport(domain);
 
