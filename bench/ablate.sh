@@ -31,10 +31,16 @@ else
 fi
 quiet=(--no-progress --log-level warn)
 
+# A run is finished when its episodes.csv holds every episode (it is written as they end, so an
+# interrupted run leaves a shorter one, which is run again).
+finished() {  # RUN_FOLDER EPISODES
+  [ -f "$1/episodes.csv" ] && [ "$(( $(wc -l < "$1/episodes.csv") - 1 ))" -eq "$2" ]
+}
+
 for variant in "${variants[@]}"; do
   for seed in $(seq 1 "$seeds"); do
     team="$work/team-$variant-s$seed"
-    if [ ! -f "$work/eval-$variant-s$seed/episodes.csv" ]; then
+    if ! finished "$work/eval-$variant-s$seed" "$eval_episodes"; then
       rm -rf "$team" "$work/train-$variant-s$seed" "$work/eval-$variant-s$seed"
       echo "ablate: $variant, training seed $seed: $episodes episodes" >&2
       "$railsan" train --robots "$robots" --dqn-preset "$variant" --team "$team" --seed "$seed" \
@@ -44,7 +50,8 @@ for variant in "${variants[@]}"; do
     fi
   done
 done
-if [ ! -f "$work/eval-greedy/episodes.csv" ]; then
+if ! finished "$work/eval-greedy" "$eval_episodes"; then
+  rm -rf "$work/eval-greedy"
   "$railsan" run --robots "$robots" --policy greedy --episodes "$eval_episodes" --seed 1000003 --frame-every 0 \
     "${quiet[@]}" "${extra[@]}" --out "$work/eval-greedy" >/dev/null
 fi
@@ -57,16 +64,22 @@ def mean_steps(run):
     rows = list(csv.DictReader(open(f"{work}/{run}/episodes.csv")))
     return sum(int(r["steps"]) for r in rows) / len(rows), sum(int(r["reached_goal"]) for r in rows), len(rows)
 
+def last_training(run, n=20):
+    rows = list(csv.DictReader(open(f"{work}/{run}/episodes.csv")))[-n:]
+    return sum(int(r["steps"]) for r in rows) / len(rows)
+
 greedy, greedy_goal, n = mean_steps("eval-greedy")
 print(f"{robots} robots, {episodes} training episodes per team, {n} held-out episodes (seed 1000003)")
-print("| variant | training seeds | held-out mean steps, mean ± std over seeds | range | × greedy | reached 98% |")
-print("|---|---|---|---|---|---|")
+print("| variant | training seeds | held-out mean steps, mean ± std over seeds | each seed | × greedy | reached 98% "
+      "| last 20 training episodes, mean steps |")
+print("|---|---|---|---|---|---|---|")
 for v in variants:
     runs = [mean_steps(f"eval-{v}-s{s}") for s in range(1, int(seeds) + 1)]
     steps = [r[0] for r in runs]
     mean = statistics.fmean(steps)
     spread = f"{mean:.1f} ± {statistics.stdev(steps):.1f}" if len(steps) > 1 else f"{mean:.1f} (one seed: no spread)"
-    print(f"| {v} | {len(steps)} | {spread} | {min(steps):.1f}–{max(steps):.1f} | "
-          f"{mean / greedy:.3f} | {sum(r[1] for r in runs)}/{sum(r[2] for r in runs)} |")
-print(f"| greedy | - | {greedy:.1f} | - | 1.000 | {greedy_goal}/{n} |")
+    training = statistics.fmean(last_training(f"train-{v}-s{s}") for s in range(1, int(seeds) + 1))
+    print(f"| {v} | {len(steps)} | {spread} | {', '.join(f'{x:.1f}' for x in steps)} | "
+          f"{mean / greedy:.3f} | {sum(r[1] for r in runs)}/{sum(r[2] for r in runs)} | {training:.1f} |")
+print(f"| greedy | - | {greedy:.1f} | - | 1.000 | {greedy_goal}/{n} | - |")
 PY

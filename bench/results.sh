@@ -21,6 +21,9 @@ export RAILSAN_PLOT=${RAILSAN_PLOT:-matplotlib}
 "$railsan" experiment case1 --episodes "$case1" --robots 4 --footprints 2,2,1,1 --speeds 1,1,2,2 --teams teams/hetero \
   --out results/hetero --log-level warn
 
+# The team sizes that have a crowd team, for the header ("2, 4 and 6").
+crowd_sizes=$(ls -d teams/crowd/termini-fast-*r 2>/dev/null | sed 's/.*-fast-\([0-9]*\)r$/\1/' | sort -n | paste -sd, - |
+  sed -e 's/,\([0-9]*\)$/ and \1/' -e 's/,/, /g')
 docs="$here/docs/results"
 mkdir -p "$docs"
 {
@@ -31,8 +34,9 @@ mkdir -p "$docs"
   echo "with \`bench/results.sh $case1 $case2\` (this copy: $(date -u +%Y-%m-%d), a 2-vCPU machine). From scratch the four"
   echo "experiments took 11 minutes there (case 1: 4.5, case 2: 5.5, Figure 2 and the mixed team: under 1);"
   echo "finished runs are kept, so a rerun after a change of code needs \`rm -r results/\` first."
-  echo "The trained teams are the shipped ones (\`teams/termini-fast-<N>r\`, and \`teams/hetero/termini-fast-4r\`"
-  echo "for the mixed team; docs/learning.md). The baselines are"
+  echo "The trained teams are the shipped ones (\`teams/termini-fast-<N>r\`; under moving crowds"
+  echo "\`teams/crowd/termini-fast-<N>r\` where one ships, today for $crowd_sizes robots; and \`teams/hetero/termini-fast-4r\`"
+  echo "for the mixed team; docs/learning.md; each experiment.json's dqn_teams names them). The baselines are"
   echo "described under each table. docs/results/notes.md (kept by the script) says what the figures mean."
   echo "The figures are drawn by \`tools/plot/railsan_plot.py\` (matplotlib) from the experiment folders' CSV files:"
   echo "error bars and bands are ±1 sd over the episodes (docs/run-folder.md, \"Figures\")."

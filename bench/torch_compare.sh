@@ -1,7 +1,11 @@
 #!/usr/bin/env bash
 # railsan's networks against PyTorch on this machine, one thread each: the paper network and
-# the fast preset's, single-state inference and a batch-32 training step (CPU time).
-# Issue 4's goals: train step <= 0.6x PyTorch, inference <= 1 ms.
+# the fast preset's, single-state inference, a batch-32 training step, and the whole DQN update a
+# learner makes per training step (the target's forward on s', Double DQN's second forward for
+# fast, the online forward and backward on s, Adam, the target sync), in CPU time. railsan's update
+# is given twice: on batches already encoded, as PyTorch's is, and as DqnLearner::train_step runs
+# it (sampling the replay and encoding both batches as well).
+# Issue 4's goals: train step <= 0.6x PyTorch, inference <= 1 ms; issue 18's: the update <= 0.6x.
 #   bench/torch_compare.sh [ROUNDS]          (default 5)
 # PyTorch runs twice per round: as installed, and with glibc's allocator told to keep freed memory
 # (GLIBC_TUNABLES, below). PyTorch's CPU tensors are allocated and freed at every step; on a VM
@@ -45,7 +49,9 @@ for r in range(1, reps + 1):
     keep = json.load(open(f"{work}/torchkeep-{r}.json"))
     for net, prefix in (("paper", "PaperNet"), ("fast", "FastNet")):
         steps = [("inference (1 state)", "Inference", "inference_ms"),
-                 ("train step (batch 32)", "TrainStep/32", "train_step_ms")]
+                 ("train step (batch 32)", "TrainStep/32", "train_step_ms"),
+                 ("whole update, batches encoded", "Update", "update_ms"),
+                 ("whole update, learner (+ sampling, encoding)", "LearnerUpdate", "update_ms")]
         if prefix + "InferenceHalf" in ours:  # railsan acting without learning: half-precision dense weights
             steps.insert(1, ("inference, half-precision dense layer", "InferenceHalf", "inference_ms"))
         for step, name, key in steps:

@@ -8,7 +8,9 @@
 
 #include <gtest/gtest.h>
 
+#include "checkpoint.pb.h"
 #include "checkpoint/checkpoint.h"
+#include "checkpoint/framing.h"
 #include "protocol/codec.h"
 #include "scratch_dir.h"
 #include "base/rng.h"
@@ -51,24 +53,31 @@ std::unique_ptr<DqnLearner> learner(std::uint64_t seed, dqn::DqnConfig c = confi
   return std::make_unique<DqnLearner>(c, dqn::build_encoder(c, station(), kFootprint), seed);
 }
 
-// A reproducible stream of observations: random priority maps, random free cells.
+// A reproducible stream of observations: random priority maps, random free cells (and as many
+// teammates' cells as asked for).
 class World {
  public:
-  explicit World(std::uint64_t seed) : rng_(seed) {}
+  explicit World(std::uint64_t seed, int mates = 0) : rng_(seed), mates_(mates) {}
   dqn::RawObservation next() {
     cv::Mat1f p(kRows, kCols);
     for (int r = 0; r < kRows; ++r)
       for (int c = 0; c < kCols; ++c) p(r, c) = static_cast<float>(rng_.uniform01());
-    sim::Cell cell;
-    do {
-      cell = {static_cast<int>(rng_.below(kRows)), static_cast<int>(rng_.below(kCols))};
-    } while (!station()->free(cell.row, cell.col));
-    return {std::make_shared<const std::vector<std::uint16_t>>(protocol::quantize_priority(p)), cell};
+    dqn::RawObservation o{std::make_shared<const std::vector<std::uint16_t>>(protocol::quantize_priority(p)), free_cell()};
+    for (int k = 0; k < mates_; ++k) o.mates.push_back(free_cell());
+    return o;
   }
   float reward() { return rng_.uniform01() < 0.3 ? static_cast<float>(rng_.uniform01()) : -2.0f; }
 
  private:
+  sim::Cell free_cell() {
+    sim::Cell cell;
+    do {
+      cell = {static_cast<int>(rng_.below(kRows)), static_cast<int>(rng_.below(kCols))};
+    } while (!station()->free(cell.row, cell.col));
+    return cell;
+  }
   base::Rng rng_;
+  int mates_;
 };
 
 // Plays n steps: act (exploring), observe a transition. Returns the actions taken and the losses.
@@ -399,11 +408,16 @@ TEST(ReplaySnapshot, RefusesAnotherCapacityOrStationAndCellsOutside) {
 
 // The stronger learners' options (dqn::DqnConfig): each, and all together, on the test's config.
 std::vector<std::pair<std::string, dqn::DqnConfig>> option_configs() {
-  dqn::DqnConfig nstep = config(), per = config(), dueling = config(), all = config();
+  dqn::DqnConfig nstep = config(), per = config(), dueling = config(), dirt = config(), mates = config(), all = config();
   nstep.n_step = all.n_step = 3;
   per.per_alpha = all.per_alpha = 0.6;
   dueling.dueling = all.dueling = true;
-  return {{"n-step", nstep}, {"prioritized", per}, {"dueling", dueling}, {"all three", all}};
+  dirt.dirt_threshold = 0.05;
+  mates.teammates = true;  // small is egocentric, as fast is
+  dqn::DqnConfig count = config();
+  count.clean_bonus = 0.05;  // in the learner's rewards only; play() feeds the learner directly
+  return {{"n-step", nstep},  {"prioritized", per}, {"dueling", dueling},  {"dirt channels", dirt},
+          {"teammates", mates}, {"count bonus", count}, {"all three", all}};
 }
 
 TEST(CheckpointOptions, EachOptionRoundTripsWithItsReplayAndResumesExactly) {
@@ -411,12 +425,14 @@ TEST(CheckpointOptions, EachOptionRoundTripsWithItsReplayAndResumesExactly) {
     SCOPED_TRACE(name);
     ScratchDir dir("ckpt");
     auto a = learner(1, c);
-    World w(9);
+    const int mates = c.teammates ? 3 : 0;
+    World w(9, mates);
     play(*a, w, 150);  // ends with a done step: no n-step steps pending
     save(dir / "a.ckpt", *a, kFootprint, provenance());
     save_replay(dir / "a.replay", a->replay(), kRows, kCols);
-    // Version 2 when the buffer holds priorities or horizons beyond 1 (the dueling one has neither).
-    EXPECT_EQ(test::read_file(dir / "a.replay")[8], c.n_step > 1 || c.per_alpha > 0 ? 2 : 1);
+    // Version 2 when the buffer holds priorities or horizons beyond 1 (the dueling one has neither),
+    // 3 when its observations hold teammates' cells.
+    EXPECT_EQ(test::read_file(dir / "a.replay")[8], c.teammates ? 3 : c.n_step > 1 || c.per_alpha > 0 ? 2 : 1);
 
     auto b = learner(5, c);
     load(dir / "a.ckpt", *b, kFootprint);
@@ -425,6 +441,9 @@ TEST(CheckpointOptions, EachOptionRoundTripsWithItsReplayAndResumesExactly) {
     for (std::size_t i = 0; i < a->replay().slots(); ++i) {
       EXPECT_EQ(b->replay().slot(i).horizon, a->replay().slot(i).horizon);
       EXPECT_EQ(b->replay().slot(i).reward, a->replay().slot(i).reward);
+      EXPECT_EQ(b->replay().slot(i).state.mates.size(), static_cast<std::size_t>(mates));
+      EXPECT_EQ(b->replay().slot(i).state.mates, a->replay().slot(i).state.mates);
+      EXPECT_EQ(b->replay().slot(i).next.mates, a->replay().slot(i).next.mates);
       if (c.per_alpha > 0) {
         EXPECT_EQ(b->replay().priority(i), a->replay().priority(i));
       }
@@ -437,7 +456,7 @@ TEST(CheckpointOptions, EachOptionRoundTripsWithItsReplayAndResumesExactly) {
       for (std::size_t i = 0; i < a->replay().slots(); ++i) longer += a->replay().slot(i).horizon > 1 ? 1 : 0;
       EXPECT_GT(longer, 0);
     }
-    World wa(33), wb(33);
+    World wa(33, mates), wb(33, mates);
     const Trace ta = play(*a, wa, 200);
     const Trace tb = play(*b, wb, 200);
     EXPECT_EQ(tb.actions, ta.actions);
@@ -464,6 +483,33 @@ TEST(CheckpointOptions, ADuelingCheckpointAndAPlainOneRefuseEachOtherNamingBoth)
   per.per_alpha = 0.6;
   expect_refused(dir / "plain.ckpt", "n_step", nstep);
   expect_refused(dir / "plain.ckpt", "per_alpha", per);
+  // The dirt channels: another hyperparameter and another input shape (6 channels, not 4).
+  dqn::DqnConfig dirt = config();
+  dirt.dirt_threshold = 0.05;
+  expect_refused(dir / "plain.ckpt", "dirt_threshold", dirt);
+  auto with_dirt = learner(1, dirt);
+  save(dir / "dirt.ckpt", *with_dirt, kFootprint, provenance());
+  expect_refused(dir / "dirt.ckpt", "dirt_threshold");
+  // The teammate channels, likewise (6 channels, not 4).
+  dqn::DqnConfig ego = config(), mates = config();
+  mates.teammates = true;
+  auto plain_ego = learner(1, ego);
+  save(dir / "ego.ckpt", *plain_ego, kFootprint, provenance());
+  expect_refused(dir / "ego.ckpt", "teammates", mates);
+  auto with_mates = learner(1, mates);
+  save(dir / "mates.ckpt", *with_mates, kFootprint, provenance());
+  expect_refused(dir / "mates.ckpt", "teammates", ego);
+  load(dir / "mates.ckpt", *learner(2, mates), kFootprint);  // and its own kind loads
+  // The count bonus, and its threshold, likewise (the same network: only the fields tell).
+  dqn::DqnConfig count = config(), other_threshold = config();
+  count.clean_bonus = other_threshold.clean_bonus = 0.05;
+  other_threshold.clean_bonus_threshold = 0.1;
+  expect_refused(dir / "plain.ckpt", "clean_bonus", count);
+  auto with_bonus = learner(1, count);
+  save(dir / "count.ckpt", *with_bonus, kFootprint, provenance());
+  expect_refused(dir / "count.ckpt", "clean_bonus");
+  expect_refused(dir / "count.ckpt", "clean_bonus_threshold", other_threshold);
+  load(dir / "count.ckpt", *learner(2, count), kFootprint);
 }
 
 TEST(CheckpointOptions, ReplayFilesOfEitherVersionLoadIntoEitherKindOfBuffer) {
@@ -498,15 +544,90 @@ TEST(CheckpointOptions, ReplayFilesOfEitherVersionLoadIntoEitherKindOfBuffer) {
   EXPECT_FALSE(uniform.prioritized());
 
   std::string bad = test::read_file(dir / "v2.replay");
-  bad[8] = 3;
-  write_bytes(dir / "v3.replay", bad);
+  bad[8] = 4;
+  write_bytes(dir / "v4.replay", bad);
   try {
-    load_replay(dir / "v3.replay", uniform, kRows, kCols);
-    ADD_FAILURE() << "loaded a version 3 replay";
+    load_replay(dir / "v4.replay", uniform, kRows, kCols);
+    ADD_FAILURE() << "loaded a version 4 replay";
   } catch (const CheckpointError& e) {
-    EXPECT_NE(std::string(e.what()).find("schema version 3; this railsan reads version 1 to 2"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("schema version 4; this railsan reads version 1 to 3"), std::string::npos)
         << e.what();
   }
+}
+
+// A learner with teammate channels after `steps` steps of a World with `mates` teammates.
+std::unique_ptr<DqnLearner> played_with_teammates(int mates, int steps) {
+  dqn::DqnConfig c = config();
+  c.teammates = true;
+  auto l = learner(1, c);
+  World w(9, mates);
+  play(*l, w, steps);
+  return l;
+}
+
+// Version 3: the teammates' cells of each observation, which a buffer without teammate channels
+// keeps too (it ignores them). Cells off the station and lists that are not row, col pairs are
+// refused with the transition named.
+TEST(CheckpointOptions, TeammatesCellsRoundTripInAVersion3ReplayAndBrokenOnesAreRefused) {
+  ScratchDir dir("ckpt");
+  const auto a = played_with_teammates(2, 30);
+  save_replay(dir / "v3.replay", a->replay(), kRows, kCols);
+  ASSERT_EQ(test::read_file(dir / "v3.replay")[8], 3);
+  dqn::ReplayBuffer uniform(config().replay_capacity);
+  load_replay(dir / "v3.replay", uniform, kRows, kCols);
+  ASSERT_EQ(uniform.slots(), 30u);
+  for (std::size_t i = 0; i < 30; ++i) {
+    ASSERT_EQ(uniform.slot(i).state.mates.size(), 2u);
+    EXPECT_EQ(uniform.slot(i).state.mates, a->replay().slot(i).state.mates);
+    EXPECT_EQ(uniform.slot(i).next.mates, a->replay().slot(i).next.mates);
+  }
+  // One transition whose robot stands in column 0 and whose teammate stands in column 10: as a
+  // 42 x 4 station (the same cell count), only the teammate is off it.
+  const auto q = std::make_shared<const std::vector<std::uint16_t>>(static_cast<std::size_t>(kRows * kCols), 0);
+  dqn::ReplayBuffer one(config().replay_capacity);
+  one.add({{q, {0, 0}, {{1, 10}}}, 3, -2.0f, {q, {1, 0}, {{1, 2}}}, false});
+  save_replay(dir / "mate-off.replay", one, kRows, kCols);
+  dqn::ReplayBuffer other(config().replay_capacity);
+  try {
+    load_replay(dir / "mate-off.replay", other, 42, 4);
+    ADD_FAILURE() << "loaded a teammate off the station";
+  } catch (const CheckpointError& e) {
+    EXPECT_NE(std::string(e.what()).find("transition 0 has cell (1, 10) outside the 42 x 4 station"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_EQ(other.size(), 0u);
+}
+
+// Forged snapshots (a valid frame around an edited payload): teammates in a version 2 file, and a
+// teammate list that is not row, col pairs, each refused naming what is wrong.
+TEST(CheckpointOptions, ForgedTeammatesAreRefused) {
+  ScratchDir dir("ckpt");
+  const auto a = played_with_teammates(1, 5);
+  save_replay(dir / "v3.replay", a->replay(), kRows, kCols);
+  std::uint32_t version = 0;
+  pb::ReplaySnapshot s;
+  ASSERT_TRUE(s.ParseFromString(framing::read_framed(dir / "v3.replay", framing::kReplayFile, 1, 3, &version)));
+  ASSERT_EQ(version, 3u);
+  auto refused = [&](const pb::ReplaySnapshot& forged, std::uint32_t v, const std::string& expected) {
+    framing::write_framed(dir / "forged.replay", framing::kReplayFile, v, forged);
+    dqn::ReplayBuffer b(config().replay_capacity);
+    try {
+      load_replay(dir / "forged.replay", b, kRows, kCols);
+      ADD_FAILURE() << "loaded: " << expected;
+    } catch (const CheckpointError& e) {
+      EXPECT_NE(std::string(e.what()).find(expected), std::string::npos) << e.what();
+    }
+    EXPECT_EQ(b.size(), 0u);
+  };
+  pb::ReplaySnapshot v2 = s;
+  v2.set_schema_version(2);
+  refused(v2, 2, "transition 0 has teammates' cells in a version 2 replay");
+  pb::ReplaySnapshot odd = s;
+  odd.mutable_items(2)->add_next_mates(4);
+  refused(odd, 3, "transition 2 has 3 next_mates values; expected row, col pairs");
+  pb::ReplaySnapshot crowd = s;
+  for (int k = 0; k < 2 * 254; ++k) crowd.mutable_items(1)->add_state_mates(0);
+  refused(crowd, 3, "for at most 253 teammates");
 }
 
 }  // namespace

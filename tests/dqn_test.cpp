@@ -1,6 +1,7 @@
 // The DQN pieces: replay, epsilon schedule, encoders, TD targets, and a learner that learns.
 #include <gtest/gtest.h>
 
+#include "dqn/dqn_policy.h"
 #include "dqn/learner.h"
 #include "sim/actions.h"
 #include "protocol/codec.h"
@@ -98,6 +99,130 @@ TEST(EgocentricEncoder, CentresTheRobotAndShowsTwoScales) {
   EXPECT_FLOAT_EQ(x[27 + 0], 0.0f);        // ...and not free
   EXPECT_NEAR(x[27 + 7], 1.0f, 1e-5);      // block (1, 1): cells (2..3, 2..3) all free
   EXPECT_NEAR(x[27 + 8], 0.75f, 1e-5);     // block (1, 2): the obstacle (2, 4) is one of 4 cells
+}
+
+// The dirt channels: cells above the threshold (0.05) at the fine scale, and each block's share of
+// them at the coarse one, after the four channels of the plain encoder, which stay as they are.
+TEST(EgocentricEncoder, DirtChannelsShowWhichCellsAreStillDirty) {
+  const auto map = test::drawn_map({"........",
+                                    "........",
+                                    "....#...",
+                                    "........"});
+  EgocentricEncoder plain(map, 1, 2), dirt(map, 1, 2, 0.05);
+  EXPECT_EQ(dirt.shape(), (nn::Shape{6, 3, 3}));
+  cv::Mat1f s(4, 8, 0.0f);
+  s(1, 3) = 1.0f;
+  s(0, 5) = 0.5f;
+  s(0, 2) = 0.06f;  // dirty, though faint
+  s(1, 2) = 0.04f;  // clean: at or below the threshold
+  std::vector<float> x(54), y(36);
+  dirt.encode(obs_of(s, {1, 3}), x.data());
+  plain.encode(obs_of(s, {1, 3}), y.data());
+  EXPECT_EQ(std::vector<float>(x.begin(), x.begin() + 36), y);
+  // Fine dirt, the window rows 0..2, cols 2..4: (0, 2) and (1, 3) only.
+  EXPECT_EQ(std::vector<float>(x.begin() + 36, x.begin() + 45), (std::vector<float>{1, 0, 0, 0, 1, 0, 0, 0, 0}));
+  // Coarse: block (0, 1) holds (0, 2) and (1, 3) dirty of its 4 cells; its mean priority is
+  // (0.06 + 0.04 + 1) / 4, so a block of four cells at 0.04 and one of one cell at 0.16 look alike
+  // there and not here. Block (0, 2): (0, 5) alone. Blocks outside the map: 0.
+  EXPECT_NEAR(x[45 + 4], 0.5f, 1e-6);
+  EXPECT_NEAR(x[45 + 5], 0.25f, 1e-6);
+  EXPECT_NEAR(x[45 + 3], 0.0f, 1e-6);  // block (0, 0): nothing dirty
+  EXPECT_FLOAT_EQ(x[45 + 0], 0.0f);    // block (-1, 0): outside
+  EXPECT_NEAR(x[18 + 4], (0.06f + 0.04f + 1.0f) / 4, 1e-4);  // the plain coarse priority, for contrast
+  EXPECT_THROW(EgocentricEncoder(map, 1, 2, 1.0), std::invalid_argument);
+  EXPECT_THROW(EgocentricEncoder(map, 1, 2, -0.1), std::invalid_argument);
+}
+
+// The teammate channels: after the plain (and dirt) channels, the number of teammates in each cell
+// of the fine window and in each block of the coarse one; teammates beyond the window are not seen.
+TEST(EgocentricEncoder, TeammateChannelsCountTheOtherRobotsAtEachScale) {
+  const auto map = test::open_map(8, 16);
+  EgocentricEncoder plain(map, 1, 2), mates(map, 1, 2, 0.0, true), both(map, 1, 2, 0.05, true);
+  EXPECT_EQ(mates.shape(), (nn::Shape{6, 3, 3}));
+  EXPECT_EQ(both.shape(), (nn::Shape{8, 3, 3}));
+  cv::Mat1f s(8, 16, 0.0f);
+  s(3, 5) = 0.7f;
+  RawObservation o = obs_of(s, {3, 5});
+  // The robot at (3, 5): fine window rows 2..4, cols 4..6; its block (1, 2), coarse window blocks
+  // rows 0..2, cols 1..3 (cells rows 0..5, cols 2..7).
+  o.mates = {{2, 6},    // fine (0, 2); block (1, 3): coarse (1, 2)
+             {3, 5},    // on the robot's own cell: fine (1, 1); block (1, 2): coarse (1, 1)
+             {2, 6},    // a second one in the same cell: counts 2
+             {5, 2},    // beyond the fine window; block (2, 1): coarse (2, 0)
+             {7, 15}};  // beyond both: block (3, 7)
+  std::vector<float> x(54), y(36), z(72);
+  mates.encode(o, x.data());
+  plain.encode(o, y.data());
+  both.encode(o, z.data());
+  EXPECT_EQ(std::vector<float>(x.begin(), x.begin() + 36), y);
+  EXPECT_EQ(std::vector<float>(x.begin() + 36, x.begin() + 45), (std::vector<float>{0, 0, 2, 0, 1, 0, 0, 0, 0}));
+  EXPECT_EQ(std::vector<float>(x.begin() + 45, x.end()), (std::vector<float>{0, 0, 0, 0, 1, 2, 1, 0, 0}));
+  EXPECT_EQ(std::vector<float>(z.begin() + 54, z.end()), std::vector<float>(x.begin() + 36, x.end()));
+  o.mates.clear();
+  mates.encode(o, x.data());
+  EXPECT_EQ(std::vector<float>(x.begin() + 36, x.end()), std::vector<float>(18, 0.0f));  // nobody else: all 0
+}
+
+// DqnPolicy with teammate channels hands the learner the others' cells (the team less itself);
+// without, nothing: the transitions of every other preset are as before.
+TEST(DqnPolicy, HandsTheTeammatesCellsToItsLearnerOnlyWithTeammateChannels) {
+  const auto map = test::open_map(12, 12);
+  const std::vector<sim::Cell> team{{1, 1}, {4, 7}, {9, 2}};
+  cv::Mat1f s(12, 12, 0.5f);
+  for (bool with : {true, false}) {
+    DqnConfig c = small_preset();
+    c.teammates = with;
+    DqnPolicy p(c, map, 1, 7);
+    p.reset(1);
+    for (int step = 0; step < 3; ++step) {
+      p.act({s, *map, team[1], 1, step, 1, team, 1});
+      p.feedback(-2.0, false);
+    }
+    ASSERT_EQ(p.learner().replay().size(), 2u);
+    const Transition& t = p.learner().replay().at(0);
+    EXPECT_EQ(t.state.cell, team[1]);
+    EXPECT_EQ(t.state.mates, with ? (std::vector<sim::Cell>{team[0], team[2]}) : std::vector<sim::Cell>{});
+    EXPECT_EQ(t.next.mates, t.state.mates);
+  }
+}
+
+// The count bonus's count, by hand: the footprint (radius 1) around the cell moved to, clipped to
+// the map, counts the cells above the threshold in the map before the move.
+TEST(CountBonus, CountsTheFootprintCellsThatWereDirty) {
+  cv::Mat1f before(4, 5, 0.0f);
+  before(0, 0) = 0.9f;   // in the footprint of (1, 1) and of (0, 0)
+  before(1, 2) = 0.06f;  // faint, but above 0.05: dirty
+  before(2, 2) = 0.04f;  // below the threshold: clean already
+  before(3, 4) = 1.0f;   // outside both footprints
+  const auto q = protocol::quantize_priority(before);
+  EXPECT_EQ(cells_made_clean(q, 4, 5, {1, 1}, 1, 0.05), 2);
+  EXPECT_EQ(cells_made_clean(q, 4, 5, {0, 0}, 1, 0.05), 1);   // clipped at the corner
+  EXPECT_EQ(cells_made_clean(q, 4, 5, {1, 1}, 0, 0.05), 0);   // a footprint of one cell
+  EXPECT_EQ(cells_made_clean(q, 4, 5, {2, 3}, 1, 0.05), 2);   // (1, 2) and (3, 4)
+  EXPECT_EQ(cells_made_clean(q, 4, 5, {2, 3}, 1, 0.5), 1);    // a higher threshold: (3, 4) only
+  EXPECT_THROW(cells_made_clean(q, 5, 5, {0, 0}, 1, 0.05), std::invalid_argument);
+}
+
+// DqnPolicy adds the bonus to the reward its learner learns from, computed on the map before the
+// step and the cell after it; the episode's return stays Eq. (2)'s.
+TEST(DqnPolicy, AddsTheCountBonusToTheLearnersRewardOnly) {
+  const auto map = test::open_map(6, 6);
+  cv::Mat1f s(6, 6, 0.0f);
+  s(2, 3) = 0.5f;
+  s(3, 3) = 0.2f;
+  s(5, 5) = 0.9f;
+  for (double bonus : {0.0, 0.25}) {
+    DqnConfig c = small_preset();
+    c.clean_bonus = bonus;
+    DqnPolicy p(c, map, 1, 7);
+    p.reset(1);
+    p.act({s, *map, {2, 2}, 1, 0, 0, {}, 1});
+    p.feedback(0.7, false);
+    p.act({s, *map, {3, 2}, 1, 1, 0, {}, 1});  // moved to (3, 2): its footprint holds (2, 3) and (3, 3)
+    ASSERT_EQ(p.learner().replay().size(), 1u);
+    EXPECT_FLOAT_EQ(p.learner().replay().at(0).reward, static_cast<float>(0.7 + bonus * 2));
+    EXPECT_DOUBLE_EQ(p.episode_return(), 0.7);
+  }
 }
 
 TEST(TdTargets, DqnAndDoubleDqnByHand) {

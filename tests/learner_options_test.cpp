@@ -5,6 +5,8 @@
 #include <array>
 #include <cmath>
 
+#include <limits>
+
 #include <gtest/gtest.h>
 
 #include "dqn/learner.h"
@@ -291,6 +293,82 @@ TEST(DqnConfigRanges, AnOptionOutOfRangeIsRefusedNamingIt) {
   c = small_preset();
   c.per_beta_start = -0.1;
   refused(c, "per_beta_start");
+  c = small_preset();
+  c.dirt_threshold = 1.5;
+  refused(c, "dirt threshold");  // the encoder, built first, refuses it
+  c = paper_preset();
+  c.dirt_threshold = 0.05;
+  try {  // the full state has no dirt channels: the learner names the field and the encoder
+    DqnLearner(c, build_encoder(c, test::open_map(4, 4), 1), 1);
+    ADD_FAILURE() << "dirt channels on the full encoder were taken";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("dirt_threshold is 0.05 but the encoder is 'full'"), std::string::npos) << e.what();
+  }
+  c = paper_preset();
+  c.teammates = true;
+  try {  // nor teammate channels
+    DqnLearner(c, build_encoder(c, test::open_map(4, 4), 1), 1);
+    ADD_FAILURE() << "teammate channels on the full encoder were taken";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("teammates is on but the encoder is 'full'"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Presets, FastCountIsFastWithACountBonus) {
+  const DqnConfig c = preset("fast-count");
+  EXPECT_EQ(c.preset, "fast-count");
+  EXPECT_DOUBLE_EQ(c.clean_bonus, 0.05);
+  EXPECT_DOUBLE_EQ(c.clean_bonus_threshold, 0.05);
+  EXPECT_DOUBLE_EQ(fast_preset().clean_bonus, 0.0);
+  const auto map = test::open_map(30, 30);
+  EXPECT_EQ(build_encoder(c, map, 1)->shape(), build_encoder(fast_preset(), map, 1)->shape());
+  DqnConfig bad = c;
+  bad.clean_bonus = -0.1;
+  EXPECT_THROW(DqnLearner(bad, build_encoder(bad, map, 1), 1), std::invalid_argument);
+  bad = c;
+  bad.clean_bonus = std::numeric_limits<double>::infinity();
+  EXPECT_THROW(DqnLearner(bad, build_encoder(bad, map, 1), 1), std::invalid_argument);
+  bad = c;
+  bad.clean_bonus_threshold = 1.0;
+  try {
+    DqnLearner(bad, build_encoder(bad, map, 1), 1);
+    ADD_FAILURE() << "a threshold of 1 was taken";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("clean_bonus_threshold is 1; it must be in [0, 1)"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Presets, FastMatesIsFastWithTwoTeammateChannels) {
+  const DqnConfig c = preset("fast-mates");
+  EXPECT_EQ(c.preset, "fast-mates");
+  EXPECT_TRUE(c.teammates);
+  EXPECT_FALSE(fast_preset().teammates);
+  EXPECT_DOUBLE_EQ(c.dirt_threshold, 0.0);
+  EXPECT_EQ(c.network, "fast");
+  const auto map = test::open_map(30, 30);
+  EXPECT_EQ(build_encoder(c, map, 1)->shape(), (nn::Shape{6, 21, 21}));
+  DqnConfig both = c;
+  both.dirt_threshold = 0.05;
+  EXPECT_EQ(build_encoder(both, map, 1)->shape(), (nn::Shape{8, 21, 21}));
+  DqnLearner learner(c, build_encoder(c, map, 1), 1);
+  DqnLearner plain(fast_preset(), build_encoder(fast_preset(), map, 1), 1);
+  EXPECT_EQ(learner.main_network().parameter_count() - plain.main_network().parameter_count(), 2u * 9 * 16);
+}
+
+TEST(Presets, FastDirtIsFastWithSixInputChannels) {
+  const DqnConfig c = preset("fast-dirt");
+  EXPECT_EQ(c.preset, "fast-dirt");
+  EXPECT_DOUBLE_EQ(c.dirt_threshold, 0.05);
+  EXPECT_EQ(c.network, "fast");
+  EXPECT_EQ(c.window_half, fast_preset().window_half);
+  EXPECT_DOUBLE_EQ(fast_preset().dirt_threshold, 0.0);
+  const auto map = test::open_map(30, 30);
+  EXPECT_EQ(build_encoder(c, map, 1)->shape(), (nn::Shape{6, 21, 21}));
+  EXPECT_EQ(build_encoder(fast_preset(), map, 1)->shape(), (nn::Shape{4, 21, 21}));
+  DqnLearner learner(c, build_encoder(c, map, 1), 1);
+  // Only the first convolution grows: 2 more input channels of 3 x 3 for each of its 16 filters.
+  DqnLearner plain(fast_preset(), build_encoder(fast_preset(), map, 1), 1);
+  EXPECT_EQ(learner.main_network().parameter_count() - plain.main_network().parameter_count(), 2u * 9 * 16);
 }
 
 // The one-step corridor task of dqn_test (reward 1 for E, -1 otherwise), learnt with all three

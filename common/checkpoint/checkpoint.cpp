@@ -25,6 +25,8 @@ using framing::write_framed;
 
 // The longest n-step horizon a replay file may hold (far beyond any useful n).
 constexpr int kMaxHorizon = 1000;
+// The most teammates a replay observation may list (a fleet is at most 254 robots).
+constexpr int kMaxTeammates = 253;
 
 std::string utc_now() {
   const std::time_t t = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
@@ -69,6 +71,12 @@ pb::Hyperparameters hyperparameters_of(dqn::DqnLearner& learner, int footprint_r
     h.set_per_epsilon(c.per_epsilon);
   }
   h.set_dueling(c.dueling);
+  if (c.dirt_threshold > 0.0) h.set_dirt_threshold(c.dirt_threshold);
+  if (c.teammates) h.set_teammates(true);
+  if (c.clean_bonus > 0.0) {
+    h.set_clean_bonus(c.clean_bonus);
+    h.set_clean_bonus_threshold(c.clean_bonus_threshold);
+  }
   return h;
 }
 
@@ -110,6 +118,57 @@ std::vector<nn::Matrix> take_tensors(const fs::path& file, const char* part,
     out.push_back(std::move(m));
   }
   return out;
+}
+
+using StoredMaps = std::vector<std::shared_ptr<const std::vector<std::uint16_t>>>;
+
+// Transition `index` of a replay snapshot of `version`, checked against the station and the maps
+// stored; throws CheckpointError naming the file and the transition.
+dqn::Transition stored_transition(const fs::path& file, const pb::StoredTransition& st, std::size_t index,
+                                  const StoredMaps& maps, int rows, int cols, std::uint32_t version) {
+  if (st.state_map() >= maps.size() || st.next_map() >= maps.size()) {
+    throw CheckpointError(fmt::format("{}: transition {} refers to a map that is not stored", file.string(), index));
+  }
+  auto inside = [&](int r, int c) {
+    if (r < 0 || r >= rows || c < 0 || c >= cols) {
+      throw CheckpointError(fmt::format("{}: transition {} has cell ({}, {}) outside the {} x {} station", file.string(),
+                                        index, r, c, rows, cols));
+    }
+  };
+  inside(st.state_row(), st.state_col());
+  inside(st.next_row(), st.next_col());
+  // Teammates' cells: row, col pairs, no more than a fleet holds, each on the station.
+  auto mates_of = [&](const google::protobuf::RepeatedField<std::int32_t>& flat, const char* which) {
+    if (flat.size() % 2 != 0 || flat.size() > 2 * kMaxTeammates) {
+      throw CheckpointError(fmt::format("{}: transition {} has {} {} values; expected row, col pairs for at most {} teammates",
+                                        file.string(), index, flat.size(), which, kMaxTeammates));
+    }
+    std::vector<sim::Cell> mates;
+    for (int k = 0; k < flat.size(); k += 2) {
+      inside(flat[k], flat[k + 1]);
+      mates.push_back({flat[k], flat[k + 1]});
+    }
+    return mates;
+  };
+  if (version < 3 && (st.state_mates_size() != 0 || st.next_mates_size() != 0)) {
+    throw CheckpointError(fmt::format("{}: transition {} has teammates' cells in a version {} replay", file.string(), index,
+                                      version));
+  }
+  if (st.action() < 0 || st.action() > 7 || !std::isfinite(st.reward())) {
+    throw CheckpointError(fmt::format("{}: transition {} has action {} and reward {}", file.string(), index, st.action(),
+                                      st.reward()));
+  }
+  const int horizon = st.horizon() == 0 ? 1 : st.horizon();
+  if (horizon < 1 || horizon > kMaxHorizon) {
+    throw CheckpointError(fmt::format("{}: transition {} has horizon {}, outside 1 to {}", file.string(), index, horizon,
+                                      kMaxHorizon));
+  }
+  return {{maps[st.state_map()], {st.state_row(), st.state_col()}, mates_of(st.state_mates(), "state_mates")},
+          st.action(),
+          st.reward(),
+          {maps[st.next_map()], {st.next_row(), st.next_col()}, mates_of(st.next_mates(), "next_mates")},
+          st.done(),
+          horizon};
 }
 
 pb::Checkpoint parse_checkpoint(const fs::path& file) {
@@ -251,9 +310,15 @@ void export_weights_only(const fs::path& from, const fs::path& to) {
 void save_replay(const fs::path& file, const dqn::ReplayBuffer& replay, int rows, int cols) {
   const auto map_cells = static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols);
   pb::ReplaySnapshot s;
-  bool needs_v2 = replay.prioritized();
-  for (std::size_t i = 0; i < replay.slots() && !needs_v2; ++i) needs_v2 = replay.slot(i).horizon != 1;
-  const std::uint32_t version = needs_v2 ? kReplaySchemaVersion : 1;
+  // The oldest version that holds the buffer: 1 (uniform, one-step), 2 (priorities or n-step
+  // horizons), 3 (teammates' cells).
+  bool needs_v2 = replay.prioritized(), needs_v3 = false;
+  for (std::size_t i = 0; i < replay.slots(); ++i) {
+    const dqn::Transition& t = replay.slot(i);
+    needs_v2 = needs_v2 || t.horizon != 1;
+    needs_v3 = needs_v3 || !t.state.mates.empty() || !t.next.mates.empty();
+  }
+  const std::uint32_t version = needs_v3 ? 3 : needs_v2 ? 2 : 1;
   s.set_schema_version(version);
   s.set_capacity(replay.capacity());
   s.set_next_slot(replay.next_slot());
@@ -284,6 +349,14 @@ void save_replay(const fs::path& file, const dqn::ReplayBuffer& replay, int rows
     st->set_next_col(t.next.cell.col);
     st->set_done(t.done);
     if (t.horizon != 1) st->set_horizon(t.horizon);
+    for (const sim::Cell& m : t.state.mates) {
+      st->add_state_mates(m.row);
+      st->add_state_mates(m.col);
+    }
+    for (const sim::Cell& m : t.next.mates) {
+      st->add_next_mates(m.row);
+      st->add_next_mates(m.col);
+    }
     if (replay.prioritized()) s.add_priorities(replay.priority(i));
   }
   if (replay.prioritized()) s.set_max_priority(replay.max_priority());
@@ -312,7 +385,7 @@ void load_replay(const fs::path& file, dqn::ReplayBuffer& replay, int rows, int 
   if (s.map_cells() != map_cells) {
     throw CheckpointError(fmt::format("{}: maps of {} cells, this station has {}", file.string(), s.map_cells(), map_cells));
   }
-  std::vector<std::shared_ptr<const std::vector<std::uint16_t>>> maps;
+  StoredMaps maps;
   for (const std::string& bytes : s.maps()) {
     if (bytes.size() != map_cells * 2) {
       throw CheckpointError(fmt::format("{}: map {} holds {} bytes, expected {}", file.string(), maps.size(), bytes.size(),
@@ -324,30 +397,7 @@ void load_replay(const fs::path& file, dqn::ReplayBuffer& replay, int rows, int 
   }
   std::vector<dqn::Transition> slots;
   for (const pb::StoredTransition& st : s.items()) {
-    if (st.state_map() >= maps.size() || st.next_map() >= maps.size()) {
-      throw CheckpointError(fmt::format("{}: transition {} refers to a map that is not stored", file.string(), slots.size()));
-    }
-    for (auto [r, c] : {std::pair{st.state_row(), st.state_col()}, std::pair{st.next_row(), st.next_col()}}) {
-      if (r < 0 || r >= rows || c < 0 || c >= cols) {
-        throw CheckpointError(fmt::format("{}: transition {} has cell ({}, {}) outside the {} x {} station", file.string(),
-                                          slots.size(), r, c, rows, cols));
-      }
-    }
-    if (st.action() < 0 || st.action() > 7 || !std::isfinite(st.reward())) {
-      throw CheckpointError(fmt::format("{}: transition {} has action {} and reward {}", file.string(), slots.size(),
-                                        st.action(), st.reward()));
-    }
-    const int horizon = st.horizon() == 0 ? 1 : st.horizon();
-    if (horizon < 1 || horizon > kMaxHorizon) {
-      throw CheckpointError(fmt::format("{}: transition {} has horizon {}, outside 1 to {}", file.string(), slots.size(),
-                                        horizon, kMaxHorizon));
-    }
-    slots.push_back({{maps[st.state_map()], {st.state_row(), st.state_col()}},
-                     st.action(),
-                     st.reward(),
-                     {maps[st.next_map()], {st.next_row(), st.next_col()}},
-                     st.done(),
-                     horizon});
+    slots.push_back(stored_transition(file, st, slots.size(), maps, rows, cols, version));
   }
   std::vector<double> priorities(s.priorities().begin(), s.priorities().end());
   try {

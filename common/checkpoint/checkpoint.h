@@ -20,7 +20,7 @@ namespace railsan::checkpoint {
 inline constexpr std::uint32_t kSchemaVersion = 1;
 // Replay snapshots: 1 (one-step transitions, uniform replay), 2 (n-step horizons, priorities).
 // A buffer that needs neither is still written as 1; both are read.
-inline constexpr std::uint32_t kReplaySchemaVersion = 2;
+inline constexpr std::uint32_t kReplaySchemaVersion = 3;
 
 // Where the learner comes from: informative, shown by `railsan team` and in logs.
 struct Provenance {

@@ -1,5 +1,8 @@
 #include "dqn/dqn_policy.h"
 
+#include <algorithm>
+#include <stdexcept>
+
 #include "protocol/codec.h"
 
 namespace railsan::dqn {
@@ -21,9 +24,20 @@ void DqnPolicy::reset(std::uint64_t) {
 sim::Action DqnPolicy::act(const policy::Observation& observation) {
   // The observation is the wire map, so re-quantizing it gives back the exact wire values.
   RawObservation obs{std::make_shared<const std::vector<std::uint16_t>>(protocol::quantize_priority(observation.priority)),
-                     observation.self};
+                     observation.self, {}};
+  if (learner_.config().teammates) {
+    for (std::size_t k = 0; k < observation.team.size(); ++k) {
+      if (static_cast<int>(k) != observation.self_index) obs.mates.push_back(observation.team[k]);
+    }
+  }
   if (learn_ && last_obs_ && pending_reward_) {
-    learner_.observe({*last_obs_, last_action_, static_cast<float>(*pending_reward_), obs, false});
+    double reward = *pending_reward_;
+    const DqnConfig& c = learner_.config();
+    if (c.clean_bonus > 0.0) {
+      reward += c.clean_bonus * cells_made_clean(*last_obs_->priority_q, observation.map.rows(), observation.map.cols(),
+                                                 obs.cell, observation.footprint_radius_cells, c.clean_bonus_threshold);
+    }
+    learner_.observe({*last_obs_, last_action_, static_cast<float>(reward), obs, false});
   }
   pending_reward_.reset();
   // Acting without learning reads the large dense layers in half precision (the paper network's:
@@ -47,6 +61,20 @@ void DqnPolicy::feedback(double reward, bool done) {
   if (learn_ && last_obs_) learner_.observe({*last_obs_, last_action_, static_cast<float>(reward), *last_obs_, true});
   last_obs_.reset();
   pending_reward_.reset();
+}
+
+int cells_made_clean(const std::vector<std::uint16_t>& before, int rows, int cols, sim::Cell at, int radius,
+                     double threshold) {
+  if (before.size() != static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols)) {
+    throw std::invalid_argument("cells_made_clean: the map does not have rows x cols cells");
+  }
+  int n = 0;
+  for (int r = std::max(0, at.row - radius); r <= std::min(rows - 1, at.row + radius); ++r) {
+    for (int c = std::max(0, at.col - radius); c <= std::min(cols - 1, at.col + radius); ++c) {
+      n += before[static_cast<std::size_t>(r) * cols + c] / protocol::kPriorityScale > threshold ? 1 : 0;
+    }
+  }
+  return n;
 }
 
 void register_policy(policy::PolicyRegistry& registry) {

@@ -34,6 +34,12 @@ class DqnPolicy final : public policy::Policy {
   double episode_return_ = 0.0;
 };
 
+// The cells of the square footprint of `radius` around `at` (clipped to the rows x cols map) whose
+// priority in the quantized map `before` is above `threshold`: what a robot that moved to `at`
+// made clean (cleaning zeroes its footprint). The count bonus's count (DqnConfig::clean_bonus).
+int cells_made_clean(const std::vector<std::uint16_t>& before, int rows, int cols, sim::Cell at, int radius,
+                     double threshold);
+
 // Registers "dqn": a DqnPolicy of the context's preset, learning online from the context's seed.
 void register_policy(policy::PolicyRegistry& registry);
 

@@ -24,9 +24,13 @@ void FullStateEncoder::encode(const RawObservation& obs, float* out) const {
       mask[static_cast<std::size_t>(r) * cols_ + c] = 1.0f;
 }
 
-EgocentricEncoder::EgocentricEncoder(std::shared_ptr<const sim::StationMap> map, int half_window, int scale)
-    : map_(std::move(map)), half_(half_window), scale_(scale) {
+EgocentricEncoder::EgocentricEncoder(std::shared_ptr<const sim::StationMap> map, int half_window, int scale,
+                                     double dirt_threshold, bool teammates)
+    : map_(std::move(map)), half_(half_window), scale_(scale), dirt_threshold_(dirt_threshold), teammates_(teammates) {
   if (half_window < 1 || scale < 1) throw std::invalid_argument("egocentric window and scale must be >= 1");
+  if (!(dirt_threshold >= 0.0 && dirt_threshold < 1.0)) {
+    throw std::invalid_argument("egocentric dirt threshold must be in [0, 1)");
+  }
   cv::Mat1f free;
   map_->free.convertTo(free, CV_32F);
   cv::resize(free, coarse_free_, cv::Size((map_->cols() + scale - 1) / scale, (map_->rows() + scale - 1) / scale), 0, 0,
@@ -49,6 +53,13 @@ void EgocentricEncoder::encode(const RawObservation& obs, float* out) const {
   float* coarse_p = out + 2 * plane;
   float* coarse_f = out + 3 * plane;
   const int cr = obs.cell.row / scale_, cc = obs.cell.col / scale_;
+  cv::Mat1f dirty, coarse_dirty;
+  if (dirt_threshold_ > 0.0) {
+    cv::threshold(priority, dirty, dirt_threshold_, 1.0, cv::THRESH_BINARY);  // 1 where priority > t
+    cv::resize(dirty, coarse_dirty, coarse_free_.size(), 0, 0, cv::INTER_AREA);
+  }
+  float* fine_dirty = dirt_threshold_ > 0.0 ? out + 4 * plane : nullptr;
+  float* coarse_d = dirt_threshold_ > 0.0 ? out + 5 * plane : nullptr;
   for (int i = 0; i < side; ++i) {
     for (int j = 0; j < side; ++j) {
       const std::size_t k = static_cast<std::size_t>(i) * side + j;
@@ -60,7 +71,21 @@ void EgocentricEncoder::encode(const RawObservation& obs, float* out) const {
       const bool coarse_inside = R >= 0 && C >= 0 && R < coarse.rows && C < coarse.cols;
       coarse_p[k] = coarse_inside ? coarse(R, C) : 0.0f;
       coarse_f[k] = coarse_inside ? coarse_free_(R, C) : 0.0f;
+      if (fine_dirty != nullptr) {
+        fine_dirty[k] = inside ? dirty(r, c) : 0.0f;
+        coarse_d[k] = coarse_inside ? coarse_dirty(R, C) : 0.0f;
+      }
     }
+  }
+  if (!teammates_) return;
+  float* fine_m = out + (dirt_threshold_ > 0.0 ? 6 : 4) * plane;
+  float* coarse_m = fine_m + plane;
+  std::fill(fine_m, fine_m + 2 * plane, 0.0f);
+  for (const sim::Cell& m : obs.mates) {
+    const int i = m.row - obs.cell.row + half_, j = m.col - obs.cell.col + half_;
+    if (i >= 0 && j >= 0 && i < side && j < side) fine_m[static_cast<std::size_t>(i) * side + j] += 1.0f;
+    const int I = m.row / scale_ - cr + half_, J = m.col / scale_ - cc + half_;
+    if (I >= 0 && J >= 0 && I < side && J < side) coarse_m[static_cast<std::size_t>(I) * side + J] += 1.0f;
   }
 }
 

@@ -33,15 +33,27 @@ class FullStateEncoder final : public Encoder {
 // around it, and the map averaged over scale x scale blocks — each as priority and free-space
 // channels (outside the map: priority 0, not free). The robot is always at the centre, so the
 // network need not learn where it is; the coarse view shows contamination far away.
+// With a dirt threshold t > 0 (`fast-dirt`), two more channels show which cells still count as
+// dirty (priority > t, the clean fraction's test): 1/0 at the fine scale, and at the coarse scale
+// the share of each block's cells that are dirty. An average of priorities hides a few faint
+// cells in a block; the share shows them, and they are what keeps an episode from its 98%.
+// With teammates (`fast-mates`), two more channels (after the dirt ones) show the observation's
+// mates: at the fine scale the number of teammates in each cell, at the coarse scale the number
+// in each block. Teammates outside the window are not seen.
 class EgocentricEncoder final : public Encoder {
  public:
-  EgocentricEncoder(std::shared_ptr<const sim::StationMap> map, int half_window, int scale);
-  nn::Shape shape() const override { return {4, 2 * half_ + 1, 2 * half_ + 1}; }
+  EgocentricEncoder(std::shared_ptr<const sim::StationMap> map, int half_window, int scale, double dirt_threshold = 0.0,
+                    bool teammates = false);
+  nn::Shape shape() const override {
+    return {4 + (dirt_threshold_ > 0.0 ? 2 : 0) + (teammates_ ? 2 : 0), 2 * half_ + 1, 2 * half_ + 1};
+  }
   void encode(const RawObservation& obs, float* out) const override;
 
  private:
   std::shared_ptr<const sim::StationMap> map_;
   int half_, scale_;
+  double dirt_threshold_;
+  bool teammates_;
   cv::Mat1f coarse_free_;  // the free mask averaged over scale x scale blocks
 };
 

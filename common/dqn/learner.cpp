@@ -98,6 +98,35 @@ DqnConfig fast_plus_preset() {
   return c;
 }
 
+// `fast` with the dirt channels: which cells are still dirty by the clean fraction's test, at the
+// default cleaning.clean_threshold (0.05), beside the priorities.
+DqnConfig fast_dirt_preset() {
+  DqnConfig c = fast_preset();
+  c.preset = "fast-dirt";
+  c.version = 1;
+  c.dirt_threshold = 0.05;
+  return c;
+}
+
+// `fast` with the teammate channels: where the other robots stand, at both scales.
+DqnConfig fast_mates_preset() {
+  DqnConfig c = fast_preset();
+  c.preset = "fast-mates";
+  c.version = 1;
+  c.teammates = true;
+  return c;
+}
+
+// `fast` with the count bonus: 0.05 for each cell made clean, so that a footprint of nine dirty
+// cells (radius 1) adds 0.45, about what one step of Eq. (2) pays in the tail of an episode.
+DqnConfig fast_count_preset() {
+  DqnConfig c = fast_preset();
+  c.preset = "fast-count";
+  c.version = 1;
+  c.clean_bonus = 0.05;
+  return c;
+}
+
 // `fast` with a coarser second view: blocks of 8 instead of 4, so the window shows 84 cells each
 // way (all of Termini from anywhere on it) at half the detail beyond the near view.
 DqnConfig fast_wide_preset() {
@@ -147,6 +176,9 @@ const PresetRegistry& presets() {
     r.add("fast-dueling", fast_dueling_preset);
     r.add("fast-plus", fast_plus_preset);
     r.add("fast-wide", fast_wide_preset);
+    r.add("fast-dirt", fast_dirt_preset);
+    r.add("fast-mates", fast_mates_preset);
+    r.add("fast-count", fast_count_preset);
     return r;
   }();
   return registry;
@@ -182,7 +214,8 @@ std::unique_ptr<Encoder> build_encoder(const DqnConfig& config, std::shared_ptr<
                                        int footprint_radius_cells) {
   if (config.encoder == "full") return std::make_unique<FullStateEncoder>(map, footprint_radius_cells);
   if (config.encoder == "egocentric") {
-    return std::make_unique<EgocentricEncoder>(map, config.window_half, config.window_scale);
+    return std::make_unique<EgocentricEncoder>(map, config.window_half, config.window_scale, config.dirt_threshold,
+                                               config.teammates);
   }
   throw std::invalid_argument("unknown encoder '" + config.encoder + "' (available: full, egocentric)");
 }
@@ -266,6 +299,22 @@ const DqnConfig& checked(const DqnConfig& c) {
   if (c.per_beta_steps < 0) refuse(fmt::format("per_beta_steps is {}; it must be >= 0", c.per_beta_steps));
   if (!(c.per_epsilon > 0.0) || !std::isfinite(c.per_epsilon)) {
     refuse(fmt::format("per_epsilon is {}; it must be > 0", c.per_epsilon));
+  }
+  if (!(c.dirt_threshold >= 0.0 && c.dirt_threshold < 1.0)) {
+    refuse(fmt::format("dirt_threshold is {}; it must be in [0, 1)", c.dirt_threshold));
+  }
+  if (c.dirt_threshold > 0.0 && c.encoder != "egocentric") {
+    refuse(fmt::format("dirt_threshold is {} but the encoder is '{}'; dirt channels are the egocentric encoder's",
+                       c.dirt_threshold, c.encoder));
+  }
+  if (!(c.clean_bonus >= 0.0) || !std::isfinite(c.clean_bonus)) {
+    refuse(fmt::format("clean_bonus is {}; it must be >= 0 and finite", c.clean_bonus));
+  }
+  if (!(c.clean_bonus_threshold >= 0.0 && c.clean_bonus_threshold < 1.0)) {
+    refuse(fmt::format("clean_bonus_threshold is {}; it must be in [0, 1)", c.clean_bonus_threshold));
+  }
+  if (c.teammates && c.encoder != "egocentric") {
+    refuse(fmt::format("teammates is on but the encoder is '{}'; teammate channels are the egocentric encoder's", c.encoder));
   }
   return c;
 }

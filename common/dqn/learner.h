@@ -52,6 +52,21 @@ struct DqnConfig {
   // A dueling head (Wang et al. 2016) instead of the last two dense layers: value and advantage
   // streams of the same hidden width, Q = V + A - mean(A).
   bool dueling = false;
+  // Dirt channels (egocentric encoder only): > 0 adds, at both scales, which cells have priority
+  // above this threshold (the clean fraction's test, cleaning.clean_threshold): 6 channels, not 4.
+  double dirt_threshold = 0.0;
+  // Teammate channels (egocentric encoder only): where the other robots of the team stand, at both
+  // scales (each teammate counts 1 in its cell, and 1 in its block of the coarse view): 2 channels
+  // more. The paper's robots are anonymous to each other; with this, each still learns alone, but
+  // sees whom it would chase the same dirt with.
+  bool teammates = false;
+  // A count bonus (`fast-count`): > 0 adds, to the reward the learner learns from, this much for
+  // each cell of the robot's footprint after its move that was dirty before it (priority above
+  // clean_bonus_threshold, the clean fraction's own test), i.e. each cell it made clean. Eq. (2)
+  // pays for priority; the episode ends on a count of clean cells, and a faint dirty cell counts as
+  // much there as a bright one. The run's rewards and returns stay Eq. (2)'s.
+  double clean_bonus = 0.0;
+  double clean_bonus_threshold = 0.05;
 
   double per_beta(long train_steps) const;  // the importance-sampling exponent at a training step
 };
@@ -71,6 +86,9 @@ DqnConfig fast_dueling_preset();
 DqnConfig fast_plus_preset();
 // `fast` whose coarse view averages blocks of 8 cells (84 cells each way instead of 42).
 DqnConfig fast_wide_preset();
+DqnConfig fast_dirt_preset();  // fast with the dirt channels (dirt_threshold 0.05)
+DqnConfig fast_mates_preset();  // fast with the teammate channels
+DqnConfig fast_count_preset();  // fast with the count bonus (0.05 a cell made clean)
 
 // The presets by name: one registration each (learner.cpp, presets()); the CLIs' --dqn-preset
 // choices and the checkpoint's preset check read it.

@@ -15,6 +15,8 @@ namespace railsan::dqn {
 struct RawObservation {
   std::shared_ptr<const std::vector<std::uint16_t>> priority_q;  // row-major, q / 65535
   sim::Cell cell;
+  // The other robots' cells (the teammate channels' input, DqnConfig::teammates); empty otherwise.
+  std::vector<sim::Cell> mates = {};
 };
 
 struct Transition {
