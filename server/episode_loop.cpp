@@ -92,7 +92,7 @@ sim::Episode ServerCore::start_episode(int e, const checkpoint::ServerState* fro
   sim::Episode episode = from ? restore_episode(from->episode)
                               : sim::Episode(map_, config_, std::move(bodies), sim::episode_seed(opt_.seed, e));
   if (from) {
-    recorder_.resume(e, from->total_reward);
+    recorder_.resume(e, from->total_reward, from->robot_returns, episode.robot_count());
     spdlog::info("server: episode {}/{} resumes at step {} with agents [{}], seed {}", e, opt_.episodes,
                  episode.steps_taken(), fmt::join(team, ","), episode.seed());
   } else {
@@ -271,8 +271,10 @@ std::string ServerCore::policy_label(const std::vector<std::uint32_t>& team) con
   std::lock_guard<std::mutex> lock(state_mutex_);
   std::vector<std::string> names;
   for (auto id : team) {
-    const std::string& p = registry_.find(id)->policy;
-    if (std::find(names.begin(), names.end(), p) == names.end()) names.push_back(p);
+    // A resumed episode goes on without a robot that did not come back: it is not registered.
+    const AgentInfo* a = registry_.find(id);
+    if (a == nullptr) continue;
+    if (std::find(names.begin(), names.end(), a->policy) == names.end()) names.push_back(a->policy);
   }
   return names.empty() ? "none" : fmt::format("{}", fmt::join(names, "+"));
 }
@@ -346,10 +348,11 @@ void ServerCore::publish_status(std::uint32_t episode, std::uint32_t step, bool 
 }
 
 void ServerCore::publish_results(int episode, const sim::StepOutcome& out, const std::vector<std::uint32_t>& team) {
+  const std::vector<double>& returns = recorder_.robot_returns();
   for (std::size_t i = 0; i < team.size(); ++i) {
     const sim::RobotStep& r = out.robots[i];
     port_->publish_result({team[i], run_id_, static_cast<std::uint32_t>(episode), static_cast<std::uint32_t>(out.step),
-                           r.position, r.moved, r.acted, r.cleaned, r.cp, r.reward, out.done});
+                           r.position, r.moved, r.acted, r.cleaned, r.cp, r.reward, out.done, returns.at(i)});
   }
 }
 

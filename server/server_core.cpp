@@ -141,6 +141,7 @@ void ServerCore::persist(int e, const std::vector<std::uint32_t>& team, const si
   st.team = team;
   st.episode = episode.snapshot();
   st.total_reward = recorder_.total_reward();
+  st.robot_returns = recorder_.robot_returns();
   save_state(st);
 }
 

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -72,40 +73,54 @@ TEST(DashboardInChromium, ThePageShowsTheStationAndTheNumbersOfTheRunFolderForIt
   ASSERT_TRUE(eventually([&] { printed = read_file(dir / "dashboard.out"); return std::regex_search(printed, m, url); }, 10s))
       << read_file(dir / "dashboard.log");
   const std::string page = m[0];
-  // A paced episode (150 steps of 100 ms): the browser looks while the robots play.
-  Process server({bin("railsan-server"), "--domain", std::to_string(domain), "--map", default_map(), "--out",
-                  (dir / "run").string(), "--agents", "2", "--episodes", "1", "--seed", "11", "--mode", "realtime",
-                  "--tick-ms", "100", "--set", "episode.max_steps=150", "--set", "episode.goal_clean_fraction=1",
-                  "--frame-every", "0", "--join-timeout", "30"},
-                 dir / "server.out", dir / "server.log", {kProfile});
-  Process a0({bin("railsan-agent"), "--id", "0", "--domain", std::to_string(domain), "--policy", "greedy"}, dir / "a0.out",
-             dir / "a0.log", {kProfile});
-  Process a1({bin("railsan-agent"), "--id", "1", "--domain", std::to_string(domain), "--policy", "greedy"}, dir / "a1.out",
-             dir / "a1.log", {kProfile});
-
+  // A paced episode (150 steps of 100 ms): the browser looks while the robots play. The run starts
+  // once the page has loaded: a cold headless Chromium can take longer to start than the episode
+  // lasts, and the page would then only ever show the run's end.
+  std::unique_ptr<Process> server, a0, a1;
   fs::create_directories(dir / "chromium");
   nlohmann::json shown;
   std::vector<unsigned char> png;
   {
     HeadlessChromium browser(dir / "chromium", 1280, 900, dir / "chromium.log");
     browser.open(page);
-    // Until the page shows a step of the episode with both robots in its table.
-    ASSERT_TRUE(eventually([&] {
+    auto read_page = [&] {
       try {
         shown = nlohmann::json::parse(browser.evaluate(kReadPage).get<std::string>());
+        return true;
       } catch (const std::runtime_error&) {
         return false;  // the page is still loading (its elements are not there yet)
       }
+    };
+    ASSERT_TRUE(eventually(read_page, 60s)) << "the page never loaded: " << read_file(dir / "chromium.log");
+    server = std::make_unique<Process>(
+        std::vector<std::string>{bin("railsan-server"), "--domain", std::to_string(domain), "--map", default_map(), "--out",
+                                 (dir / "run").string(), "--agents", "2", "--episodes", "1", "--seed", "11", "--mode",
+                                 "realtime", "--tick-ms", "100", "--set", "episode.max_steps=150", "--set",
+                                 "episode.goal_clean_fraction=1", "--frame-every", "0", "--join-timeout", "30"},
+        dir / "server.out", dir / "server.log", std::vector<std::string>{kProfile});
+    // The robots start once the page shows the server's map: on a loaded host the dashboard once
+    // discovered the server only as the 15-second episode ended.
+    ASSERT_TRUE(eventually([&] { return read_page() && shown["map"] == "termini"; }, 60s))
+        << shown.dump() << "\n" << read_file(dir / "dashboard.log");
+    for (int k = 0; k < 2; ++k) {
+      (k == 0 ? a0 : a1) = std::make_unique<Process>(
+          std::vector<std::string>{bin("railsan-agent"), "--id", std::to_string(k), "--domain", std::to_string(domain),
+                                   "--policy", "greedy"},
+          dir / fmt::format("a{}.out", k), dir / fmt::format("a{}.log", k), std::vector<std::string>{kProfile});
+    }
+    // Until the page shows a step of the episode with both robots in its table.
+    ASSERT_TRUE(eventually([&] {
+      if (!read_page()) return false;
       const std::string step = shown["step"];
       return step != "-" && std::stoi(step) >= 5 && shown["robots"].size() == 2;
     }, 60s)) << shown.dump() << "\n" << read_file(dir / "server.log");
     shown = nlohmann::json::parse(browser.evaluate(kReadPage).get<std::string>());
     png = browser.screenshot();
   }
-  ASSERT_TRUE(server.wait_for(60s)) << read_file(dir / "server.log");
-  ASSERT_EQ(server.status(), 0) << read_file(dir / "server.log");
-  EXPECT_TRUE(a0.wait_for(20s));
-  EXPECT_TRUE(a1.wait_for(20s));
+  ASSERT_TRUE(server->wait_for(60s)) << read_file(dir / "server.log");
+  ASSERT_EQ(server->status(), 0) << read_file(dir / "server.log");
+  EXPECT_TRUE(a0->wait_for(20s));
+  EXPECT_TRUE(a1->wait_for(20s));
   dashboard.signal(SIGINT);
   EXPECT_TRUE(dashboard.wait_for(10s));
 

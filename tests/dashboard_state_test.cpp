@@ -1,6 +1,7 @@
 // The dashboard's view of a run without DDS (tools/dashboard/live_state.h): samples go in as the
 // wire would hand them over, and the state, metrics and PNG come out; expectations by hand.
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -39,13 +40,14 @@ class View : public ::testing::Test {
     f.robots = {{0, 1}, {2, 2}};
     return f;
   }
-  protocol::AgentResult result(std::uint32_t agent, std::uint32_t step, double reward) const {
+  protocol::AgentResult result(std::uint32_t agent, std::uint32_t step, double reward, double episode_return = 0) const {
     protocol::AgentResult r;
     r.agent_id = agent;
     r.run_id = 7;
     r.episode = 1;
     r.step = step;
     r.reward = reward;
+    r.episode_return = episode_return;
     r.cleaned = cv::Rect(0, 0, 2, 2);
     return r;
   }
@@ -53,16 +55,34 @@ class View : public ::testing::Test {
   LiveState state_{0.05};
 };
 
-TEST_F(View, ARobotsRewardIsItsNewestStepsAndItsReturnTheSumOfItsSteps) {
-  state_.on_result(result(5, 1, 0.25));
-  state_.on_result(result(5, 2, 0.5));
-  state_.on_result(result(5, 2, 0.5));  // a repeat is not counted twice
-  const auto s = state_.state_json(false, false);
+TEST_F(View, ARobotsRewardIsItsNewestStepsAndItsReturnTheServersSumEvenOverAMissedResult) {
+  state_.on_result(result(5, 1, 0.25, 0.25));
+  state_.on_result(result(5, 2, 0.5, 0.75));
+  state_.on_result(result(5, 2, 0.5, 0.75));  // a repeat
+  auto s = state_.state_json(false, false);
   EXPECT_EQ(s["robots"][0]["agent_id"], 5);
   EXPECT_EQ(s["robots"][0]["result_step"], 2);
   EXPECT_DOUBLE_EQ(s["robots"][0]["reward"].get<double>(), 0.5);
   EXPECT_DOUBLE_EQ(s["robots"][0]["episode_return"].get<double>(), 0.75);
   EXPECT_EQ(s["robots"][1]["result_step"], 0);  // agent 9 has no result yet
+  // Step 3's result never came (a lagging reader keeps only the newest): step 4's return has it.
+  state_.on_result(result(5, 4, -2.0, 0.75 + 1.5 - 2.0));
+  s = state_.state_json(false, false);
+  EXPECT_EQ(s["robots"][0]["result_step"], 4);
+  EXPECT_DOUBLE_EQ(s["robots"][0]["reward"].get<double>(), -2.0);
+  EXPECT_DOUBLE_EQ(s["robots"][0]["episode_return"].get<double>(), 0.25);
+}
+
+TEST_F(View, AResultWithANonFiniteRewardOrReturnIsRefusedAndChangesNothing) {
+  state_.on_result(result(5, 1, 0.25, 0.25));
+  state_.on_result(result(5, 2, std::nan(""), 0.25));
+  state_.on_result(result(5, 3, 1.0, std::numeric_limits<double>::infinity()));
+  state_.on_result(result(5, 4, -std::numeric_limits<double>::infinity(), 1.0));
+  const auto s = state_.state_json(false, false);
+  EXPECT_EQ(s["robots"][0]["result_step"], 1);
+  EXPECT_DOUBLE_EQ(s["robots"][0]["reward"].get<double>(), 0.25);
+  EXPECT_DOUBLE_EQ(s["robots"][0]["episode_return"].get<double>(), 0.25);
+  EXPECT_EQ(state_.refused().at("agent_result"), 3u);
 }
 
 TEST_F(View, SamplesOfAnotherRunOrOlderThanTheFrameShownAreNotShown) {

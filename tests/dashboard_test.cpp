@@ -157,12 +157,12 @@ class Dashboard : public ::testing::Test {
     scratch_.reset();
   }
 
-  std::unique_ptr<Process> server(int domain, const std::string& out, int episodes = 2) {
+  std::unique_ptr<Process> server(int domain, const std::string& out, int episodes = 2, int max_steps = 60) {
     return std::make_unique<Process>(
         std::vector<std::string>{bin("railsan-server"), "--domain", std::to_string(domain), "--map", default_map(), "--out",
                                  (dir_ / out).string(), "--agents", "2", "--episodes", std::to_string(episodes), "--seed",
-                                 "7", "--set", "episode.max_steps=60", "--frame-every", "0", "--join-timeout", "30",
-                                 "--progress"},
+                                 "7", "--set", "episode.max_steps=" + std::to_string(max_steps), "--frame-every", "0",
+                                 "--join-timeout", "30", "--progress"},
         dir_ / (out + ".out"), dir_ / (out + ".log"), std::vector<std::string>{kProfile});
   }
   std::unique_ptr<Process> agent(int domain, int id, const std::string& tag) {
@@ -172,9 +172,12 @@ class Dashboard : public ::testing::Test {
         dir_ / (tag + "-agent" + std::to_string(id) + ".out"), dir_ / (tag + "-agent" + std::to_string(id) + ".log"),
         std::vector<std::string>{kProfile});
   }
-  // Runs server + 2 greedy agents to the end; `during` is called while they play.
-  void play(int domain, const std::string& out, const std::function<void()>& during = {}) {
-    auto s = server(domain, out);
+  // Runs server + 2 greedy agents to the end (2 episodes of `max_steps`); `before_agents` is called
+  // once the server runs (it waits for them), `during` while they play.
+  void play(int domain, const std::string& out, const std::function<void()>& during = {}, int max_steps = 60,
+            const std::function<void()>& before_agents = {}) {
+    auto s = server(domain, out, 2, max_steps);
+    if (before_agents) before_agents();
     auto a0 = agent(domain, 0, out), a1 = agent(domain, 1, out);
     if (during) during();
     ASSERT_TRUE(s->wait_for(60s)) << read_file(dir_ / (out + ".log"));
@@ -244,7 +247,7 @@ TEST_F(Dashboard, ShowsWhatTheRunFolderSays) {
   ASSERT_GT(port, 0);
   nlohmann::json mid;  // a state seen while the run plays
   std::string first_event;
-  play(domain, "run", [&] {
+  const auto watch = [&] {
     ASSERT_TRUE(eventually([&] {
       mid = state(port);
       return mid.contains("frame") && mid["frame"].is_object() && mid["frame"]["step"].get<int>() > 5 &&
@@ -256,7 +259,14 @@ TEST_F(Dashboard, ShowsWhatTheRunFolderSays) {
       first_event.append(data, n);
       return first_event.find("\n\n") == std::string::npos;  // stop after the first event
     });
-  });
+  };
+  // The agents start once the dashboard has the server's map, and the episodes are of 300 steps
+  // (greedy robots take about 380 to 98%): 600 lockstep steps, 1.5 s here, so that the dashboard
+  // sees the run mid-way even when discovery is slow.
+  const auto dashboard_has_the_map = [&] {
+    ASSERT_TRUE(eventually([&] { return state(port)["map"].is_object(); }, 30s)) << read_file(dir_ / "dashboard.log");
+  };
+  play(domain, "run", watch, 300, dashboard_has_the_map);
   const fs::path run = dir_ / "run";
   // The mid-run frame is the timeline's row of that episode and step.
   const auto timeline = csv_rows(run / "timeline.csv");
@@ -287,7 +297,8 @@ TEST_F(Dashboard, ShowsWhatTheRunFolderSays) {
     double ret = 0.0;
     const double last = reward_of(mid["episode"], r["agent_id"], r["result_step"], &ret);
     EXPECT_NEAR(last, r["reward"].get<double>(), kCsvTolerance) << r.dump();
-    EXPECT_NEAR(ret, r["episode_return"].get<double>(), 60 * kCsvTolerance) << r.dump();
+    // The server's own sum against the sum of the CSV's rounded rewards.
+    EXPECT_NEAR(ret, r["episode_return"].get<double>(), r["result_step"].get<int>() * kCsvTolerance) << r.dump();
   }
 
   // After the run: the last frame, the finished episodes, the server's counters.
@@ -411,7 +422,7 @@ TEST_F(Dashboard, BadClientsChangeNothingInTheRunAndTheDashboardKeepsAnswering) 
   // oversized header, a huge announced body, a slow loris. At most 400 are open at once.
   std::atomic<bool> run_over{false};
   std::atomic<int> rounds{0};
-  std::thread hostile([&] {
+  const auto hostile_rounds = [&] {
     std::deque<int> held;
     auto hold = [&](int fd) {
       if (fd < 0) return;
@@ -440,10 +451,21 @@ TEST_F(Dashboard, BadClientsChangeNothingInTheRunAndTheDashboardKeepsAnswering) 
       ++rounds;
     }
     for (int fd : held) close(fd);
+  };
+  // The robots start once the dashboard has the server's map, and the hostile clients with them:
+  // on a loaded host (CI) the dashboard saw only the second of the two episodes when the robots
+  // did not wait, and when the flood began before the map was asked for, the answer came after
+  // the server's 30 s join timeout.
+  std::thread hostile;
+  play(domain, "watched", {}, 60, [&] {
+    ASSERT_TRUE(eventually([&] {
+      const nlohmann::json now = state(port);
+      return now.contains("map") && now["map"].is_object();
+    }, 20s)) << read_file(dir_ / "dashboard.log");
+    hostile = std::thread(hostile_rounds);
   });
-  play(domain, "watched");
   run_over = true;
-  hostile.join();
+  if (hostile.joinable()) hostile.join();
   for (int fd : streams) close(fd);
   std::printf("hostile rounds during the run: %d\n", rounds.load());
   EXPECT_GE(rounds.load(), 1);

@@ -323,6 +323,16 @@ class LateObserver {
   }
   dds::fdds::DataReader* deep() { return deep_; }
   dds::fdds::DataReader* shallow() { return shallow_; }
+  // Both readers have matched a heatmap writer (the server's).
+  bool matched() const {
+    for (auto* r : {deep_, shallow_}) {
+      dds::fdds::SubscriptionMatchedStatus st;
+      if (!r || r->get_subscription_matched_status(st) != eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK ||
+          st.current_count < 1)
+        return false;
+    }
+    return true;
+  }
 
  private:
   dds::fdds::DomainParticipant* participant_ = nullptr;
@@ -338,6 +348,9 @@ TEST_F(DdsRuntime, AnObserverWithTheObserverProfileHoldsEveryFrameUpToItsDepth) 
   LateObserver observer(domain);  // before the server: it must see the first frame too
   auto s = server(domain, {"--agents", "2", "--episodes", "1", "--set", "episode.max_steps=40", "--set",
                            "episode.goal_clean_fraction=1", "--keep-samples", "64"});
+  // The agents start once the observer has matched the server's writer: an episode of 40 greedy
+  // steps lasts half a second, shorter than discovery takes on a loaded host (CI saw no frame).
+  ASSERT_TRUE(eventually([&] { return observer.matched(); }, 30s)) << read_file(dir_ / "server.log");
   auto a0 = agent(domain, 0), a1 = agent(domain, 1);
   ASSERT_TRUE(s->wait_for(60s));
   EXPECT_EQ(s->status(), 0) << read_file(dir_ / "server.log");

@@ -95,6 +95,8 @@ class Probe {
     return map_;
   }
   int frames() const { return frames_seen_.load(); }
+  // Its hello writer has matched a reader (the server's, in its partition).
+  bool hello_matched() const { return hello_.matched() > 0; }
   // A hello the server accepts if it reaches it from the right partition (the map's run, size and hash).
   void hello(std::uint32_t id, const msg::StationMap& m) {
     msg::AgentHello h;
@@ -199,9 +201,14 @@ TEST_F(Security, WithoutSecurityTheSameOutsiderReadsAndJoins) {
   const int domain = test_domain(34);
   auto s = server(domain, "", {"--agents", "1", "--episodes", "2", "--action-timeout-ms", "50", "--set",
                                "episode.max_steps=150", "--set", "episode.goal_clean_fraction=1"});
-  auto a0 = agent(domain, 0, "");
+  std::unique_ptr<Process> a0;
   {
     Probe outsider(domain, {}, 5);
+    // The robot starts once the server has matched the outsider's hello writer (the server waits
+    // for it): the 300 steps last well under a second, and CI saw the run end before the server
+    // had discovered that writer.
+    ASSERT_TRUE(eventually([&] { return outsider.hello_matched(); }, 30s)) << read_file(dir_ / "server.log");
+    a0 = agent(domain, 0, "");
     ASSERT_TRUE(eventually([&] { return outsider.map().has_value() && outsider.frames() > 0; }, 30s))
         << read_file(dir_ / "server.log");
     outsider.hello(5, *outsider.map());

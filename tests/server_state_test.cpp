@@ -2,6 +2,7 @@
 // episode restored from it continues exactly as the original, every kind of broken file is refused
 // with a CheckpointError naming the file, a resume of another run is named field by field, and a
 // failed save leaves the previous state whole.
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
@@ -44,6 +45,7 @@ ServerState full_state(const sim::Episode& ep) {
   s.team = {42, 7, 1000, 3};
   s.episode = ep.snapshot();
   s.total_reward = -123.456789012345;
+  s.robot_returns = {-61.25, 0.1, -2.0 / 3.0, std::numeric_limits<double>::denorm_min()};
   s.episodes_done = 2;
   s.episodes_csv_bytes = 345;
   s.steps_csv_bytes = std::uint64_t{5} << 33;  // past 32 bits
@@ -69,6 +71,8 @@ TEST(ServerState, RoundTripKeepsEveryField) {
   EXPECT_EQ(loaded.team, saved.team);
   test::expect_same_snapshot(loaded.episode, saved.episode);
   EXPECT_EQ(test::bits(loaded.total_reward), test::bits(saved.total_reward));
+  ASSERT_EQ(loaded.robot_returns.size(), 4u);
+  for (std::size_t k = 0; k < 4; ++k) EXPECT_EQ(test::bits(loaded.robot_returns[k]), test::bits(saved.robot_returns[k]));
   EXPECT_EQ(loaded.episodes_done, 2);
   EXPECT_EQ(loaded.episodes_csv_bytes, 345u);
   EXPECT_EQ(loaded.steps_csv_bytes, std::uint64_t{5} << 33);
@@ -203,6 +207,23 @@ TEST_F(BrokenServerState, GroupSizesAreKeptAndAStateWithoutThemHoldsOnePersonEac
   for (pb::Cluster& k : *m.mutable_episode()->mutable_crowd()->mutable_clusters()) k.clear_people();
   const ServerState older = load_server_state(framed("older.state", m), *test::snapshot_station());
   for (const sim::Cluster& k : older.episode.crowd.clusters) EXPECT_EQ(k.people, 1);
+}
+
+// The robots' returns: a state written before they were kept holds none; a forged one holds too
+// many, or a number that is not one.
+TEST_F(BrokenServerState, RobotReturnsAreAsManyAsTheTeamAndFiniteOrAbsent) {
+  pb::ServerState m = good_message();
+  m.clear_robot_returns();
+  EXPECT_TRUE(load_server_state(framed("older.state", m), *test::snapshot_station()).robot_returns.empty());
+  m = good_message();
+  m.add_robot_returns(1.0);
+  expect_refused(framed("five.state", m), "5 robots' returns for a team of 4");
+  m = good_message();
+  m.set_robot_returns(2, std::nan(""));
+  expect_refused(framed("nan.state", m), "a robot's return is nan");
+  m = good_message();
+  m.set_total_reward(-std::numeric_limits<double>::infinity());
+  expect_refused(framed("inf.state", m), "the episode's total reward is -inf");
 }
 
 TEST_F(BrokenServerState, MissingFile) { expect_refused(dir_ / "absent.state", "cannot read the server state"); }

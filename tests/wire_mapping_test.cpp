@@ -18,7 +18,7 @@ namespace {
 using test::drawn_map;
 
 TEST(WireMapping, AResultPutsTheCleanedRectanglesRowAndColumnInTheirFields) {
-  const AgentResult r{7, 99, 3, 12, {4, 9}, true, true, cv::Rect(8, 3, 3, 2), 1.25, -2.0, false};
+  const AgentResult r{7, 99, 3, 12, {4, 9}, true, true, cv::Rect(8, 3, 3, 2), 1.25, -2.0, false, 17.5};
   const msg::AgentResult m = to_msg(r);
   EXPECT_EQ(m.agent_id(), 7u);
   EXPECT_EQ(m.run_id(), 99u);
@@ -32,7 +32,9 @@ TEST(WireMapping, AResultPutsTheCleanedRectanglesRowAndColumnInTheirFields) {
   EXPECT_EQ(m.cleaned_cols(), 3);  // its width
   EXPECT_EQ(m.cp(), 1.25);
   EXPECT_EQ(m.reward(), -2.0);
+  EXPECT_EQ(m.episode_return(), 17.5);
   const AgentResult back = from_msg(m);
+  EXPECT_EQ(back.episode_return, 17.5);
   EXPECT_EQ(back.position.row, 4);
   EXPECT_EQ(back.position.col, 9);
   EXPECT_EQ(back.cleaned, cv::Rect(8, 3, 3, 2));

@@ -1,6 +1,7 @@
 #include "checkpoint/server_state.h"
 
 #include <bit>
+#include <cmath>
 #include <variant>
 
 #include <fmt/format.h>
@@ -158,6 +159,7 @@ void save_server_state(const fs::path& file, const ServerState& state) {
   for (std::uint32_t id : state.team) m.add_team(id);
   if (state.in_episode) *m.mutable_episode() = episode_message(file, state.episode);
   m.set_total_reward(state.total_reward);
+  for (double r : state.robot_returns) m.add_robot_returns(r);
   m.set_episodes_done(state.episodes_done);
   m.set_episodes_csv_bytes(state.episodes_csv_bytes);
   m.set_steps_csv_bytes(state.steps_csv_bytes);
@@ -191,6 +193,17 @@ ServerState load_server_state(const fs::path& file, const sim::StationMap& map) 
   s.team.assign(m.team().begin(), m.team().end());
   if (s.in_episode) s.episode = episode_of(file, m.episode(), map);
   s.total_reward = m.total_reward();
+  if (!std::isfinite(s.total_reward)) {
+    throw CheckpointError(fmt::format("{}: the episode's total reward is {}", file.string(), s.total_reward));
+  }
+  s.robot_returns.assign(m.robot_returns().begin(), m.robot_returns().end());
+  if (!s.robot_returns.empty() && s.robot_returns.size() != s.team.size()) {
+    throw CheckpointError(fmt::format("{}: {} robots' returns for a team of {}", file.string(), s.robot_returns.size(),
+                                      s.team.size()));
+  }
+  for (double r : s.robot_returns) {
+    if (!std::isfinite(r)) throw CheckpointError(fmt::format("{}: a robot's return is {}", file.string(), r));
+  }
   s.episodes_done = m.episodes_done();
   s.episodes_csv_bytes = m.episodes_csv_bytes();
   s.steps_csv_bytes = m.steps_csv_bytes();

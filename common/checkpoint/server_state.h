@@ -47,6 +47,9 @@ struct ServerState {
   std::vector<std::uint32_t> team;  // agent ids, in robot index order
   sim::EpisodeSnapshot episode;     // saved and loaded only when in_episode
   double total_reward = 0.0;        // the recorder's running total for the episode
+  // In an episode: each robot's rewards so far, by robot index (as many as `team`). A state saved
+  // before they were kept holds none: the robots' returns then count from the restart.
+  std::vector<double> robot_returns;
   int episodes_done = 0;
   // Byte sizes of the run folder's CSV files when the state was taken.
   std::uint64_t episodes_csv_bytes = 0;

@@ -56,6 +56,7 @@ struct AgentResult {
   double cp = 0.0;
   double reward = 0.0;
   bool done = false;
+  double episode_return = 0.0;  // its rewards summed over the episode, this step's included
 };
 
 // railsan/agent_action: an agent's move for one step. `action` as it came (sim::action_from_index

@@ -98,12 +98,23 @@ msg::AgentResult to_msg(const AgentResult& r) {
   m.cp(r.cp);
   m.reward(r.reward);
   m.done(r.done);
+  m.episode_return(r.episode_return);
   return m;
 }
 
 AgentResult from_msg(const msg::AgentResult& m) {
-  return {m.agent_id(), m.run_id(), m.episode(), m.step(), {m.row(), m.col()}, m.moved(), m.acted(),
-          cv::Rect(m.cleaned_col(), m.cleaned_row(), m.cleaned_cols(), m.cleaned_rows()), m.cp(), m.reward(), m.done()};
+  return {m.agent_id(),
+          m.run_id(),
+          m.episode(),
+          m.step(),
+          {m.row(), m.col()},
+          m.moved(),
+          m.acted(),
+          cv::Rect(m.cleaned_col(), m.cleaned_row(), m.cleaned_cols(), m.cleaned_rows()),
+          m.cp(),
+          m.reward(),
+          m.done(),
+          m.episode_return()};
 }
 
 msg::AgentAction to_msg(const AgentAction& a) {

@@ -7,6 +7,7 @@ namespace railsan::runner {
 void EpisodeRecorder::begin(int episode_index, const sim::Episode& episode) {
   episode_index_ = episode_index;
   total_reward_ = 0.0;
+  robot_returns_.assign(static_cast<std::size_t>(episode.robot_count()), 0.0);
   frame(episode);
   timeline(episode, 0.0);
 }
@@ -17,6 +18,7 @@ double EpisodeRecorder::record_step(const sim::Episode& episode, const sim::Step
   for (std::size_t k = 0; k < out.robots.size(); ++k) {
     const sim::RobotStep& r = out.robots[k];
     team_reward += r.reward;
+    if (k < robot_returns_.size()) robot_returns_[k] += r.reward;
     if (folder_) {
       folder_->add_step({episode_index_, out.step, static_cast<int>(k), actions[k] ? static_cast<int>(*actions[k]) : -1,
                          r.position.row, r.position.col, r.moved, r.cp, r.reward, out.metrics.clean_fraction,

@@ -5,6 +5,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "runlog/run_folder.h"
 #include "sim/episode.h"
@@ -19,10 +20,13 @@ class EpisodeRecorder {
 
   void begin(int episode_index, const sim::Episode& episode);
   // Goes on with an episode restored from a persisted state: its rows up to now are in the folder
-  // already, so nothing is written; the running total is the one saved with it.
-  void resume(int episode_index, double total_reward) {
+  // already, so nothing is written; the running totals are the ones saved with it (`robot_returns`
+  // empty: each robot's counts from now).
+  void resume(int episode_index, double total_reward, std::vector<double> robot_returns, int robots) {
     episode_index_ = episode_index;
     total_reward_ = total_reward;
+    robot_returns_ = std::move(robot_returns);
+    robot_returns_.resize(static_cast<std::size_t>(robots), 0.0);
   }
   // After every step; `actions[k]` is robot k's action (nullopt: it idled). Returns the team reward.
   double record_step(const sim::Episode& episode, const sim::StepOutcome& out,
@@ -31,6 +35,8 @@ class EpisodeRecorder {
   runlog::EpisodeRow finish(const sim::Episode& episode, const std::string& policy_label);
 
   double total_reward() const { return total_reward_; }
+  // Each robot's rewards summed over the episode so far, by robot index.
+  const std::vector<double>& robot_returns() const { return robot_returns_; }
 
  private:
   void frame(const sim::Episode& episode) const;
@@ -41,6 +47,7 @@ class EpisodeRecorder {
   int cell_px_;
   int episode_index_ = 0;
   double total_reward_ = 0.0;
+  std::vector<double> robot_returns_;
 };
 
 }  // namespace railsan::runner

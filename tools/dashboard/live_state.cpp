@@ -85,12 +85,15 @@ void LiveState::on_frame(protocol::HeatmapFrame f) {
 void LiveState::on_result(const protocol::AgentResult& r) {
   std::lock_guard<std::mutex> lock(mutex_);
   const auto at = index_of_.find(r.agent_id);
-  if (!map_ || r.run_id != run_id_ || r.episode != episode_ || at == index_of_.end()) return refuse("agent_result");
+  if (!map_ || r.run_id != run_id_ || r.episode != episode_ || at == index_of_.end() || !std::isfinite(r.reward) ||
+      !std::isfinite(r.episode_return)) {
+    return refuse("agent_result");
+  }
   RobotView& robot = robots_[at->second];
   if (r.step <= robot.result_step) return;  // a repeat
   robot.result_step = r.step;
   robot.reward = r.reward;
-  robot.episode_return += r.reward;
+  robot.episode_return = r.episode_return;  // the server's sum: right even when results were missed
   const cv::Rect cleaned = r.cleaned & cv::Rect(0, 0, map_->cols(), map_->rows());
   if (cleaned.area() > 0) {
     cv::Mat1b part = wake_(cleaned);

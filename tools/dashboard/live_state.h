@@ -34,7 +34,7 @@ struct RobotView {
   int footprint_radius_cells = 1;
   std::uint32_t result_step = 0;  // the step of its last result (0: none yet this episode)
   double reward = 0.0;            // Eq. (2) in that step
-  double episode_return = 0.0;    // its rewards summed over the episode up to that step
+  double episode_return = 0.0;    // its rewards summed over the episode up to that step (the server's sum)
   std::deque<sim::Cell> trail;
 };
 
