@@ -12,7 +12,7 @@ namespace railsan::agent {
 template <typename V>
 void declare(V& v, AgentOptions& o) {
   v.option("--id", o.id, "this robot's agent id (unique in the fleet)").required().check(CLI::Range(0, 65535));
-  v.option("--policy", o.policy, "random, greedy or dqn (learns online from its rewards)")
+  v.option("--policy", o.policy, "a baseline (random, greedy, planner, sweep, lookahead) or dqn (learns online from its rewards)")
       .check(CLI::IsMember(runner::robot_policy_names())).capture_default_str();
   v.option("--dqn-preset", o.dqn_preset, "dqn: hyperparameter preset").check(CLI::IsMember(dqn::preset_names()))
       .capture_default_str();

@@ -238,5 +238,53 @@ TEST_F(Experiment, Case2AndFigure2RunMovingCrowds) {
   EXPECT_EQ(f[0].at("seed"), f[1].at("seed"));  // the same episode for both teams
 }
 
+// Moving crowds play the team trained under them where one ships for the team size (here a
+// folder holding only a 2-robot one), and the case-1 team otherwise; case 1 never takes them.
+TEST_F(Experiment, MovingCrowdsPlayTheCrowdTeamWhereThereIsOne) {
+  const fs::path crowd = dir_ / "crowd-teams";
+  fs::create_directories(crowd);
+  const fs::path shipped = fs::path(RAILSAN_SOURCE_DATA_DIR) / "teams";
+  fs::copy(shipped / "termini-fast-2r", crowd / "termini-fast-2r");
+  const fs::path out = dir_ / "case2";
+  ASSERT_EQ(railsan("experiment case2 --episodes 1 --robots 2,4 --policies dqn --clusters 30 --seed 9 --crowd-teams " +
+                        crowd.string() + " --out " + out.string() + " --set episode.max_steps=8" + domain(),
+                    "c2"),
+            0)
+      << err("c2");
+  const auto plan = nlohmann::json::parse(read_file(out / "experiment.json"));
+  EXPECT_EQ(plan.at("dqn_teams"), (nlohmann::json{fs::absolute(crowd / "termini-fast-2r").string(),
+                                                  fs::absolute(shipped / "termini-fast-4r").string()}));
+  EXPECT_EQ(rows(out / "episodes.csv").size(), 2u);  // both teams played
+
+  // By default (no --teams), case 2 takes the shipped teams/crowd/ ones where they exist.
+  const fs::path plain = dir_ / "case2-default";
+  ASSERT_EQ(railsan("experiment case2 --episodes 1 --robots 2 --policies dqn --clusters 30 --seed 9 --out " +
+                        plain.string() + " --set episode.max_steps=8" + domain(),
+                    "c2d"),
+            0)
+      << err("c2d");
+  const fs::path crowd2 = shipped / "crowd" / "termini-fast-2r";
+  const fs::path expected = fs::exists(crowd2 / "team.json") ? crowd2 : shipped / "termini-fast-2r";
+  EXPECT_EQ(nlohmann::json::parse(read_file(plain / "experiment.json")).at("dqn_teams"),
+            (nlohmann::json{fs::absolute(expected).string()}));
+
+  const fs::path one = dir_ / "case1";
+  ASSERT_EQ(railsan("experiment case1 --episodes 1 --robots 2 --policies dqn --seed 9 --crowd-teams " + crowd.string() +
+                        " --out " + one.string() + kShort + domain(),
+                    "c1"),
+            0)
+      << err("c1");
+  EXPECT_EQ(nlohmann::json::parse(read_file(one / "experiment.json")).at("dqn_teams"),
+            (nlohmann::json{fs::absolute(shipped / "termini-fast-2r").string()}));
+  // A folder that is not there is refused, naming it.
+  EXPECT_EQ(railsan("experiment case2 --robots 2 --policies dqn --crowd-teams " + (dir_ / "nowhere").string() +
+                        " --out " + (dir_ / "never").string() + domain(),
+                    "bad"),
+            1);  // as the other refusals of a plan
+  EXPECT_FALSE(fs::exists(dir_ / "never" / "runs"));
+  EXPECT_NE(err("bad").find("--crowd-teams " + (dir_ / "nowhere").string() + ": no such folder"), std::string::npos)
+      << err("bad");
+}
+
 }  // namespace
 }  // namespace railsan::test

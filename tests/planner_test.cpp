@@ -1,5 +1,5 @@
 // The path-following baselines on hand-made stations: the shared shortest paths (grid_paths), the
-// priority planner and the area-split coverage sweep.
+// priority planner and the area-split coverage sweep; and the lookahead against greedy.
 #include <chrono>
 #include <cstdio>
 #include <stdexcept>
@@ -10,6 +10,8 @@
 
 #include "mapio/map_loader.h"
 #include "grid/grid_paths.h"
+#include "policy/greedy_policy.h"
+#include "policy/lookahead_policy.h"
 #include "policy/planner_policy.h"
 #include "policy/sweep_policy.h"
 #include "sim/episode.h"
@@ -422,15 +424,90 @@ TEST(SweepPolicy, EachRobotCleansOnlyItsOwnStripOnceThere) {
   EXPECT_EQ(cv::countNonZero(covered), 9 * 12);  // together, once there, they cover everything
 }
 
+// ---- lookahead ---------------------------------------------------------------------------------
+
+// A corridor one cell high (walls above and below: only E and W move), a single-cell footprint, the
+// robot at column 5 and priorities set by hand (sums exact in binary). Depth 3 throughout.
+struct Corridor {
+  std::shared_ptr<const sim::StationMap> map = drawn_map({"###########", "...........", "###########"});
+  cv::Mat1f priority = cv::Mat1f(3, 11, 0.0f);
+  Observation at_five() const { return {priority, *map, {1, 5}, 0, 0}; }
+  Action lookahead(std::uint64_t seed) const {
+    LookaheadPolicy p;
+    p.reset(seed);
+    return p.act(at_five());
+  }
+};
+
+TEST(Lookahead, TakesTheRowWorthMoreCellsForTheSamePriorityWhereGreedyTakesTheNearestPeak) {
+  // 0.5 next door east; 0.25 in each of the three cells west. Every three-move sequence, by hand:
+  // W W W cleans 0.75 in 3 dirty cells; W E E 0.25 + 0.5 (2 cells); E W W 0.5 + 0.25 (2 cells);
+  // E E E 0.5; a blocked first move (stay) at most 0.5. So: west. Counting the east cell again on
+  // a way back (E W E: 1.0) would send it east.
+  Corridor c;
+  c.priority(1, 6) = 0.5f;
+  for (int col : {4, 3, 2}) c.priority(1, col) = 0.25f;
+  for (std::uint64_t seed : {1u, 2u, 3u}) {
+    GreedyPolicy greedy;
+    greedy.reset(seed);
+    EXPECT_EQ(greedy.act(c.at_five()), Action::E) << "seed " << seed;
+    EXPECT_EQ(c.lookahead(seed), Action::W) << "seed " << seed;
+  }
+}
+
+TEST(Lookahead, PutsPriorityBeforeTheCountOfDirtyCells) {
+  // 0.5 in each of the two cells east (E E: 1.0 in 2 cells) against 0.25 in each of the three west
+  // (W W W: 0.75 in 3). More priority wins, though west has more dirty cells.
+  Corridor c;
+  for (int col : {6, 7}) c.priority(1, col) = 0.5f;
+  for (int col : {4, 3, 2}) c.priority(1, col) = 0.25f;
+  for (std::uint64_t seed : {1u, 2u, 3u}) EXPECT_EQ(c.lookahead(seed), Action::E) << "seed " << seed;
+}
+
+TEST(Lookahead, EachFirstMoveIsSearchedOnTheMapAsObservedNotAsAnEarlierMoveLeftIt) {
+  // Open station, single-cell footprint at (5, 5); 0.25 at (5,4), (6,4) and (7,4). Only W S S
+  // cleans all three (0.75): no other first move reaches three of them in three moves. SW is
+  // searched before W and cleans (6,4) first; had its cleaning been left in the copy, W would find
+  // 0.5 and tie with SW.
+  auto map = open_map(11, 11);
+  cv::Mat1f priority(11, 11, 0.0f);
+  for (int r : {5, 6, 7}) priority(r, 4) = 0.25f;
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+    LookaheadPolicy p;
+    p.reset(seed);
+    EXPECT_EQ(p.act({priority, *map, {5, 5}, 0, 0}), Action::W) << "seed " << seed;
+  }
+}
+
+TEST(Lookahead, SeesPastAnEmptyCellWhereGreedySeesNothing) {
+  // 0.5 two cells east, 0.25 two cells west, nothing next door: greedy's footprint scores tie at 0
+  // (and its views, which take in the whole corridor), so it goes either way at random; the lookahead
+  // finds E E (0.5) better than W W (0.25) on every seed.
+  Corridor c;
+  c.priority(1, 7) = 0.5f;
+  c.priority(1, 3) = 0.25f;
+  int greedy_east = 0;
+  for (std::uint64_t seed = 1; seed <= 40; ++seed) {
+    EXPECT_EQ(c.lookahead(seed), Action::E) << "seed " << seed;
+    GreedyPolicy greedy;
+    greedy.reset(seed);
+    const Action a = greedy.act(c.at_five());
+    EXPECT_TRUE(a == Action::E || a == Action::W);
+    greedy_east += a == Action::E ? 1 : 0;
+  }
+  EXPECT_GT(greedy_east, 5);  // both ways, by its random tie-break
+  EXPECT_LT(greedy_east, 35);
+}
+
 TEST(PolicyRegistry, ListsThePlannersAfterTheFirstBaselinesAndNamesThemInErrors) {
-  EXPECT_EQ(policy_names(), (std::vector<std::string>{"random", "greedy", "planner", "sweep"}));
+  EXPECT_EQ(policy_names(), (std::vector<std::string>{"random", "greedy", "planner", "sweep", "lookahead"}));
   EXPECT_EQ(make_policy("planner")->name(), "planner");
   EXPECT_EQ(make_policy("sweep")->name(), "sweep");
   try {
     make_policy("sweeper");
     FAIL() << "no exception";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("(available: random, greedy, planner, sweep)"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("(available: random, greedy, planner, sweep, lookahead)"), std::string::npos)
         << e.what();
   }
 }

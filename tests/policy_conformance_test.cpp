@@ -122,7 +122,7 @@ TEST(PolicyRegistry, NamesTheRegisteredPoliciesWhenAskedForAnUnknownOne) {
     runner::robot_policies().at("sweeper");
     FAIL() << "an unknown policy was made";
   } catch (const std::invalid_argument& e) {
-    EXPECT_STREQ(e.what(), "unknown policy 'sweeper' (available: random, greedy, planner, sweep, dqn)");
+    EXPECT_STREQ(e.what(), "unknown policy 'sweeper' (available: random, greedy, planner, sweep, lookahead, dqn)");
   }
 }
 
@@ -130,19 +130,20 @@ TEST(PolicyRegistry, RefusesANameTwice) {
   policy::PolicyRegistry r;
   policy::register_baselines(r);
   EXPECT_THROW(policy::register_baselines(r), std::logic_error);
-  EXPECT_EQ(r.names(), (std::vector<std::string>{"random", "greedy", "planner", "sweep"}));
+  EXPECT_EQ(r.names(), (std::vector<std::string>{"random", "greedy", "planner", "sweep", "lookahead"}));
 }
 
 TEST(DqnPresets, AreRegisteredOnceEachAndNamedInTheError) {
   EXPECT_EQ(dqn::preset_names(), (std::vector<std::string>{"fast", "paper", "small", "fast-nstep", "fast-per",
-                                                           "fast-dueling", "fast-plus", "fast-wide"}));
+                                                           "fast-dueling", "fast-plus", "fast-wide", "fast-dirt",
+                                                           "fast-mates", "fast-count"}));
   for (const std::string& name : dqn::preset_names()) EXPECT_EQ(dqn::preset(name).preset, name);
   try {
     dqn::preset("tiny");
     FAIL() << "an unknown preset was made";
   } catch (const std::invalid_argument& e) {
     EXPECT_STREQ(e.what(), "unknown DQN preset 'tiny' (available: fast, paper, small, fast-nstep, fast-per, "
-                 "fast-dueling, fast-plus, fast-wide)");
+                 "fast-dueling, fast-plus, fast-wide, fast-dirt, fast-mates, fast-count)");
   }
 }
 

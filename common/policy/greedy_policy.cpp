@@ -2,6 +2,7 @@
 
 #include <array>
 
+#include "policy/tie_break.h"
 #include "sim/rules.h"
 
 namespace railsan::policy {
@@ -34,15 +35,7 @@ sim::Action GreedyPolicy::act(const Observation& obs) {
     if (x.view != y.view) return x.view > y.view;
     return x.keeps_heading && !y.keeps_heading;
   };
-  auto same = [&](const Score& x, const Score& y) { return !better(x, y) && !better(y, x); };
-  int best = 0;
-  for (int a = 1; a < sim::kActionCount; ++a)
-    if (better(scores[a], scores[best])) best = a;
-  std::array<int, sim::kActionCount> ties{};
-  int n = 0;
-  for (int a = 0; a < sim::kActionCount; ++a)
-    if (same(scores[a], scores[best])) ties[n++] = a;
-  heading_ = ties[rng_.below(static_cast<std::uint64_t>(n))];
+  heading_ = best_move_at_random(scores, better, rng_);
   return static_cast<sim::Action>(heading_);
 }
 

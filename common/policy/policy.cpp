@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "policy/greedy_policy.h"
+#include "policy/lookahead_policy.h"
 #include "policy/planner_policy.h"
 #include "policy/random_policy.h"
 #include "policy/registry.h"
@@ -53,6 +54,7 @@ void register_baselines(PolicyRegistry& registry) {
   registry.add(baseline<GreedyPolicy>("greedy"));
   registry.add(baseline<PlannerPolicy>("planner"));
   registry.add(baseline<SweepPolicy>("sweep"));
+  registry.add(baseline<LookaheadPolicy>("lookahead"));
 }
 
 std::vector<std::string> policy_names() { return baselines().names(); }

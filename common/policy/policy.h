@@ -1,9 +1,9 @@
 #pragma once
 // What drives a robot. A policy sees exactly the paper's state (s, x): the priority map and its own
 // footprint (given as its cell and radius), plus the static station map that every agent receives.
-// The learners and greedy never look at the other robots (the paper's agents are anonymous to each
-// other); the coordinating planners read the team's cells, which the server publishes with every
-// heatmap frame. Random, greedy and the planners live here; the DQN plugs into the same interface.
+// Greedy and the paper's learners never look at the other robots (the paper's agents are anonymous
+// to each other); the coordinating planners, and learners with teammate channels (`fast-mates`),
+// read the team's cells, which the server publishes with every heatmap frame. Random, greedy and the planners live here; the DQN plugs into the same interface.
 #include <cstdint>
 #include <memory>
 #include <span>

@@ -46,7 +46,7 @@ class PolicyRegistry {
   std::vector<PolicyKind> kinds_;
 };
 
-// This library's policies: random, greedy, planner, sweep.
+// This library's policies: random, greedy, planner, sweep, lookahead.
 void register_baselines(PolicyRegistry& registry);
 
 }  // namespace railsan::policy

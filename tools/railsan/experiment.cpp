@@ -90,8 +90,8 @@ struct ExperimentCommand {
     cmd.add_option("--robots", plan.robots, "team sizes (default: case1/case2 2,4,6,8; figure2 0,2,4,6,8)")
         ->delimiter(',')->check(CLI::Range(0, 254));
     cmd.add_option("--policies", plan.policies,
-                   "policies (default: dqn,planner,sweep,greedy,random; figure2: dqn)")->delimiter(',')
-        ->check(CLI::IsMember({"dqn", "planner", "sweep", "greedy", "random"}));
+                   "policies (default: dqn,planner,sweep,greedy,random; figure2: dqn; also: lookahead)")->delimiter(',')
+        ->check(CLI::IsMember({"dqn", "planner", "sweep", "greedy", "random", "lookahead"}));
     cmd.add_option("--clusters", plan.clusters,
                    "case2/figure2: moving cluster counts (default: case2 100,400,700; figure2 700)")
         ->delimiter(',')->check(CLI::Range(1, 1'000'000));
@@ -99,6 +99,9 @@ struct ExperimentCommand {
     server.seed = kHeldOutSeed;  // training never uses it
     server.add_to(cmd, {"--seed"});
     cmd.add_option("--teams", plan.teams_dir, "dqn: folder with the trained teams <station>-fast-<N>r (default: the shipped teams/)");
+    cmd.add_option("--crowd-teams", plan.crowd_teams_dir,
+                   "dqn, case2/figure2: teams trained under moving crowds, played where this folder has one for the team "
+                   "size (default: the shipped teams/crowd/ when --teams is not given; 'none': only --teams)");
     cmd.add_option("--out", out, "experiment folder (default results/<kind>; the same command again resumes it)");
     dds.add_to(cmd);
     cmd.add_flag("--no-progress", no_progress, "no live progress bar");
@@ -126,7 +129,19 @@ struct ExperimentCommand {
     p.overrides = world.overrides;
     p.footprints = body.footprints;
     p.speeds = body.speeds;
-    p.teams_dir = fs::absolute(p.teams_dir.empty() ? fs::path(data_dir()) / "teams" : fs::path(p.teams_dir)).string();
+    const bool default_teams = p.teams_dir.empty();
+    p.teams_dir = fs::absolute(default_teams ? fs::path(data_dir()) / "teams" : fs::path(p.teams_dir)).string();
+    if (p.crowd_teams_dir == "none" || p.kind == "case1") {
+      p.crowd_teams_dir.clear();
+    } else if (p.crowd_teams_dir.empty()) {
+      if (default_teams) p.crowd_teams_dir = (fs::path(p.teams_dir) / "crowd").string();
+    } else {
+      std::error_code ec;
+      if (!fs::is_directory(p.crowd_teams_dir, ec)) {
+        throw std::invalid_argument(fmt::format("--crowd-teams {}: no such folder", p.crowd_teams_dir));
+      }
+      p.crowd_teams_dir = fs::absolute(p.crowd_teams_dir).string();
+    }
     return p;
   }
 

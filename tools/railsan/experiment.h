@@ -2,6 +2,7 @@
 // `railsan experiment`'s pieces: the plan (which runs make up a case study) and, in
 // experiment_results.cpp, what is read back from the finished runs and written as its tables and
 // plots.
+#include <algorithm>
 #include <cstdint>
 #include <filesystem>
 #include <map>
@@ -41,6 +42,9 @@ struct Plan {
   std::string config_path;
   std::vector<std::string> overrides;  // the user's --set, after the experiment's own
   std::string teams_dir;               // where the trained teams <station>-fast-<N>r are
+  // Moving crowds (case 2, Figure 2): teams trained under them, taken before teams_dir's where
+  // this folder has one for the station and team size (default teams/crowd; empty: none).
+  std::string crowd_teams_dir;
   std::vector<int> footprints, speeds;  // heterogeneous teams (BodyOptions); empty: the paper's robots
 
   std::vector<Cell> cells() const {
@@ -72,7 +76,24 @@ struct Plan {
   }
 
   fs::path team_of(const Cell& c) const {
-    return fs::path(teams_dir) / fmt::format("{}-fast-{}r", fs::path(map_path).stem().string(), c.robots);
+    const std::string name = fmt::format("{}-fast-{}r", fs::path(map_path).stem().string(), c.robots);
+    if (c.clusters > 0 && !crowd_teams_dir.empty()) {
+      const fs::path crowd = fs::path(crowd_teams_dir) / name;
+      std::error_code ec;
+      if (fs::exists(crowd / "team.json", ec)) return crowd;
+    }
+    return fs::path(teams_dir) / name;
+  }
+
+  // The team folder each dqn cell plays, in cell order, once each.
+  std::vector<std::string> dqn_teams() const {
+    std::vector<std::string> out;
+    for (const Cell& c : cells()) {
+      if (c.policy != "dqn") continue;
+      const std::string t = team_of(c).string();
+      if (std::find(out.begin(), out.end(), t) == out.end()) out.push_back(t);
+    }
+    return out;
   }
 
   json to_json() const {
@@ -82,7 +103,8 @@ struct Plan {
             {"seed", seed},                   {"robots", robots},   {"policies", policies},
             {"clusters", clusters},           {"steps", steps},     {"map", map_path},
             {"config", config_path},          {"set", overrides},   {"teams", teams_dir},
-            {"footprints", footprints},       {"speeds", speeds},   {"cells", cells_json}};
+            {"footprints", footprints},       {"speeds", speeds},   {"cells", cells_json},
+            {"dqn_teams", dqn_teams()}};
   }
 };
 

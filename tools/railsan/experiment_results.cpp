@@ -138,6 +138,7 @@ std::string policy_note(const std::string& p) {
   if (p == "planner") return "planner: shortest obstacle-aware path to the most valuable region no other robot claimed";
   if (p == "sweep") return "sweep: the free area split into one strip per robot, each swept boustrophedon-style";
   if (p == "greedy") return "greedy: the best neighbouring cell by priority";
+  if (p == "lookahead") return "lookahead: the first move of the best sequence of three by priority cleaned, then dirty cells";
   if (p == "random") return "random: uniform over the 8 moves";
   return p;
 }
