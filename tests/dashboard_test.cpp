@@ -162,7 +162,7 @@ class Dashboard : public ::testing::Test {
         std::vector<std::string>{bin("railsan-server"), "--domain", std::to_string(domain), "--map", default_map(), "--out",
                                  (dir_ / out).string(), "--agents", "2", "--episodes", std::to_string(episodes), "--seed",
                                  "7", "--set", "episode.max_steps=" + std::to_string(max_steps), "--frame-every", "0",
-                                 "--join-timeout", "30", "--progress"},
+                                 "--join-timeout", "120", "--progress"},
         dir_ / (out + ".out"), dir_ / (out + ".log"), std::vector<std::string>{kProfile});
   }
   std::unique_ptr<Process> agent(int domain, int id, const std::string& tag) {
@@ -407,7 +407,11 @@ TEST_F(Dashboard, BadClientsChangeNothingInTheRunAndTheDashboardKeepsAnswering) 
     send_text(fd, "GET /events HTTP/1.1\r\nHost: x\r\n\r\n");
     streams.push_back(fd);
   }
-  std::this_thread::sleep_for(300ms);
+  // Each is counted once the dashboard answers it (its headers and first event).
+  for (int fd : streams) {
+    pollfd p{fd, POLLIN, 0};
+    poll(&p, 1, static_cast<int>(scaled(std::chrono::milliseconds(5000)).count()));
+  }
   int refused_streams = 0;
   std::string refusal;
   {
@@ -455,7 +459,7 @@ TEST_F(Dashboard, BadClientsChangeNothingInTheRunAndTheDashboardKeepsAnswering) 
   // The robots start once the dashboard has the server's map, and the hostile clients with them:
   // on a loaded host (CI) the dashboard saw only the second of the two episodes when the robots
   // did not wait, and when the flood began before the map was asked for, the answer came after
-  // the server's 30 s join timeout.
+  // the server's join timeout (then 30 s).
   std::thread hostile;
   play(domain, "watched", {}, 60, [&] {
     ASSERT_TRUE(eventually([&] {

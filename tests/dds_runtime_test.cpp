@@ -48,7 +48,7 @@ class DdsRuntime : public ::testing::Test {
   std::unique_ptr<Process> server(int domain, std::vector<std::string> extra) {
     std::vector<std::string> argv{bin("railsan-server"), "--domain", std::to_string(domain), "--map", default_map(),
                                   "--out", (dir_ / "run").string(), "--frame-every", "0", "--progress", "--join-timeout",
-                                  "30"};
+                                  "120"};
     argv.insert(argv.end(), extra.begin(), extra.end());
     return std::make_unique<Process>(argv, dir_ / "server.out", dir_ / "server.log", std::vector<std::string>{kProfile});
   }
@@ -389,27 +389,34 @@ TEST_F(DdsRuntime, ALateJoinerReceivesTheMapAndPlaysTheNextEpisode) {
 TEST_F(DdsRuntime, RealTimeModeStepsOnAFixedTickWithoutWaiting) {
   ShmGuard shm;
   const int domain = test_domain(5);
-  // 60 steps at a 20 ms tick with 2 agents: the tick neither waits for late actions nor runs
-  // ahead, so the episode takes about 1.2 s however fast the agents answer.
+  // 150 steps at a 20 ms tick with 2 agents: the tick neither waits for late actions nor runs
+  // ahead, so the episode takes about 3 s however fast the agents answer.
   auto s = server(domain, {"--agents", "2", "--episodes", "1", "--mode", "realtime", "--tick-ms", "20", "--set",
-                           "episode.max_steps=60", "--set", "episode.goal_clean_fraction=1", "--set", "crowd.moving=true"});
+                           "episode.max_steps=150", "--set", "episode.goal_clean_fraction=1", "--set", "crowd.moving=true"});
   auto a0 = agent(domain, 0), a1 = agent(domain, 1);
   ASSERT_TRUE(eventually([&] { return contains(dir_ / "server.log", "episode 1/1 starts"); }, 30s));
   const auto started = std::chrono::steady_clock::now();
   ASSERT_TRUE(s->wait_for(30s));
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   EXPECT_EQ(s->status(), 0) << read_file(dir_ / "server.log");
-  EXPECT_GT(seconds, 60 * 0.020 * 0.9);  // the tick paced the episode...
+  EXPECT_GT(seconds, 150 * 0.020 * 0.9);  // the tick paced the episode...
   const auto rows = episodes();
   ASSERT_EQ(rows.size(), 1u);
-  EXPECT_EQ(rows[0][4], "60");
+  EXPECT_EQ(rows[0][4], "150");
   EXPECT_EQ(summary()["mode"], "realtime");
-  // ...and the robots moved: most steps had both actions in time.
-  std::size_t acted = 0, total = 0;
+  // ...and the robots moved: most steps of the second half had both actions in time (in the first,
+  // a loaded host may still be matching the robots' result readers, which the tick does not wait for).
+  std::size_t acted = 0, total = 0, late_half = 0;
   const auto steps = split_lines(read_file(dir_ / "run" / "steps.csv"));
-  for (std::size_t i = 1; i < steps.size(); ++i, ++total) acted += split_csv(steps[i])[11] == "1";
-  EXPECT_EQ(total, 120u);
-  EXPECT_GT(acted, total / 2);
+  for (std::size_t i = 1; i < steps.size(); ++i, ++total) {
+    const auto f = split_csv(steps[i]);
+    if (std::stoi(f[1]) <= 75) continue;  // steps count from 1
+    ++late_half;
+    acted += f[11] == "1";
+  }
+  EXPECT_EQ(total, 300u);
+  EXPECT_EQ(late_half, 150u);
+  EXPECT_GT(acted, late_half / 2);
   for (auto* a : {a0.get(), a1.get()}) {
     ASSERT_TRUE(a->wait_for(10s));
     EXPECT_EQ(a->status(), 0);
@@ -477,6 +484,17 @@ class Intruder {
     }
   }
 
+  // Whether the server has matched every one of the writers it reads (it opens a partition's
+  // readers when it discovers a writer there); telemetry is volatile, and a sample written before
+  // the match would be lost.
+  bool server_matched() const {
+    for (std::uint32_t id : kIds) {
+      if (hello_.at(id)->matched() == 0 || action_.at(id)->matched() == 0 || telemetry_.at(id)->matched() == 0) return false;
+    }
+    return true;
+  }
+  // Whether `agents` agents have matched the forged frames' and controls' writers.
+  bool agents_matched(std::size_t agents) const { return frame_.matched() >= agents && control_.matched() >= agents; }
   std::optional<msg::StationMap> map() {
     std::lock_guard<std::mutex> lock(mutex_);
     return map_;
@@ -598,10 +616,18 @@ TEST_F(DdsRuntime, HostileMessagesAreRejectedCountedAndTheRunGoesOn) {
   auto s = server(domain, {"--agents", "2", "--episodes", "3", "--action-timeout-ms", "100", "--set",
                            "episode.max_steps=4000", "--set", "episode.goal_clean_fraction=1", "--set",
                            "crowd.moving=true"});
-  auto a0 = agent(domain, 0), a1 = agent(domain, 1);
+  std::unique_ptr<Process> a0, a1;
   {
+    // The agents start once the server has matched the intruder's writers (the server waits for
+    // them), and the intruder writes once the agents have matched its own: on a loaded host,
+    // discovery could otherwise still be going on when the forged samples are written.
     Intruder intruder(domain);
-    ASSERT_TRUE(eventually([&] { return intruder.map().has_value() && intruder.start_of(1).has_value(); }, 30s));
+    ASSERT_TRUE(eventually([&] { return intruder.server_matched(); }, 30s)) << read_file(dir_ / "server.log");
+    a0 = agent(domain, 0);
+    a1 = agent(domain, 1);
+    ASSERT_TRUE(eventually([&] {
+      return intruder.map().has_value() && intruder.start_of(1).has_value() && intruder.agents_matched(2);
+    }, 30s)) << read_file(dir_ / "server.log");
     const auto m = *intruder.map();
     const std::uint32_t run = m.run_id();
     const std::uint64_t hash = m.map_hash();

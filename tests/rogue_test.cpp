@@ -309,8 +309,8 @@ TEST_F(Rogue, AFloodOfActionsIsAccountedForSampleBySample) {
 }
 
 // A run in which the robots cannot act fails loudly: the server writes its run folder, then exits
-// 3 and says why. Robot 1 freezes (SIGSTOP) in its first episode: until its participant's 1.5 s
-// lease ends, every 200 ms step goes without its action, well over 5% of the 40.
+// 3 and says why. Robot 1 freezes (SIGSTOP) once it has joined: every 200 ms step goes without its
+// action, well over 5% of the 40.
 TEST_F(Rogue, ARunWhoseRobotsDidNotPlayFailsInsteadOfExitingZero) {
   ShmGuard shm;
   const int domain = test_domain(45);
@@ -319,10 +319,16 @@ TEST_F(Rogue, ARunWhoseRobotsDidNotPlayFailsInsteadOfExitingZero) {
   // Robot 1 announces a 60 s lease: stopped, it stays in the team for the whole episode (40 steps
   // of at most 200 ms each) instead of being dropped as lost after the usual 1.5 s, which a loaded
   // machine can reach within the first step or two (then the run rightly goes on without it).
-  auto a0 = agent(domain, 0, out), a1 = agent(domain, 1, out, {}, long_lease_profile());
-  ASSERT_TRUE(eventually([&] { return contains(out.string() + ".log", "starts with agents [0,1]"); }, 30s))
+  // It is stopped once it has joined and before robot 0 starts (the server waits for both): stopped
+  // only once the episode had started, it could act in most of the 40 steps before the signal
+  // came on a loaded host.
+  auto a1 = agent(domain, 1, out, {}, long_lease_profile());
+  ASSERT_TRUE(eventually([&] { return contains(out.string() + ".log", "agent 1 joined"); }, 30s))
       << read_file(out.string() + ".log") << read_file(out.string() + ".out");
   a1->signal(SIGSTOP);
+  auto a0 = agent(domain, 0, out);
+  ASSERT_TRUE(eventually([&] { return contains(out.string() + ".log", "starts with agents [0,1]"); }, 30s))
+      << read_file(out.string() + ".log") << read_file(out.string() + ".out");
   ASSERT_TRUE(s->wait_for(120s));
   a1->signal(SIGCONT);
   const std::string log = read_file(out.string() + ".log");

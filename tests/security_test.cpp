@@ -56,7 +56,7 @@ class Security : public ::testing::Test {
   std::string pki() const { return (dir_ / "pki").string(); }
   std::unique_ptr<Process> server(int domain, const std::string& security, std::vector<std::string> extra) {
     std::vector<std::string> argv{bin("railsan-server"), "--domain", std::to_string(domain), "--map", default_map(),
-                                  "--out", (dir_ / "run").string(), "--frame-every", "0", "--join-timeout", "30"};
+                                  "--out", (dir_ / "run").string(), "--frame-every", "0", "--join-timeout", "120"};
     if (!security.empty()) argv.insert(argv.end(), {"--security", security});
     argv.insert(argv.end(), extra.begin(), extra.end());
     return std::make_unique<Process>(argv, dir_ / "server.out", dir_ / "server.log", std::vector<std::string>{kProfile});
@@ -148,11 +148,17 @@ TEST_F(Security, OutsidersNeitherReadNorInjectAndAnAgentCannotPassForAnother) {
   const std::string timeout_ms = std::to_string(scaled(std::chrono::milliseconds(50)).count());
   auto s = server(domain, pki(), {"--agents", "2", "--episodes", "3", "--action-timeout-ms", timeout_ms, "--set",
                                   "episode.max_steps=150", "--set", "episode.goal_clean_fraction=1"});
-  auto a0 = agent(domain, 0, pki()), a1 = agent(domain, 1, pki());
+  std::unique_ptr<Process> a0, a1;
   {
     Probe insider(domain, {pki(), "agent-2"}, 2);
     Probe no_certificate(domain, {}, 0);
     Probe other_ca(domain, {(dir_ / "other-pki").string(), "agent-0"}, 0);
+    // The robots start once the server has matched the insider's hello writer (the server waits
+    // for them): secure discovery and its handshakes can take longer on a loaded host than the
+    // 450 steps, and the insider's hellos must reach the server while the run plays.
+    ASSERT_TRUE(eventually([&] { return insider.hello_matched(); }, 30s)) << read_file(dir_ / "server.log");
+    a0 = agent(domain, 0, pki());
+    a1 = agent(domain, 1, pki());
     ASSERT_TRUE(eventually([&] { return insider.map().has_value() && insider.frames() > 0; }, 30s))
         << read_file(dir_ / "server.log");
     const msg::StationMap m = *insider.map();

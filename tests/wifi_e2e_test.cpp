@@ -87,11 +87,11 @@ TEST_F(WifiE2e, AReplayIsAccountedForFoldedAtItsPeriodAndNeverShowsARawId) {
   ASSERT_GT(macs.size(), 10u);
   ASSERT_TRUE(std::regex_match(*macs.begin(), std::regex("02(:[0-9a-f]{2}){5}")));
 
-  // The replay runs first, 100x faster than the recording (people updates are VOLATILE: the listener
+  // The replay runs first, 40x faster than the recording (people updates are VOLATILE: the listener
   // must have matched before they go out), and stays on the domain a while: the server, started
   // after it, gets its last cluster update (TRANSIENT_LOCAL), so every fold uses that one.
   Listener listener(domain_);
-  auto wifi = start("wifi", {bin("railsan-wifi"), "replay", recording.string(), "--speed", "100", "--linger-s", "20",
+  auto wifi = start("wifi", {bin("railsan-wifi"), "replay", recording.string(), "--speed", "40", "--linger-s", "20",
                              "--domain", d, "--report", (dir_ / "report.json").string()});
   ASSERT_TRUE(eventually([&] { return fs::exists(dir_ / "report.json"); }, 30s)) << read_file(dir_ / "wifi.log");
   const auto report = nlohmann::json::parse(read_file(dir_ / "report.json"));
@@ -105,7 +105,7 @@ TEST_F(WifiE2e, AReplayIsAccountedForFoldedAtItsPeriodAndNeverShowsARawId) {
 
   auto server = start("server", {bin("railsan-server"), "--domain", d, "--map", default_map(), "--out",
                                  (dir_ / "run").string(), "--agents", "1", "--episodes", "1", "--crowd", "wifi",
-                                 "--frame-every", "0", "--set", "episode.max_steps=45", "--join-timeout", "30"});
+                                 "--frame-every", "0", "--set", "episode.max_steps=45", "--join-timeout", "120"});
   auto agent = start("agent", {bin("railsan-agent"), "--id", "0", "--domain", d, "--policy", "greedy"});
   ASSERT_TRUE(server->wait_for(60s));
   EXPECT_EQ(server->status(), 0) << read_file(dir_ / "server.log");
@@ -157,7 +157,7 @@ TEST_F(WifiE2e, HostileClusterSamplesAreDroppedAndCounted) {
   auto server = start("server", {bin("railsan-server"), "--domain", d, "--map", default_map(), "--out",
                                  (dir_ / "run").string(), "--agents", "1", "--episodes", "1", "--crowd", "wifi",
                                  "--frame-every", "0", "--set", "episode.max_steps=30", "--set", "episode.goal_clean_fraction=1",
-                                 "--join-timeout", "30"});
+                                 "--join-timeout", "120"});
   std::unique_ptr<Process> agent;
   {
     dds::Node node(domain_ + 1, "wifi-test-intruder", [](const std::string&) {});

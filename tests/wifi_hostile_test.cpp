@@ -606,10 +606,10 @@ TEST_F(RailsanWifi, TheShippedSampleGivesTheSameClustersAsBefore) {
     updates[o.seq()] = text;
   });
   const fs::path sample = fs::path(RAILSAN_SOURCE_DATA_DIR) / "maps" / "termini" / "wifi-sample.csv";
-  // The real station, at 100x (an update every 0.15 s), so that the listener gets every update.
+  // The real station, at 50x (an update every 0.3 s), so that the listener gets every update.
   // The golden file's salt: the ids' order decides the order of the sums behind each centre.
   std::ofstream(dir_ / "salt") << "golden\n";
-  const Outcome o = run_bounded({wifi_bin(), "replay", sample.string(), "--speed", "100", "--linger-s", "1", "--domain",
+  const Outcome o = run_bounded({wifi_bin(), "replay", sample.string(), "--speed", "50", "--linger-s", "1", "--domain",
                                  std::to_string(domain), "--report", (dir_ / "report.json").string(), "--salt-file",
                                  (dir_ / "salt").string()},
                                 dir_, "wifi", 60s);
@@ -626,9 +626,10 @@ TEST_F(RailsanWifi, TheShippedSampleGivesTheSameClustersAsBefore) {
     std::ofstream out(golden);
     for (const auto& [seq, text] : updates) out << text;
   }
-  // The golden updates by seq. The first update goes out as soon as the replay starts, possibly
-  // before the listener has matched (the writer keeps the latest only): from the third on, every
-  // one must have arrived; every one that arrived must be the golden one, byte for byte.
+  // The golden updates by seq. The first updates go out as soon as the replay starts, possibly
+  // before the listener has matched (the writer keeps the latest only; on a loaded host discovery
+  // can take a second or more): from the first one received on, every one must have arrived, the
+  // first no later than the seventh; every one that arrived must be the golden one, byte for byte.
   std::map<std::uint64_t, std::string> expected;
   for (const auto& line : split_lines(read_file(golden))) {
     if (line.rfind("update ", 0) == 0) expected[std::stoull(line.substr(7))] = "";
@@ -636,7 +637,11 @@ TEST_F(RailsanWifi, TheShippedSampleGivesTheSameClustersAsBefore) {
     expected.rbegin()->second += line + "\n";
   }
   ASSERT_EQ(expected.size(), 21u);
-  for (std::uint64_t seq = 3; seq <= 21; ++seq) EXPECT_TRUE(updates.count(seq)) << "update " << seq << " did not arrive";
+  ASSERT_FALSE(updates.empty()) << "no update arrived";
+  EXPECT_LE(updates.begin()->first, 7u) << "the listener matched only at update " << updates.begin()->first;
+  for (std::uint64_t seq = updates.begin()->first; seq <= 21; ++seq) {
+    EXPECT_TRUE(updates.count(seq)) << "update " << seq << " did not arrive";
+  }
   for (const auto& [seq, text] : updates) EXPECT_EQ(text, expected[seq]) << "update " << seq;
 }
 

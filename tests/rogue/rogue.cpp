@@ -201,10 +201,19 @@ class Rogue {
   }
 
   // Waits until every matched reader acknowledged everything written (a flood's samples have then
-  // all reached the server); false on timeout.
-  bool flush(double timeout_s) {
+  // all reached the server); false on timeout. With `until_matched`, each writer first waits for a
+  // matched reader (up to --wait-map): a writer nobody has matched yet has nothing to wait for, and
+  // its samples (a flood keeps them all) would reach the server only after the rogue said they had.
+  bool flush(double timeout_s, bool until_matched) {
     bool all = true;
+    const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(static_cast<int>(o_.wait_map_s * 1000));
     for (auto& [p, w] : writers_) {
+      fdds::PublicationMatchedStatus st;
+      while (until_matched && (w->get_publication_matched_status(st), st.current_count == 0) &&
+             std::chrono::steady_clock::now() < until) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      }
+      if (until_matched && st.current_count == 0) all = false;
       all = w->wait_for_acknowledgments(Duration_t(timeout_s)) == ReturnCode_t::RETCODE_OK && all;
     }
     return all;
@@ -305,7 +314,7 @@ int main(int argc, char** argv) {
       for (std::uint32_t k = 0; k < o.ids; ++k)
         for (int n = 0; n < per_id; ++n) written += r->write(o.first_id + k, *m, n);
     bool acked = true;
-    for (auto& r : rogues) acked = r->flush(100) && acked;
+    for (auto& r : rogues) acked = r->flush(100, o.attack == "flood") && acked;
     std::printf("{\"written\": %llu, \"acknowledged\": %s, \"participants\": %d, \"ids\": %u}\n",
                 static_cast<unsigned long long>(written), acked ? "true" : "false", o.participants, o.ids);
     std::fflush(stdout);
