@@ -1,6 +1,14 @@
 #pragma once
 // Real railsan processes for the cross-process tests: start, signal, wait, read their logs, and
 // check that nothing of theirs is left in /dev/shm afterwards.
+//
+// Discovery takes its time on a loaded host (CI: two cores, ctest -j2, seconds at worst), and a
+// greedy lockstep run of a few hundred steps can be over in less. A test in which anything must
+// see the run (a reader of the test's own, a dashboard, a probe, a rogue's writer that must reach
+// the server) therefore starts the robots only once that observer has matched the server: the
+// server waits for its robots, so nothing is played before the observer is there. The server's
+// --join-timeout is kept well above the scaled waits that come before the robots start. Most of
+// the flaky failures this project's CI has seen were this race.
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
