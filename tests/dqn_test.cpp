@@ -1,4 +1,7 @@
 // The DQN pieces: replay, epsilon schedule, encoders, TD targets, and a learner that learns.
+#include <array>
+#include <cstdlib>
+
 #include <gtest/gtest.h>
 
 #include "dqn/dqn_policy.h"
@@ -223,6 +226,61 @@ TEST(DqnPolicy, AddsTheCountBonusToTheLearnersRewardOnly) {
     EXPECT_FLOAT_EQ(p.learner().replay().at(0).reward, static_cast<float>(0.7 + bonus * 2));
     EXPECT_DOUBLE_EQ(p.episode_return(), 0.7);
   }
+}
+
+// A network whose values are the same for every state: every weight 0, and the last layer's bias
+// (one per action) `q`.
+void set_constant_values(DqnPolicy& p, const std::array<float, 8>& q) {
+  auto params = p.learner().main_network().params();
+  for (nn::Param* w : params) {
+    w->value.setZero();
+    ++w->version;
+  }
+  nn::Param* last_bias = params.back();
+  ASSERT_EQ(last_bias->value.size(), 8);
+  for (int a = 0; a < 8; ++a) last_bias->value(0, a) = q[static_cast<std::size_t>(a)];
+}
+
+// A greedy (not learning) robot never takes a move that the station blocks: where its network
+// values a move onto an obstacle or off the map the most, it takes the best of the moves that
+// leave its cell; its values otherwise decide as before. A learning robot's choice is its
+// network's; RAILSAN_DQN_BLOCKED_MOVES=1 restores the unguarded greedy choice.
+TEST(DqnPolicy, AGreedyRobotTakesTheBestMoveThatTheStationDoesNotBlock) {
+  // The robot at (1, 1), an obstacle to its east.
+  const auto map = test::drawn_map({"....",
+                                    "..#.",
+                                    "....",
+                                    "...."});
+  cv::Mat1f s(4, 4, 0.0f);
+  const sim::Cell at{1, 1};
+  using A = sim::Action;
+  const auto act = [&](DqnPolicy& p) { return p.act({s, *map, at, 1, 0, 0, {}, 1}); };
+  // Ranked E (blocked: the obstacle), then NE (free: (0, 2)), then the rest.
+  const std::array<float, 8> q{0.1f, 0.8f, 0.9f, 0.2f, 0.3f, 0.4f, 0.5f, 0.6f};
+  DqnPolicy greedy(small_preset(), map, 1, 7, false);
+  set_constant_values(greedy, q);
+  EXPECT_EQ(act(greedy), A::NE);
+  // Nothing blocked is preferred: the network's first choice stands.
+  std::array<float, 8> q_south = q;
+  q_south[4] = 2.0f;
+  set_constant_values(greedy, q_south);
+  EXPECT_EQ(act(greedy), A::S);
+  // At the corner (0, 0), N, NE, W, SW and NW leave the map: of E, SE and S, the best is taken.
+  const std::array<float, 8> off_map{0.9f, 0.9f, 0.1f, 0.3f, 0.2f, 0.9f, 0.9f, 0.9f};
+  set_constant_values(greedy, off_map);
+  EXPECT_EQ(greedy.act({s, *map, {0, 0}, 1, 0, 0, {}, 1}), A::SE);
+
+  setenv("RAILSAN_DQN_BLOCKED_MOVES", "1", 1);
+  DqnPolicy unguarded(small_preset(), map, 1, 7, false);
+  unsetenv("RAILSAN_DQN_BLOCKED_MOVES");
+  set_constant_values(unguarded, q);
+  EXPECT_EQ(act(unguarded), A::E);
+
+  DqnConfig no_exploring = small_preset();
+  no_exploring.epsilon = {0.0, 0.0, 1};
+  DqnPolicy learning(no_exploring, map, 1, 7, true);
+  set_constant_values(learning, q);
+  EXPECT_EQ(act(learning), A::E);
 }
 
 TEST(TdTargets, DqnAndDoubleDqnByHand) {

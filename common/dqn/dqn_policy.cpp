@@ -1,15 +1,22 @@
 #include "dqn/dqn_policy.h"
 
 #include <algorithm>
+#include <array>
+#include <cstdlib>
 #include <stdexcept>
+#include <string_view>
 
 #include "protocol/codec.h"
+#include "sim/rules.h"
 
 namespace railsan::dqn {
 
 DqnPolicy::DqnPolicy(DqnConfig config, std::shared_ptr<const sim::StationMap> map, int footprint_radius_cells,
                      std::uint64_t seed, bool learn)
-    : learner_(config, build_encoder(config, map, footprint_radius_cells), seed), learn_(learn) {}
+    : learner_(config, build_encoder(config, map, footprint_radius_cells), seed),
+      learn_(learn),
+      avoid_blocked_(std::getenv("RAILSAN_DQN_BLOCKED_MOVES") == nullptr ||
+                     std::string_view(std::getenv("RAILSAN_DQN_BLOCKED_MOVES")) != "1") {}
 
 void DqnPolicy::reset(std::uint64_t) {
   // The learner keeps its networks, replay and exploration schedule across episodes; only the
@@ -46,7 +53,22 @@ sim::Action DqnPolicy::act(const policy::Observation& observation) {
     learner_.main_network().set_half_inference(!learn_);
     half_for_learning_ = static_cast<int>(learn_);
   }
-  last_action_ = learner_.act(obs, learn_);
+  if (learn_ || !avoid_blocked_) {
+    last_action_ = learner_.act(obs, learn_);
+  } else {
+    // A greedy robot never takes a move that the station blocks (onto an obstacle or off the
+    // map): it would leave the robot, and so its observation, as they were, and the same choice
+    // would come again at every step until spreading changed the map under it. A shipped team's
+    // robot stood against a wall that way for its last 150+ steps of a held-out episode. Learning
+    // robots are left as they are (their exploring moves get them away, and their training stays
+    // as recorded).
+    std::array<bool, 8> allowed{};
+    for (int a = 0; a < sim::kActionCount; ++a) {
+      allowed[static_cast<std::size_t>(a)] =
+          !(sim::apply_move(observation.map, observation.self, static_cast<sim::Action>(a)) == observation.self);
+    }
+    last_action_ = learner_.act(obs, false, &allowed);
+  }
   last_obs_ = std::move(obs);
   return static_cast<sim::Action>(last_action_);
 }

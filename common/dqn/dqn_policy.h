@@ -27,6 +27,9 @@ class DqnPolicy final : public policy::Policy {
  private:
   DqnLearner learner_;
   bool learn_;
+  // Whether a greedy robot is kept from blocked moves (act); RAILSAN_DQN_BLOCKED_MOVES=1 in the
+  // environment lets it take them, as before the guard (to measure what the guard changes).
+  bool avoid_blocked_;
   int half_for_learning_ = -1;  // the learn_ that set_half_inference was last set for
   std::optional<RawObservation> last_obs_;  // s of the transition being completed
   int last_action_ = 0;

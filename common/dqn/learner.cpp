@@ -336,11 +336,18 @@ nn::Matrix DqnLearner::encode_batch(const std::vector<const RawObservation*>& ob
   return x;
 }
 
-int DqnLearner::act(const RawObservation& obs, bool explore) {
+int DqnLearner::act(const RawObservation& obs, bool explore, const std::array<bool, 8>* allowed) {
   if (explore && rng_.uniform01() < epsilon()) return static_cast<int>(rng_.below(8));
   const nn::Matrix q = main_.forward(encode_batch({&obs}));
   Eigen::Index best = 0;
   q.row(0).maxCoeff(&best);
+  if (allowed != nullptr && !(*allowed)[static_cast<std::size_t>(best)]) {
+    int masked = -1;  // the first of the allowed actions with the largest value, as maxCoeff picks
+    for (int a = 0; a < static_cast<int>(q.cols()) && a < 8; ++a) {
+      if ((*allowed)[static_cast<std::size_t>(a)] && (masked < 0 || q(0, a) > q(0, masked))) masked = a;
+    }
+    if (masked >= 0) best = masked;
+  }
   return static_cast<int>(best);
 }
 

@@ -144,8 +144,10 @@ class DqnLearner {
  public:
   DqnLearner(DqnConfig config, std::unique_ptr<Encoder> encoder, std::uint64_t seed);
 
-  // Epsilon-greedy (explore) or greedy (evaluation) action for an observation.
-  int act(const RawObservation& obs, bool explore);
+  // Epsilon-greedy (explore) or greedy (evaluation) action for an observation. With `allowed`, the
+  // greedy choice is the best action among the allowed ones (the exploring draw is not limited);
+  // when none is allowed, the best of all.
+  int act(const RawObservation& obs, bool explore, const std::array<bool, 8>* allowed = nullptr);
   // Stores a one-step transition (folded into n-step ones when n_step > 1); trains and syncs the
   // target when due. Returns true when it trained.
   bool observe(Transition t);
