@@ -96,7 +96,7 @@ TEST(DashboardInChromium, ThePageShowsTheStationAndTheNumbersOfTheRunFolderForIt
         std::vector<std::string>{bin("railsan-server"), "--domain", std::to_string(domain), "--map", default_map(), "--out",
                                  (dir / "run").string(), "--agents", "2", "--episodes", "1", "--seed", "11", "--mode",
                                  "realtime", "--tick-ms", "100", "--set", "episode.max_steps=150", "--set",
-                                 "episode.goal_clean_fraction=1", "--frame-every", "0", "--join-timeout", "120"},
+                                 "episode.goal_clean_fraction=1", "--frame-every", "0", "--join-timeout", join_timeout()},
         dir / "server.out", dir / "server.log", std::vector<std::string>{kProfile});
     // The robots start once the page shows the server's map: on a loaded host the dashboard once
     // discovered the server only as the 15-second episode ended.

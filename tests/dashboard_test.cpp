@@ -162,7 +162,7 @@ class Dashboard : public ::testing::Test {
         std::vector<std::string>{bin("railsan-server"), "--domain", std::to_string(domain), "--map", default_map(), "--out",
                                  (dir_ / out).string(), "--agents", "2", "--episodes", std::to_string(episodes), "--seed",
                                  "7", "--set", "episode.max_steps=" + std::to_string(max_steps), "--frame-every", "0",
-                                 "--join-timeout", "120", "--progress"},
+                                 "--join-timeout", join_timeout(), "--progress"},
         dir_ / (out + ".out"), dir_ / (out + ".log"), std::vector<std::string>{kProfile});
   }
   std::unique_ptr<Process> agent(int domain, int id, const std::string& tag) {

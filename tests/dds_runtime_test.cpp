@@ -48,7 +48,7 @@ class DdsRuntime : public ::testing::Test {
   std::unique_ptr<Process> server(int domain, std::vector<std::string> extra) {
     std::vector<std::string> argv{bin("railsan-server"), "--domain", std::to_string(domain), "--map", default_map(),
                                   "--out", (dir_ / "run").string(), "--frame-every", "0", "--progress", "--join-timeout",
-                                  "120"};
+                                  join_timeout()};
     argv.insert(argv.end(), extra.begin(), extra.end());
     return std::make_unique<Process>(argv, dir_ / "server.out", dir_ / "server.log", std::vector<std::string>{kProfile});
   }
@@ -493,8 +493,10 @@ class Intruder {
     }
     return true;
   }
-  // Whether `agents` agents have matched the forged frames' and controls' writers.
-  bool agents_matched(std::size_t agents) const { return frame_.matched() >= agents && control_.matched() >= agents; }
+  // Whether `agents` agents have matched the forged frames' writer (only agents read heatmaps; the
+  // controls' writer is also matched by the intruder's own reader, and keeps its samples for late
+  // readers).
+  bool agents_matched(std::size_t agents) const { return frame_.matched() >= agents; }
   std::optional<msg::StationMap> map() {
     std::lock_guard<std::mutex> lock(mutex_);
     return map_;

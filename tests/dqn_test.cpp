@@ -1,6 +1,8 @@
 // The DQN pieces: replay, epsilon schedule, encoders, TD targets, and a learner that learns.
 #include <array>
 #include <cstdlib>
+#include <optional>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -257,29 +259,34 @@ TEST(DqnPolicy, AGreedyRobotTakesTheBestMoveThatTheStationDoesNotBlock) {
   const auto act = [&](DqnPolicy& p) { return p.act({s, *map, at, 1, 0, 0, {}, 1}); };
   // Ranked E (blocked: the obstacle), then NE (free: (0, 2)), then the rest.
   const std::array<float, 8> q{0.1f, 0.8f, 0.9f, 0.2f, 0.3f, 0.4f, 0.5f, 0.6f};
+  // The guard's switch, as this test found it (restored at the end): off for the guarded robots.
+  const char* found = std::getenv("RAILSAN_DQN_BLOCKED_MOVES");
+  const std::optional<std::string> saved = found ? std::optional<std::string>(found) : std::nullopt;
+  unsetenv("RAILSAN_DQN_BLOCKED_MOVES");
   DqnPolicy greedy(small_preset(), map, 1, 7, false);
-  set_constant_values(greedy, q);
+  ASSERT_NO_FATAL_FAILURE(set_constant_values(greedy, q));
   EXPECT_EQ(act(greedy), A::NE);
   // Nothing blocked is preferred: the network's first choice stands.
   std::array<float, 8> q_south = q;
   q_south[4] = 2.0f;
-  set_constant_values(greedy, q_south);
+  ASSERT_NO_FATAL_FAILURE(set_constant_values(greedy, q_south));
   EXPECT_EQ(act(greedy), A::S);
   // At the corner (0, 0), N, NE, W, SW and NW leave the map: of E, SE and S, the best is taken.
   const std::array<float, 8> off_map{0.9f, 0.9f, 0.1f, 0.3f, 0.2f, 0.9f, 0.9f, 0.9f};
-  set_constant_values(greedy, off_map);
+  ASSERT_NO_FATAL_FAILURE(set_constant_values(greedy, off_map));
   EXPECT_EQ(greedy.act({s, *map, {0, 0}, 1, 0, 0, {}, 1}), A::SE);
 
   setenv("RAILSAN_DQN_BLOCKED_MOVES", "1", 1);
   DqnPolicy unguarded(small_preset(), map, 1, 7, false);
-  unsetenv("RAILSAN_DQN_BLOCKED_MOVES");
-  set_constant_values(unguarded, q);
+  if (saved) setenv("RAILSAN_DQN_BLOCKED_MOVES", saved->c_str(), 1);
+  else unsetenv("RAILSAN_DQN_BLOCKED_MOVES");
+  ASSERT_NO_FATAL_FAILURE(set_constant_values(unguarded, q));
   EXPECT_EQ(act(unguarded), A::E);
 
   DqnConfig no_exploring = small_preset();
   no_exploring.epsilon = {0.0, 0.0, 1};
   DqnPolicy learning(no_exploring, map, 1, 7, true);
-  set_constant_values(learning, q);
+  ASSERT_NO_FATAL_FAILURE(set_constant_values(learning, q));
   EXPECT_EQ(act(learning), A::E);
 }
 

@@ -7,7 +7,7 @@
 // see the run (a reader of the test's own, a dashboard, a probe, a rogue's writer that must reach
 // the server) therefore starts the robots only once that observer has matched the server: the
 // server waits for its robots, so nothing is played before the observer is there. The server's
-// --join-timeout is kept well above the scaled waits that come before the robots start. Most of
+// --join-timeout (join_timeout()) is scaled like those waits and kept well above them. Most of
 // the flaky failures this project's CI has seen were this race.
 #include <fcntl.h>
 #include <poll.h>
@@ -16,6 +16,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <filesystem>
@@ -38,6 +39,11 @@
 namespace railsan::test {
 
 inline std::string bin(const std::string& name) { return std::string(RAILSAN_BIN_DIR) + "/" + name; }
+// A test server's --join-timeout, in seconds: `seconds`, scaled as the tests' waits are
+// (RAILSAN_TEST_TIME_SCALE), so that it stays above the waits that come before the robots start.
+inline std::string join_timeout(int seconds = 120) {
+  return std::to_string(std::max<long long>(1, static_cast<long long>(seconds * time_scale() + 0.5)));
+}
 inline std::string default_map() { return std::string(RAILSAN_SOURCE_DATA_DIR) + "/maps/termini/termini.yaml"; }
 
 // A DDS domain for one test, distinct between test programs that CTest may run side by side, and

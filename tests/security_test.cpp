@@ -56,7 +56,7 @@ class Security : public ::testing::Test {
   std::string pki() const { return (dir_ / "pki").string(); }
   std::unique_ptr<Process> server(int domain, const std::string& security, std::vector<std::string> extra) {
     std::vector<std::string> argv{bin("railsan-server"), "--domain", std::to_string(domain), "--map", default_map(),
-                                  "--out", (dir_ / "run").string(), "--frame-every", "0", "--join-timeout", "120"};
+                                  "--out", (dir_ / "run").string(), "--frame-every", "0", "--join-timeout", join_timeout()};
     if (!security.empty()) argv.insert(argv.end(), {"--security", security});
     argv.insert(argv.end(), extra.begin(), extra.end());
     return std::make_unique<Process>(argv, dir_ / "server.out", dir_ / "server.log", std::vector<std::string>{kProfile});

@@ -174,7 +174,7 @@ TEST(ShmCleanup, ARunCleaningUpAfterAKillLeavesAnotherRunAlone) {
   fs::create_directories(dir / "foreign");
   ShmGuard guard;
   const int foreign_domain = test_domain(52);
-  auto foreign = server(foreign_domain, 1, dir / "foreign", true, 120);
+  auto foreign = server(foreign_domain, 1, dir / "foreign", true, std::stoi(join_timeout()));
   const std::set<std::string> foreign_files = families_once_on(foreign->pid(), foreign_domain);
 
   const std::string run = bin("railsan") + " run --robots 1 --policy greedy --transport discovery --episodes 1 --set "

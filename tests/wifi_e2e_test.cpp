@@ -105,7 +105,7 @@ TEST_F(WifiE2e, AReplayIsAccountedForFoldedAtItsPeriodAndNeverShowsARawId) {
 
   auto server = start("server", {bin("railsan-server"), "--domain", d, "--map", default_map(), "--out",
                                  (dir_ / "run").string(), "--agents", "1", "--episodes", "1", "--crowd", "wifi",
-                                 "--frame-every", "0", "--set", "episode.max_steps=45", "--join-timeout", "120"});
+                                 "--frame-every", "0", "--set", "episode.max_steps=45", "--join-timeout", join_timeout()});
   auto agent = start("agent", {bin("railsan-agent"), "--id", "0", "--domain", d, "--policy", "greedy"});
   ASSERT_TRUE(server->wait_for(60s));
   EXPECT_EQ(server->status(), 0) << read_file(dir_ / "server.log");
@@ -157,7 +157,7 @@ TEST_F(WifiE2e, HostileClusterSamplesAreDroppedAndCounted) {
   auto server = start("server", {bin("railsan-server"), "--domain", d, "--map", default_map(), "--out",
                                  (dir_ / "run").string(), "--agents", "1", "--episodes", "1", "--crowd", "wifi",
                                  "--frame-every", "0", "--set", "episode.max_steps=30", "--set", "episode.goal_clean_fraction=1",
-                                 "--join-timeout", "120"});
+                                 "--join-timeout", join_timeout()});
   std::unique_ptr<Process> agent;
   {
     dds::Node node(domain_ + 1, "wifi-test-intruder", [](const std::string&) {});

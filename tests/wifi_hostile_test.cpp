@@ -629,7 +629,8 @@ TEST_F(RailsanWifi, TheShippedSampleGivesTheSameClustersAsBefore) {
   // The golden updates by seq. The first updates go out as soon as the replay starts, possibly
   // before the listener has matched (the writer keeps the latest only; on a loaded host discovery
   // can take a second or more): from the first one received on, every one must have arrived, the
-  // first no later than the seventh; every one that arrived must be the golden one, byte for byte.
+  // first no later than the twelfth (3.6 s in); every one that arrived must be the golden one, byte
+  // for byte.
   std::map<std::uint64_t, std::string> expected;
   for (const auto& line : split_lines(read_file(golden))) {
     if (line.rfind("update ", 0) == 0) expected[std::stoull(line.substr(7))] = "";
@@ -638,7 +639,7 @@ TEST_F(RailsanWifi, TheShippedSampleGivesTheSameClustersAsBefore) {
   }
   ASSERT_EQ(expected.size(), 21u);
   ASSERT_FALSE(updates.empty()) << "no update arrived";
-  EXPECT_LE(updates.begin()->first, 7u) << "the listener matched only at update " << updates.begin()->first;
+  EXPECT_LE(updates.begin()->first, 12u) << "the listener matched only at update " << updates.begin()->first;
   for (std::uint64_t seq = updates.begin()->first; seq <= 21; ++seq) {
     EXPECT_TRUE(updates.count(seq)) << "update " << seq << " did not arrive";
   }

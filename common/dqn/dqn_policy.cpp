@@ -59,7 +59,7 @@ sim::Action DqnPolicy::act(const policy::Observation& observation) {
     // A greedy robot never takes a move that the station blocks (onto an obstacle or off the
     // map): it would leave the robot, and so its observation, as they were, and the same choice
     // would come again at every step until spreading changed the map under it. A shipped team's
-    // robot stood against a wall that way for its last 150+ steps of a held-out episode. Learning
+    // robot stood against a wall that way for the last 255 steps of a held-out episode. Learning
     // robots are left as they are (their exploring moves get them away, and their training stays
     // as recorded).
     std::array<bool, 8> allowed{};
