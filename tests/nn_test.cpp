@@ -108,6 +108,124 @@ TEST(Conv2dLayer, ForwardEqualsADirectConvolution) {
   }
 }
 
+// The layer's products read its polyphase working copy in wide rows. Two independent routes:
+// the forward must be bitwise the product of W with an explicit im2col matrix built by loops
+// (the same sums in the same order, so a network's outputs, and a shipped team's episodes, do not
+// move with the layout); the gradients must match sums in double precision over the plain image.
+// The shapes are the fast and small networks' layers, the paper network's first one, and odd
+// ones (a stride of 3, a kernel overhanging the input, padding wider than the kernel's reach),
+// on every micro-kernel this CPU runs.
+struct ConvCase {
+  Shape in;
+  int out_channels, kernel, stride, padding;
+};
+
+// patches(q, (b, p)) by loops over the unpadded image: zero where the kernel leaves it.
+Matrix explicit_patches(const ConvCase& cs, const Shape& out, const Matrix& x) {
+  const int k = cs.kernel, q_count = cs.in.channels * k * k, pixels = out.rows * out.cols;
+  Matrix patches = Matrix::Zero(q_count, x.rows() * pixels);
+  for (Eigen::Index b = 0; b < x.rows(); ++b)
+    for (int c = 0; c < cs.in.channels; ++c)
+      for (int i = 0; i < k; ++i)
+        for (int j = 0; j < k; ++j)
+          for (int oy = 0; oy < out.rows; ++oy)
+            for (int ox = 0; ox < out.cols; ++ox) {
+              const int yy = oy * cs.stride - cs.padding + i, xx = ox * cs.stride - cs.padding + j;
+              if (yy < 0 || yy >= cs.in.rows || xx < 0 || xx >= cs.in.cols) continue;
+              patches((c * k + i) * k + j, b * pixels + oy * out.cols + ox) =
+                  x(b, (c * cs.in.rows + yy) * cs.in.cols + xx);
+            }
+  return patches;
+}
+
+TEST(Conv2dLayer, TheWorkingCopyChangesNeitherTheForwardsSumsNorTheGradients) {
+  const std::vector<ConvCase> cases = {
+      {{4, 21, 21}, 16, 3, 1, 1},  {{16, 21, 21}, 32, 3, 2, 0}, {{32, 10, 10}, 32, 3, 2, 0},  // fast
+      {{16, 11, 11}, 32, 3, 2, 0},                                                           // small
+      {{2, 100, 172}, 32, 8, 4, 0},                                                          // paper conv1
+      {{3, 8, 7}, 5, 4, 3, 2},     {{4, 2, 2}, 3, 3, 2, 0},     {{2, 5, 6}, 2, 3, 1, 2},     {{1, 9, 9}, 2, 4, 2, 0}};
+  const gemm::Kernel original = gemm::current();
+  for (gemm::Kernel kernel : {gemm::Kernel::kPortable, gemm::Kernel::kAvx2, gemm::Kernel::kAvx512}) {
+    if (!gemm::use(kernel)) continue;
+    for (const ConvCase& cs : cases) {
+      SCOPED_TRACE(testing::Message() << gemm::name(kernel) << ": " << cs.in.channels << "x" << cs.in.rows << "x"
+                                      << cs.in.cols << " kernel " << cs.kernel << " stride " << cs.stride << " padding "
+                                      << cs.padding);
+      base::Rng rng(31);
+      Conv2d conv(cs.in, cs.out_channels, cs.kernel, cs.stride, cs.padding, rng);
+      const Shape out = conv.output_shape();
+      Param& w = *conv.params()[0];
+      Param& bias = *conv.params()[1];
+      for (int o = 0; o < cs.out_channels; ++o) bias.value(0, o) = 0.1f * static_cast<float>(o % 5) - 0.2f;
+      const int batch = 3, pixels = out.rows * out.cols, q_count = static_cast<int>(w.value.cols());
+      const Matrix x = random_matrix(batch, cs.in.size(), rng);
+      const Matrix y = conv.forward(x);
+
+      // Forward: bias + W * patches, on the same product over strided tables.
+      const Matrix patches = explicit_patches(cs, out, x);
+      Matrix expected(cs.out_channels, batch * pixels);
+      for (int o = 0; o < cs.out_channels; ++o) expected.row(o).setConstant(bias.value(0, o));
+      const auto w_rows = gemm::strided(cs.out_channels, q_count), depth = gemm::strided(q_count, 1);
+      const auto p_rows = gemm::strided(batch * pixels, 1), p_depth = gemm::strided(q_count, batch * pixels);
+      const auto c_rows = gemm::strided(cs.out_channels, batch * pixels), c_cols = gemm::strided(batch * pixels, 1);
+      gemm::multiply(cs.out_channels, batch * pixels, q_count, {w.value.data(), w_rows.data(), depth.data()},
+                     {patches.data(), p_rows.data(), p_depth.data()}, {expected.data(), c_rows.data(), c_cols.data()},
+                     true);
+      int differ = 0;
+      for (int b = 0; b < batch; ++b)
+        for (int o = 0; o < cs.out_channels; ++o)
+          for (int p = 0; p < pixels; ++p) differ += y(b, o * pixels + p) != expected(o, b * pixels + p);
+      EXPECT_EQ(differ, 0) << "of " << batch * cs.out_channels * pixels << " outputs";
+
+      // Gradients: dW(o, q) = sum dy(o, (b, p)) patches(q, (b, p)); db(o) = sum dy; dx by
+      // scattering W^T dy back over the kernel's reach, all in double.
+      const Matrix dy = random_matrix(batch, out.size(), rng);
+      for (Param* p : conv.params()) p->grad.setZero();
+      const Matrix dx = conv.backward(dy);
+      double worst_w = 0, worst_b = 0, worst_x = 0, scale_w = 0, scale_x = 0;
+      for (int o = 0; o < cs.out_channels; ++o) {
+        double db = 0;
+        for (int b = 0; b < batch; ++b)
+          for (int p = 0; p < pixels; ++p) db += dy(b, o * pixels + p);
+        worst_b = std::max(worst_b, std::fabs(db - bias.grad(0, o)));
+        for (int q = 0; q < q_count; ++q) {
+          double dw = 0;
+          for (int b = 0; b < batch; ++b)
+            for (int p = 0; p < pixels; ++p) dw += static_cast<double>(dy(b, o * pixels + p)) * patches(q, b * pixels + p);
+          worst_w = std::max(worst_w, std::fabs(dw - w.grad(o, q)));
+          scale_w = std::max(scale_w, std::fabs(dw));
+        }
+      }
+      std::vector<double> dx_expected(static_cast<std::size_t>(batch * cs.in.size()), 0.0);
+      const int k = cs.kernel;
+      for (int b = 0; b < batch; ++b)
+        for (int o = 0; o < cs.out_channels; ++o)
+          for (int oy = 0; oy < out.rows; ++oy)
+            for (int ox = 0; ox < out.cols; ++ox)
+              for (int c = 0; c < cs.in.channels; ++c)
+                for (int i = 0; i < k; ++i)
+                  for (int j = 0; j < k; ++j) {
+                    const int yy = oy * cs.stride - cs.padding + i, xx = ox * cs.stride - cs.padding + j;
+                    if (yy < 0 || yy >= cs.in.rows || xx < 0 || xx >= cs.in.cols) continue;
+                    dx_expected[static_cast<std::size_t>(b * cs.in.size() + (c * cs.in.rows + yy) * cs.in.cols + xx)] +=
+                        static_cast<double>(w.value(o, (c * k + i) * k + j)) * dy(b, (o * out.rows + oy) * out.cols + ox);
+                  }
+      for (int b = 0; b < batch; ++b)
+        for (int i = 0; i < cs.in.size(); ++i) {
+          const double e = dx_expected[static_cast<std::size_t>(b * cs.in.size() + i)];
+          worst_x = std::max(worst_x, std::fabs(e - dx(b, i)));
+          scale_x = std::max(scale_x, std::fabs(e));
+        }
+      EXPECT_GT(scale_w, 0.0);
+      EXPECT_GT(scale_x, 0.0);
+      EXPECT_LE(worst_w, 1e-4 * std::max(1.0, scale_w));
+      EXPECT_LE(worst_b, 1e-3);
+      EXPECT_LE(worst_x, 1e-4 * std::max(1.0, scale_x));
+    }
+  }
+  gemm::use(original);
+}
+
 TEST(Conv2dLayer, GradientsMatchFiniteDifferences) {
   base::Rng rng(3);
   Conv2d conv({2, 7, 6}, 3, 3, 2, 1, rng);

@@ -211,9 +211,23 @@ __attribute__((target("avx512f"))) void scatter_add_avx512(const float* tile, in
 }
 #endif
 
-// Copies `width` floats (a whole panel row, where an operand's outer indices are contiguous).
+// Copies `width` floats (a whole panel row, where an operand's outer indices are contiguous). The
+// panel widths of the kernels get copies of a constant size, which the compiler inlines (a call
+// to memcpy per row of 32 floats cost 7% of the fast network's update).
 inline void copy_row(const float* __restrict src, float* __restrict dst, int width) {
-  for (int r = 0; r < width; ++r) dst[r] = src[r];
+  switch (width) {
+    case 32:
+      std::memcpy(dst, src, 32 * sizeof(float));
+      return;
+    case 16:
+      std::memcpy(dst, src, 16 * sizeof(float));
+      return;
+    case 8:
+      std::memcpy(dst, src, 8 * sizeof(float));
+      return;
+    default:
+      for (int r = 0; r < width; ++r) dst[r] = src[r];
+  }
 }
 
 // Packs outer indices [o0, o0 + count) and depths [d0, d0 + kc) of an operand into panels of

@@ -25,6 +25,39 @@ Matrix he_normal(int rows, int cols, int fan_in, base::Rng& rng) {
 }
 }  // namespace
 
+namespace {
+// Rows of a few dozen floats: an inline loop, which the compiler vectorises, costs less than a
+// call to memcpy for each.
+inline void copy_short(const float* __restrict src, float* __restrict dst, int n) {
+  for (int i = 0; i < n; ++i) dst[i] = src[i];
+}
+
+// One image row into its phase rows and back: phase column b holds count[b] columns, from column
+// first[b] on, every S-th, and starts at working[start[b]]. S is a constant where it is 1 or 2
+// (every network here), so that the compiler turns the strided loops into vector shuffles.
+template <int S>
+void split_row(const float* __restrict src, float* __restrict working, const gemm::Offset* start, const int* first,
+               const int* count, int stride) {
+  const int s = S > 0 ? S : stride;
+  for (int b = 0; b < s; ++b) {
+    float* __restrict out = working + start[b];
+    const float* in = src + first[b];
+    for (int v = 0; v < count[b]; ++v) out[v] = in[v * s];
+  }
+}
+
+template <int S>
+void merge_row(const float* __restrict working, const gemm::Offset* start, const int* first, const int* count,
+               int stride, float* __restrict dst) {
+  const int s = S > 0 ? S : stride;
+  for (int b = 0; b < s; ++b) {
+    const float* __restrict in = working + start[b];
+    float* out = dst + first[b];
+    for (int v = 0; v < count[b]; ++v) out[v * s] = in[v];
+  }
+}
+}  // namespace
+
 Conv2d::Conv2d(Shape in, int out_channels, int kernel, int stride, int padding, base::Rng& rng)
     : in_(in), kernel_(kernel), stride_(stride), padding_(padding) {
   if (kernel <= 0 || stride <= 0 || padding < 0 || out_channels <= 0) {
@@ -40,20 +73,36 @@ Conv2d::Conv2d(Shape in, int out_channels, int kernel, int stride, int padding, 
   const int fan_in = in.channels * kernel * kernel;
   weight_ = {he_normal(out_channels, fan_in, fan_in, rng), Matrix::Zero(out_channels, fan_in), "conv.weight"};
   bias_ = {Matrix::Zero(1, out_channels), Matrix::Zero(1, out_channels), "conv.bias"};
-  // The working copy of the input: a zero border of `padding` on every side, and on the far
-  // sides as much as a kernel needs that overhangs the input (a 3 x 3 kernel of stride 2 on a
-  // 2 x 2 input sees one row and column of zeros beyond it).
+  // The padded input: a zero border of `padding` on every side, and on the far sides as much as
+  // a kernel needs that overhangs the input (a 3 x 3 kernel of stride 2 on a 2 x 2 input sees one
+  // row and column of zeros beyond it). Its phases round up to whole strides.
   padded_rows_ = std::max(in.rows + 2 * padding, (out_.rows - 1) * stride + kernel);
   padded_cols_ = std::max(in.cols + 2 * padding, (out_.cols - 1) * stride + kernel);
-  copy_input_ = padded_rows_ != in.rows || padded_cols_ != in.cols;
+  phase_rows_ = (padded_rows_ + stride - 1) / stride;
+  phase_cols_ = (padded_cols_ + stride - 1) / stride;
+  wide_pixels_ = out_.rows * phase_cols_;
+  // Output pixel (oy, ox) reads padded pixel (stride*oy + i, stride*ox + j), which is phase
+  // (i % stride, j % stride) at (oy + i / stride, ox + j / stride): the working offset of (c, i, j)
+  // plus oy * phase_cols_ + ox.
   for (int c = 0; c < in.channels; ++c)
     for (int i = 0; i < kernel; ++i)
       for (int j = 0; j < kernel; ++j) patch_offsets_.push_back(working_offset(c, i, j));
-  for (int oy = 0; oy < out_.rows; ++oy)
-    for (int ox = 0; ox < out_.cols; ++ox) pixel_offsets_.push_back(working_offset(0, oy * stride, ox * stride));
   weight_rows_ = gemm::strided(out_channels, fan_in);  // W(k, q) = w[k * Q + q]
   weight_cols_ = gemm::strided(fan_in, 1);
-  channel_rows_ = gemm::strided(out_channels, out_.rows * out_.cols);
+  channel_rows_ = gemm::strided(out_channels, wide_pixels_);
+  // Input column x goes to phase column (x + padding) % stride: the first such column of each,
+  // how many, and where each input row's part of it starts in the working copy.
+  for (int b = 0; b < stride; ++b) {
+    const int x0 = ((b - padding) % stride + stride) % stride;
+    phase_first_.push_back(x0);
+    phase_count_.push_back(x0 < in.cols ? (in.cols - x0 + stride - 1) / stride : 0);
+  }
+  for (int c = 0; c < in.channels; ++c)
+    for (int y = 0; y < in.rows; ++y)
+      for (int b = 0; b < stride; ++b) {
+        const int x0 = phase_first_[static_cast<std::size_t>(b)];
+        row_starts_.push_back(x0 < in.cols ? working_offset(c, y + padding, x0 + padding) : 0);
+      }
 }
 
 std::string Conv2d::describe() const {
@@ -61,25 +110,25 @@ std::string Conv2d::describe() const {
                      kernel_, stride_, padding_, out_.channels, out_.rows, out_.cols);
 }
 
-// The convolution as three products over the whole batch (Q = C*k*k patch elements, P = Ho*Wo
+// The convolution as three products over the whole batch (Q = C*k*k patch elements, P the wide
 // output pixels, K output channels):
 //   forward   y(K, batch*P)  = W(K, Q) * patches(Q, batch*P)
 //   weights   dW(K, Q)      += dy(K, batch*P) * patches(Q, batch*P)^T
 //   input     dx            += col2im(W(K, Q)^T * dy(K, batch*P))
-// where patches(q, (b, p)) = x_[b][corner(p) + offset(q)]: the patches are gathered from the
-// padded input as the product packs them, and col2im adds each tile into dx as it is stored.
+// where patches(q, (b, p)) = padded_[b][p + offset(q)]. In the polyphase working copy the wide
+// pixels of an image are consecutive for every q, so the products read and write runs of memory:
+// the patches are copied (not gathered) into the product's panels, and col2im adds whole runs.
 void Conv2d::prepare(int batch) {
   if (batch == batch_) return;
   batch_ = batch;
   const gemm::Offset image = working_size();
-  const gemm::Offset pixels = static_cast<gemm::Offset>(out_.rows) * out_.cols;
-  const gemm::Offset output = out_.channels * pixels;
-  corners_.resize(static_cast<std::size_t>(batch * pixels));
+  const gemm::Offset output = static_cast<gemm::Offset>(out_.channels) * wide_pixels_;
+  corners_.resize(static_cast<std::size_t>(batch) * static_cast<std::size_t>(wide_pixels_));
   outputs_.resize(corners_.size());
   std::size_t n = 0;
   for (int b = 0; b < batch; ++b) {
-    for (gemm::Offset p = 0; p < pixels; ++p, ++n) {
-      corners_[n] = b * image + pixel_offsets_[static_cast<std::size_t>(p)];
+    for (gemm::Offset p = 0; p < wide_pixels_; ++p, ++n) {
+      corners_[n] = b * image + p;
       outputs_[n] = b * output + p;
     }
   }
@@ -88,38 +137,62 @@ void Conv2d::prepare(int batch) {
 Matrix Conv2d::forward(const Matrix& x) {
   if (x.cols() != in_.size()) throw std::invalid_argument("Conv2d: input size does not match");
   const auto batch = static_cast<int>(x.rows());
-  if (!copy_input_) {
-    x_ = &x;
-  } else {
-    x_ = &padded_;
-    padded_.setZero(batch, working_size());
-    for (int b = 0; b < batch; ++b) to_working(x.row(b).data(), padded_.row(b).data());
-  }
+  padded_.setZero(batch, working_size());
+  for (int b = 0; b < batch; ++b) to_working(x.row(b).data(), padded_.row(b).data());
+  has_input_ = true;
   prepare(batch);
-  const int pixels = out_.rows * out_.cols, patch = static_cast<int>(weight_.value.cols());
-  Matrix y(batch, out_.size());
+  const int patch = static_cast<int>(weight_.value.cols());
+  // The bias first and the product added to it, as a single product over the depth would.
+  y_wide_.resize(batch, static_cast<Eigen::Index>(out_.channels) * wide_pixels_);
   for (int b = 0; b < batch; ++b) {
     for (int k = 0; k < out_.channels; ++k) {
-      float* row = y.row(b).data() + static_cast<std::ptrdiff_t>(k) * pixels;
-      std::fill(row, row + pixels, bias_.value(0, k));
+      float* row = y_wide_.row(b).data() + static_cast<std::ptrdiff_t>(k) * wide_pixels_;
+      std::fill(row, row + wide_pixels_, bias_.value(0, k));
     }
   }
-  gemm::multiply(out_.channels, batch * pixels, patch, {weight_.value.data(), weight_rows_.data(), weight_cols_.data()},
-                 {x_->data(), corners_.data(), patch_offsets_.data()}, {y.data(), channel_rows_.data(), outputs_.data()},
-                 true);
+  gemm::multiply(out_.channels, batch * wide_pixels_, patch,
+                 {weight_.value.data(), weight_rows_.data(), weight_cols_.data()},
+                 {padded_.data(), corners_.data(), patch_offsets_.data()},
+                 {y_wide_.data(), channel_rows_.data(), outputs_.data()}, true);
+  Matrix y(batch, out_.size());
+  for (int b = 0; b < batch; ++b) {
+    const float* wide = y_wide_.row(b).data();
+    float* out = y.row(b).data();
+    for (int k = 0; k < out_.channels; ++k)
+      for (int oy = 0; oy < out_.rows; ++oy, out += out_.cols) {
+        const float* src = wide + static_cast<std::ptrdiff_t>(k) * wide_pixels_ + static_cast<std::ptrdiff_t>(oy) * phase_cols_;
+        copy_short(src, out, out_.cols);
+      }
+  }
   return y;
+}
+
+void Conv2d::widen(const Matrix& dy) {
+  const auto batch = static_cast<int>(dy.rows());
+  dy_wide_.setZero(batch, static_cast<Eigen::Index>(out_.channels) * wide_pixels_);
+  for (int b = 0; b < batch; ++b) {
+    const float* src = dy.row(b).data();
+    float* wide = dy_wide_.row(b).data();
+    for (int k = 0; k < out_.channels; ++k)
+      for (int oy = 0; oy < out_.rows; ++oy, src += out_.cols) {
+        copy_short(src, wide + static_cast<std::ptrdiff_t>(k) * wide_pixels_ + static_cast<std::ptrdiff_t>(oy) * phase_cols_,
+                   out_.cols);
+      }
+  }
 }
 
 void Conv2d::backward_params(const Matrix& dy) {
   const auto batch = static_cast<int>(dy.rows());
-  if (x_ == nullptr || batch != batch_ || dy.cols() != out_.size()) throw std::invalid_argument("Conv2d: gradient does not match the last forward");
-  const int pixels = out_.rows * out_.cols, patch = static_cast<int>(weight_.value.cols());
-  gemm::multiply(out_.channels, patch, batch * pixels, {dy.data(), channel_rows_.data(), outputs_.data()},
-                 {x_->data(), patch_offsets_.data(), corners_.data()},
+  if (!has_input_ || batch != batch_ || dy.cols() != out_.size()) throw std::invalid_argument("Conv2d: gradient does not match the last forward");
+  widen(dy);
+  const int patch = static_cast<int>(weight_.value.cols());
+  gemm::multiply(out_.channels, patch, batch * wide_pixels_, {dy_wide_.data(), channel_rows_.data(), outputs_.data()},
+                 {padded_.data(), patch_offsets_.data(), corners_.data()},
                  {weight_.grad.data(), weight_rows_.data(), weight_cols_.data()}, !weight_.stale);
   weight_.stale = false;
   if (bias_.stale) bias_.grad.setZero();
   bias_.stale = false;
+  const int pixels = out_.rows * out_.cols;
   for (int b = 0; b < batch; ++b) {
     Eigen::Map<const Matrix> g(dy.row(b).data(), out_.channels, pixels);
     bias_.grad += g.rowwise().sum().transpose();
@@ -127,46 +200,58 @@ void Conv2d::backward_params(const Matrix& dy) {
 }
 
 Matrix Conv2d::backward(const Matrix& dy) {
-  backward_params(dy);
+  backward_params(dy);  // checks dy and widens it into dy_wide_
   const auto batch = static_cast<int>(dy.rows());
-  const int pixels = out_.rows * out_.cols, patch = static_cast<int>(weight_.value.cols());
-  const bool padded = x_ == &padded_;
-  Matrix dx_padded;
-  Matrix dx = Matrix::Zero(batch, in_.size());
-  Matrix& target = padded ? dx_padded : dx;
-  if (padded) dx_padded.setZero(batch, working_size());
-  gemm::multiply(patch, batch * pixels, out_.channels, {weight_.value.data(), weight_cols_.data(), weight_rows_.data()},
-                 {dy.data(), outputs_.data(), channel_rows_.data()}, {target.data(), patch_offsets_.data(), corners_.data()},
-                 true);
-  if (padded) {
-    for (int b = 0; b < batch; ++b) from_working(dx_padded.row(b).data(), dx.row(b).data());
-  }
+  const int patch = static_cast<int>(weight_.value.cols());
+  Matrix dx_working = Matrix::Zero(batch, working_size());
+  gemm::multiply(patch, batch * wide_pixels_, out_.channels,
+                 {weight_.value.data(), weight_cols_.data(), weight_rows_.data()},
+                 {dy_wide_.data(), outputs_.data(), channel_rows_.data()},
+                 {dx_working.data(), patch_offsets_.data(), corners_.data()}, true);
+  Matrix dx(batch, in_.size());
+  for (int b = 0; b < batch; ++b) from_working(dx_working.row(b).data(), dx.row(b).data());
   return dx;
 }
 
-// Pixel (c, y, x) of the padded input (y, x counted from the border's corner) in the working copy.
+// Pixel (c, y, x) of the padded input (y, x counted from the border's corner) in the working
+// copy: phase (y % stride, x % stride), channel c, at (y / stride, x / stride).
 gemm::Offset Conv2d::working_offset(int c, int y, int x) const {
-  return (static_cast<gemm::Offset>(c) * padded_rows_ + y) * padded_cols_ + x;
+  const gemm::Offset phase = static_cast<gemm::Offset>(y % stride_) * stride_ + x % stride_;
+  return ((phase * in_.channels + c) * phase_rows_ + y / stride_) * phase_cols_ + x / stride_;
 }
 
+// The phases, and past them the reach of the last wide pixels' patches: the columns of a wide
+// row past out_.cols read on into the next row, and on the last row of the last phase up to
+// (kernel - 1) / stride values beyond it (zeros, multiplied by zero gradients in backward).
 gemm::Offset Conv2d::working_size() const {
-  return static_cast<gemm::Offset>(in_.channels) * padded_rows_ * padded_cols_;
+  return static_cast<gemm::Offset>(stride_) * stride_ * in_.channels * phase_rows_ * phase_cols_ + kernel_;
 }
+
 
 void Conv2d::to_working(const float* image, float* working) const {
-  for (int c = 0; c < in_.channels; ++c) {
-    for (int y = 0; y < in_.rows; ++y) {
-      const float* src = image + (static_cast<std::ptrdiff_t>(c) * in_.rows + y) * in_.cols;
-      std::copy(src, src + in_.cols, working + working_offset(c, y + padding_, padding_));
+  const float* src = image;
+  const gemm::Offset* start = row_starts_.data();
+  for (int row = 0; row < in_.channels * in_.rows; ++row, src += in_.cols, start += stride_) {
+    if (stride_ == 1) {
+      copy_short(src, working + start[0], in_.cols);
+    } else if (stride_ == 2) {
+      split_row<2>(src, working, start, phase_first_.data(), phase_count_.data(), 2);
+    } else {
+      split_row<0>(src, working, start, phase_first_.data(), phase_count_.data(), stride_);
     }
   }
 }
 
 void Conv2d::from_working(const float* working, float* image) const {
-  for (int c = 0; c < in_.channels; ++c) {
-    for (int y = 0; y < in_.rows; ++y) {
-      const float* src = working + working_offset(c, y + padding_, padding_);
-      std::copy(src, src + in_.cols, image + (static_cast<std::ptrdiff_t>(c) * in_.rows + y) * in_.cols);
+  float* dst = image;
+  const gemm::Offset* start = row_starts_.data();
+  for (int row = 0; row < in_.channels * in_.rows; ++row, dst += in_.cols, start += stride_) {
+    if (stride_ == 1) {
+      copy_short(working + start[0], dst, in_.cols);
+    } else if (stride_ == 2) {
+      merge_row<2>(working, start, phase_first_.data(), phase_count_.data(), 2, dst);
+    } else {
+      merge_row<0>(working, start, phase_first_.data(), phase_count_.data(), stride_, dst);
     }
   }
 }

@@ -74,20 +74,34 @@ class Conv2d final : public Layer {
   gemm::Offset working_size() const;
   void to_working(const float* image, float* working) const;
   void from_working(const float* working, float* image) const;
+  // dy (batch x out_.size()) into wide rows (dy_wide_), zero in the columns past out_.cols.
+  void widen(const Matrix& dy);
   Shape in_, out_;
   int kernel_, stride_, padding_;
   int padded_rows_ = 0, padded_cols_ = 0;
-  bool copy_input_ = false;
+  // The working copy splits the padded image into stride x stride phases (polyphase): phase
+  // (a, b) holds the pixels (stride*u + a, stride*v + b) as a phase_rows_ x phase_cols_ image.
+  // A kernel element then reads, for the output pixels of a row, consecutive pixels of one
+  // phase. Output pixels are counted in wide rows of phase_cols_ (>= out_.cols) so that a whole
+  // image's outputs read one contiguous run per kernel element; the columns past out_.cols are
+  // computed and dropped (their gradients are zero).
+  int phase_rows_ = 0, phase_cols_ = 0, wide_pixels_ = 0;
   Param weight_;  // out_channels x (in_channels * kernel * kernel), a row per output channel
   Param bias_;    // 1 x out_channels
-  // The last forward's input: the caller's, or its working copy (padded_: batch x working_size()).
-  const Matrix* x_ = nullptr;
+  // The last forward's input as its working copy (batch x working_size()); empty before one.
   Matrix padded_;
+  bool has_input_ = false;
+  Matrix y_wide_, dy_wide_;  // batch x out_channels * wide_pixels_
   // A patch element q = (c, i, j) of the kernel: its offset from the patch's corner in the
-  // padded image. An output pixel p = (oy, ox): the offset of its patch's corner.
-  std::vector<gemm::Offset> patch_offsets_, pixel_offsets_;
-  std::vector<gemm::Offset> weight_rows_, weight_cols_, channel_rows_;  // k * Q, q and k * P
-  // Per (sample, pixel), in batch order: the patch corner in x_, and the place in an output row.
+  // working copy.
+  std::vector<gemm::Offset> patch_offsets_;
+  // Per phase column b: the first input column that goes there and how many do; per input row
+  // (c, y) and b, where that row's part of phase column b starts in the working copy.
+  std::vector<int> phase_first_, phase_count_;
+  std::vector<gemm::Offset> row_starts_;
+  std::vector<gemm::Offset> weight_rows_, weight_cols_, channel_rows_;  // k * Q, q and k * wide_pixels_
+  // Per (sample, wide pixel), in batch order: the patch corner in padded_, and the place in a
+  // wide output row.
   int batch_ = -1;
   std::vector<gemm::Offset> corners_, outputs_;
 };
