@@ -19,35 +19,61 @@ constexpr int kKc = 256;
 constexpr int kMcRows = 128;
 constexpr int kNcCols = 1024;
 
-// tile[r * nr + j] = sum over k < kc of a[k * mr + r] * b[k * nr + j].
+// tile[r * nr + j] = sum over k < kc of a[k * mr + r] * b_k[j], where b_k is b + k * nr in a
+// packed panel, or b + depth[k] where the panel's columns lie side by side in the operand itself
+// (read in place, not packed: a convolution's wide rows, a row-major matrix).
 using MicroKernel = void (*)(int kc, const float* a, const float* b, float* tile);
+using DirectKernel = void (*)(int kc, const float* a, const float* b, const Offset* depth, float* tile);
 
 struct Tile {
   Kernel kind;
   int mr, nr;
   MicroKernel kernel;
+  DirectKernel direct;
 };
 
-void kernel_portable(int kc, const float* a, const float* b, float* tile) {
+// The row of B at depth k: packed, or in place.
+template <bool kDirect, int kNr>
+inline const float* b_row(const float* b, const Offset* depth, int k) {
+  if constexpr (kDirect) {
+    return b + depth[k];
+  } else {
+    (void)depth;
+    return b + static_cast<std::ptrdiff_t>(k) * kNr;
+  }
+}
+
+template <bool kDirect>
+void kernel_portable_t(int kc, const float* a, const float* b, const Offset* depth, float* tile) {
   constexpr int kMr = 4, kNr = 16;
   float acc[kMr][kNr] = {};
-  for (int k = 0; k < kc; ++k, a += kMr, b += kNr) {
+  for (int k = 0; k < kc; ++k, a += kMr) {
+    const float* bk = b_row<kDirect, kNr>(b, depth, k);
     for (int r = 0; r < kMr; ++r) {
       const float ar = a[r];
-      for (int j = 0; j < kNr; ++j) acc[r][j] += ar * b[j];
+      for (int j = 0; j < kNr; ++j) acc[r][j] += ar * bk[j];
     }
   }
   for (int r = 0; r < kMr; ++r) std::memcpy(tile + r * kNr, acc[r], sizeof acc[r]);
+}
+void kernel_portable(int kc, const float* a, const float* b, float* tile) {
+  kernel_portable_t<false>(kc, a, b, nullptr, tile);
+}
+void kernel_portable_direct(int kc, const float* a, const float* b, const Offset* depth, float* tile) {
+  kernel_portable_t<true>(kc, a, b, depth, tile);
 }
 
 #if defined(__x86_64__)
 // 6 x 16: twelve accumulators, two loads of B and six broadcasts of A per depth step (16 ymm
 // registers in all, the classic Haswell shape).
-__attribute__((target("avx2,fma"))) void kernel_avx2(int kc, const float* a, const float* b, float* tile) {
+template <bool kDirect>
+__attribute__((target("avx2,fma"))) inline void kernel_avx2_t(int kc, const float* a, const float* b, const Offset* depth,
+                                                            float* tile) {
   __m256 c00 = _mm256_setzero_ps(), c01 = c00, c10 = c00, c11 = c00, c20 = c00, c21 = c00;
   __m256 c30 = c00, c31 = c00, c40 = c00, c41 = c00, c50 = c00, c51 = c00;
-  for (int k = 0; k < kc; ++k, a += 6, b += 16) {
-    const __m256 b0 = _mm256_loadu_ps(b), b1 = _mm256_loadu_ps(b + 8);
+  for (int k = 0; k < kc; ++k, a += 6) {
+    const float* bk = b_row<kDirect, 16>(b, depth, k);
+    const __m256 b0 = _mm256_loadu_ps(bk), b1 = _mm256_loadu_ps(bk + 8);
     __m256 ar = _mm256_broadcast_ss(a + 0);
     c00 = _mm256_fmadd_ps(ar, b0, c00), c01 = _mm256_fmadd_ps(ar, b1, c01);
     ar = _mm256_broadcast_ss(a + 1);
@@ -68,13 +94,23 @@ __attribute__((target("avx2,fma"))) void kernel_avx2(int kc, const float* a, con
   _mm256_storeu_ps(tile + 64, c40), _mm256_storeu_ps(tile + 72, c41);
   _mm256_storeu_ps(tile + 80, c50), _mm256_storeu_ps(tile + 88, c51);
 }
+__attribute__((target("avx2,fma"))) void kernel_avx2(int kc, const float* a, const float* b, float* tile) {
+  kernel_avx2_t<false>(kc, a, b, nullptr, tile);
+}
+__attribute__((target("avx2,fma"))) void kernel_avx2_direct(int kc, const float* a, const float* b, const Offset* depth,
+                                                            float* tile) {
+  kernel_avx2_t<true>(kc, a, b, depth, tile);
+}
 
 // 8 x 32: sixteen zmm accumulators, two loads of B and eight broadcasts of A per depth step.
-__attribute__((target("avx512f"))) void kernel_avx512(int kc, const float* a, const float* b, float* tile) {
+template <bool kDirect>
+__attribute__((target("avx512f"))) inline void kernel_avx512_t(int kc, const float* a, const float* b, const Offset* depth,
+                                                             float* tile) {
   __m512 c00 = _mm512_setzero_ps(), c01 = c00, c10 = c00, c11 = c00, c20 = c00, c21 = c00, c30 = c00, c31 = c00;
   __m512 c40 = c00, c41 = c00, c50 = c00, c51 = c00, c60 = c00, c61 = c00, c70 = c00, c71 = c00;
-  for (int k = 0; k < kc; ++k, a += 8, b += 32) {
-    const __m512 b0 = _mm512_loadu_ps(b), b1 = _mm512_loadu_ps(b + 16);
+  for (int k = 0; k < kc; ++k, a += 8) {
+    const float* bk = b_row<kDirect, 32>(b, depth, k);
+    const __m512 b0 = _mm512_loadu_ps(bk), b1 = _mm512_loadu_ps(bk + 16);
     __m512 ar = _mm512_set1_ps(a[0]);
     c00 = _mm512_fmadd_ps(ar, b0, c00), c01 = _mm512_fmadd_ps(ar, b1, c01);
     ar = _mm512_set1_ps(a[1]);
@@ -101,18 +137,25 @@ __attribute__((target("avx512f"))) void kernel_avx512(int kc, const float* a, co
   _mm512_storeu_ps(tile + 192, c60), _mm512_storeu_ps(tile + 208, c61);
   _mm512_storeu_ps(tile + 224, c70), _mm512_storeu_ps(tile + 240, c71);
 }
+__attribute__((target("avx512f"))) void kernel_avx512(int kc, const float* a, const float* b, float* tile) {
+  kernel_avx512_t<false>(kc, a, b, nullptr, tile);
+}
+__attribute__((target("avx512f"))) void kernel_avx512_direct(int kc, const float* a, const float* b, const Offset* depth,
+                                                             float* tile) {
+  kernel_avx512_t<true>(kc, a, b, depth, tile);
+}
 #endif
 
 Tile tile_of(Kernel kind) {
   switch (kind) {
 #if defined(__x86_64__)
     case Kernel::kAvx512:
-      return {kind, 8, 32, kernel_avx512};
+      return {kind, 8, 32, kernel_avx512, kernel_avx512_direct};
     case Kernel::kAvx2:
-      return {kind, 6, 16, kernel_avx2};
+      return {kind, 6, 16, kernel_avx2, kernel_avx2_direct};
 #endif
     default:
-      return {Kernel::kPortable, 4, 16, kernel_portable};
+      return {Kernel::kPortable, 4, 16, kernel_portable, kernel_portable_direct};
   }
 }
 
@@ -342,7 +385,170 @@ void store(const float* __restrict tile, int stride, int mr, int nr, const Targe
   }
 }
 
+// The products over runs (multiply_runs): a block of MB rows of A by NB rows of B, each C value
+// summed in a vector of lanes over the runs and the lanes added at the end.
+struct Runs {
+  const float* a;
+  const Offset *a_outer, *a_start;
+  const float* b;
+  const Offset *b_outer, *b_start;
+  int runs, length;
+};
+
+template <int MB, int NB>
+void runs_block_portable(const Runs& p, int m0, int n0, float* out) {
+  float acc[MB][NB] = {};
+  for (int s = 0; s < p.runs; ++s) {
+    const float* a[MB];
+    const float* b[NB];
+    for (int i = 0; i < MB; ++i) a[i] = p.a + p.a_outer[m0 + i] + p.a_start[s];
+    for (int j = 0; j < NB; ++j) b[j] = p.b + p.b_outer[n0 + j] + p.b_start[s];
+    for (int d = 0; d < p.length; ++d)
+      for (int i = 0; i < MB; ++i)
+        for (int j = 0; j < NB; ++j) acc[i][j] += a[i][d] * b[j][d];
+  }
+  for (int i = 0; i < MB; ++i)
+    for (int j = 0; j < NB; ++j) out[i * NB + j] = acc[i][j];
+}
+
+#if defined(__x86_64__)
+template <int MB, int NB>
+__attribute__((target("avx512f"))) void runs_block_avx512(const Runs& p, int m0, int n0, float* out) {
+  __m512 acc[MB][NB];
+  for (int i = 0; i < MB; ++i)
+    for (int j = 0; j < NB; ++j) acc[i][j] = _mm512_setzero_ps();
+  const int full = p.length / 16 * 16;
+  const __mmask16 tail = static_cast<__mmask16>((1u << (p.length - full)) - 1u);
+  for (int s = 0; s < p.runs; ++s) {
+    const float* a[MB];
+    const float* b[NB];
+    for (int i = 0; i < MB; ++i) a[i] = p.a + p.a_outer[m0 + i] + p.a_start[s];
+    for (int j = 0; j < NB; ++j) b[j] = p.b + p.b_outer[n0 + j] + p.b_start[s];
+    for (int d = 0; d < full; d += 16) {
+      __m512 bv[NB];
+      for (int j = 0; j < NB; ++j) bv[j] = _mm512_loadu_ps(b[j] + d);
+      for (int i = 0; i < MB; ++i) {
+        const __m512 av = _mm512_loadu_ps(a[i] + d);
+        for (int j = 0; j < NB; ++j) acc[i][j] = _mm512_fmadd_ps(av, bv[j], acc[i][j]);
+      }
+    }
+    if (tail != 0) {
+      __m512 bv[NB];
+      for (int j = 0; j < NB; ++j) bv[j] = _mm512_maskz_loadu_ps(tail, b[j] + full);
+      for (int i = 0; i < MB; ++i) {
+        const __m512 av = _mm512_maskz_loadu_ps(tail, a[i] + full);
+        for (int j = 0; j < NB; ++j) acc[i][j] = _mm512_fmadd_ps(av, bv[j], acc[i][j]);
+      }
+    }
+  }
+  for (int i = 0; i < MB; ++i)
+    for (int j = 0; j < NB; ++j) {
+      // The lanes added pairwise (GCC 12 warns inside _mm512_reduce_add_ps and the extracts).
+      alignas(64) float l[16];
+      _mm512_store_ps(l, acc[i][j]);
+      float v[8];
+      for (int h = 0; h < 8; ++h) v[h] = l[h] + l[h + 8];
+      out[i * NB + j] = ((v[0] + v[1]) + (v[2] + v[3])) + ((v[4] + v[5]) + (v[6] + v[7]));
+    }
+}
+
+template <int MB, int NB>
+__attribute__((target("avx2,fma"))) void runs_block_avx2(const Runs& p, int m0, int n0, float* out) {
+  __m256 acc[MB][NB];
+  for (int i = 0; i < MB; ++i)
+    for (int j = 0; j < NB; ++j) acc[i][j] = _mm256_setzero_ps();
+  const int full = p.length / 8 * 8, rest = p.length - full;
+  alignas(32) std::int32_t lanes[8];
+  for (int l = 0; l < 8; ++l) lanes[l] = l < rest ? -1 : 0;
+  const __m256i tail = _mm256_load_si256(reinterpret_cast<const __m256i*>(lanes));
+  for (int s = 0; s < p.runs; ++s) {
+    const float* a[MB];
+    const float* b[NB];
+    for (int i = 0; i < MB; ++i) a[i] = p.a + p.a_outer[m0 + i] + p.a_start[s];
+    for (int j = 0; j < NB; ++j) b[j] = p.b + p.b_outer[n0 + j] + p.b_start[s];
+    for (int d = 0; d < full; d += 8) {
+      __m256 bv[NB];
+      for (int j = 0; j < NB; ++j) bv[j] = _mm256_loadu_ps(b[j] + d);
+      for (int i = 0; i < MB; ++i) {
+        const __m256 av = _mm256_loadu_ps(a[i] + d);
+        for (int j = 0; j < NB; ++j) acc[i][j] = _mm256_fmadd_ps(av, bv[j], acc[i][j]);
+      }
+    }
+    if (rest != 0) {
+      __m256 bv[NB];
+      for (int j = 0; j < NB; ++j) bv[j] = _mm256_maskload_ps(b[j] + full, tail);
+      for (int i = 0; i < MB; ++i) {
+        const __m256 av = _mm256_maskload_ps(a[i] + full, tail);
+        for (int j = 0; j < NB; ++j) acc[i][j] = _mm256_fmadd_ps(av, bv[j], acc[i][j]);
+      }
+    }
+  }
+  for (int i = 0; i < MB; ++i)
+    for (int j = 0; j < NB; ++j) {
+      alignas(32) float v[8];
+      _mm256_store_ps(v, acc[i][j]);
+      out[i * NB + j] = ((v[0] + v[1]) + (v[2] + v[3])) + ((v[4] + v[5]) + (v[6] + v[7]));
+    }
+}
+#endif
+
+template <int MB, int NB>
+void runs_block(Kernel kind, const Runs& p, int m0, int n0, const Target& c, bool accumulate) {
+  float out[MB * NB];
+  switch (kind) {
+#if defined(__x86_64__)
+    case Kernel::kAvx512:
+      runs_block_avx512<MB, NB>(p, m0, n0, out);
+      break;
+    case Kernel::kAvx2:
+      runs_block_avx2<MB, NB>(p, m0, n0, out);
+      break;
+#endif
+    default:
+      runs_block_portable<MB, NB>(p, m0, n0, out);
+  }
+  for (int i = 0; i < MB; ++i)
+    for (int j = 0; j < NB; ++j) {
+      float& dst = c.data[c.rows[m0 + i] + c.cols[n0 + j]];
+      dst = accumulate ? dst + out[i * NB + j] : out[i * NB + j];
+    }
+}
+
 }  // namespace
+
+void multiply_runs(int M, int N, int runs, int length, const RunOperand& a, const RunOperand& b, const Target& c,
+                   bool accumulate) {
+  if (M <= 0 || N <= 0) return;
+  if (runs <= 0 || length <= 0) {
+    if (!accumulate) {
+      for (int m = 0; m < M; ++m)
+        for (int n = 0; n < N; ++n) c.data[c.rows[m] + c.cols[n]] = 0.0f;
+    }
+    return;
+  }
+  // The runs in groups whose rows fit in L2 together (at most (M + N) * length floats a run;
+  // a convolution's rows overlap within an image, so it is less): every block of C then reads
+  // them from L2, not from memory. Each group's sums are added into C.
+  constexpr std::size_t kGroupBytes = 256 * 1024;
+  const std::size_t run_bytes = static_cast<std::size_t>(M + N) * static_cast<std::size_t>(length) * sizeof(float);
+  const int group = static_cast<int>(std::clamp<std::size_t>(kGroupBytes / run_bytes, 1, static_cast<std::size_t>(runs)));
+  const Kernel kind = active().kind;
+  for (int s0 = 0; s0 < runs; s0 += group) {
+    const Runs p{a.data, a.outer, a.start + s0, b.data, b.outer, b.start + s0, std::min(group, runs - s0), length};
+    const bool add = accumulate || s0 > 0;
+    int m = 0;
+    for (; m + 4 <= M; m += 4) {
+      int n = 0;
+      for (; n + 4 <= N; n += 4) runs_block<4, 4>(kind, p, m, n, c, add);
+      for (; n < N; ++n) runs_block<4, 1>(kind, p, m, n, c, add);
+    }
+    for (; m < M; ++m) {
+      int n = 0;
+      for (; n + 4 <= N; n += 4) runs_block<1, 4>(kind, p, m, n, c, add);
+      for (; n < N; ++n) runs_block<1, 1>(kind, p, m, n, c, add);
+    }
+  }
+}
 
 std::vector<Offset> strided(int n, Offset step) {
   std::vector<Offset> t(static_cast<std::size_t>(std::max(n, 0)));
@@ -362,15 +568,37 @@ void multiply(int M, int N, int D, const Operand& a, const Operand& b, const Tar
   const Tile t = active();
   const int mc_max = (kMcRows / t.mr) * t.mr, nc_max = (kNcCols / t.nr) * t.nr;
   thread_local std::vector<float> a_pack, b_pack, tile;
+  // Per panel of the B block: its first column in place (read directly), or null (packed).
+  thread_local std::vector<const float*> b_direct;
   a_pack.resize(static_cast<std::size_t>(mc_max) * kKc);
   b_pack.resize(static_cast<std::size_t>(nc_max) * kKc);
   tile.resize(static_cast<std::size_t>(t.mr) * t.nr);
+  b_direct.resize(static_cast<std::size_t>(nc_max / t.nr));
   for (int jc = 0; jc < N; jc += nc_max) {
     const int nc = std::min(nc_max, N - jc);
+    const int panels = (nc + t.nr - 1) / t.nr;
+    // A full panel whose columns are side by side in memory is read in place: the same values in
+    // the same order as its packed copy, without the copy.
+    int direct = 0;
+    for (int p = 0; p < panels; ++p) {
+      const Offset* outer = b.outer + jc + p * t.nr;
+      bool side_by_side = (p + 1) * t.nr <= nc;
+      for (int r = 1; r < t.nr && side_by_side; ++r) side_by_side = outer[r] == outer[0] + r;
+      b_direct[static_cast<std::size_t>(p)] = side_by_side ? b.data + outer[0] : nullptr;
+      direct += side_by_side;
+    }
     for (int pc = 0; pc < D; pc += kKc) {
       const int kc = std::min(kKc, D - pc);
       const bool add = accumulate || pc > 0;
-      pack(b, jc, nc, pc, kc, t.nr, b_pack.data(), t.kind);
+      if (direct == 0) {
+        pack(b, jc, nc, pc, kc, t.nr, b_pack.data(), t.kind);
+      } else {
+        for (int p = 0; p < panels; ++p) {
+          if (b_direct[static_cast<std::size_t>(p)] != nullptr) continue;
+          pack(b, jc + p * t.nr, std::min(t.nr, nc - p * t.nr), pc, kc, t.nr,
+               b_pack.data() + static_cast<std::ptrdiff_t>(p) * t.nr * kc, t.kind);
+        }
+      }
       for (int ic = 0; ic < M; ic += mc_max) {
         const int mc = std::min(mc_max, M - ic);
         pack(a, ic, mc, pc, kc, t.mr, a_pack.data(), t.kind);
@@ -379,7 +607,12 @@ void multiply(int M, int N, int D, const Operand& a, const Operand& b, const Tar
         for (int ir = 0; ir < mc; ir += t.mr) {
           const float* a_panel = a_pack.data() + static_cast<std::ptrdiff_t>(ir) * kc;
           for (int jr = 0; jr < nc; jr += t.nr) {
-            t.kernel(kc, a_panel, b_pack.data() + static_cast<std::ptrdiff_t>(jr) * kc, tile.data());
+            const float* in_place = b_direct[static_cast<std::size_t>(jr / t.nr)];
+            if (direct > 0 && in_place != nullptr) {
+              t.direct(kc, a_panel, in_place, b.depth + pc, tile.data());
+            } else {
+              t.kernel(kc, a_panel, b_pack.data() + static_cast<std::ptrdiff_t>(jr) * kc, tile.data());
+            }
             store(tile.data(), t.nr, std::min(t.mr, mc - ir), std::min(t.nr, nc - jr), c, ic + ir, jc + jr, add, t.kind);
           }
         }

@@ -39,6 +39,20 @@ struct Target {
 // C(m, n) = [C(m, n) if accumulate] + sum over d < D of A(m, d) * B(n, d), for m < M, n < N.
 void multiply(int M, int N, int D, const Operand& a, const Operand& b, const Target& c, bool accumulate);
 
+// An operand of multiply_runs: element (o, s, d) = data[outer[o] + start[s] + d].
+struct RunOperand {
+  const float* data = nullptr;
+  const Offset* outer = nullptr;
+  const Offset* start = nullptr;
+};
+
+// C(m, n) = [C(m, n) if accumulate] + sum over runs s < R and d < L of A(m, s, d) * B(n, s, d):
+// a product whose depth lies in runs of L consecutive floats in both operands (a convolution's
+// weight gradient, over each image's pixels). Each C value is a dot product summed in vector
+// lanes, with no packing; its sums run in another order than multiply's.
+void multiply_runs(int M, int N, int runs, int length, const RunOperand& a, const RunOperand& b, const Target& c,
+                   bool accumulate);
+
 // The offset table 0, step, 2 step, ... (n entries).
 std::vector<Offset> strided(int n, Offset step);
 

@@ -113,7 +113,7 @@ std::string Conv2d::describe() const {
 // The convolution as three products over the whole batch (Q = C*k*k patch elements, P the wide
 // output pixels, K output channels):
 //   forward   y(K, batch*P)  = W(K, Q) * patches(Q, batch*P)
-//   weights   dW(K, Q)      += dy(K, batch*P) * patches(Q, batch*P)^T
+//   weights   dW(K, Q)      += dy(K, batch*P) * patches(Q, batch*P)^T   (dot products of runs)
 //   input     dx            += col2im(W(K, Q)^T * dy(K, batch*P))
 // where patches(q, (b, p)) = padded_[b][p + offset(q)]. In the polyphase working copy the wide
 // pixels of an image are consecutive for every q, so the products read and write runs of memory:
@@ -123,6 +123,8 @@ void Conv2d::prepare(int batch) {
   batch_ = batch;
   const gemm::Offset image = working_size();
   const gemm::Offset output = static_cast<gemm::Offset>(out_.channels) * wide_pixels_;
+  image_starts_ = gemm::strided(batch, image);
+  output_starts_ = gemm::strided(batch, output);
   corners_.resize(static_cast<std::size_t>(batch) * static_cast<std::size_t>(wide_pixels_));
   outputs_.resize(corners_.size());
   std::size_t n = 0;
@@ -186,9 +188,23 @@ void Conv2d::backward_params(const Matrix& dy) {
   if (!has_input_ || batch != batch_ || dy.cols() != out_.size()) throw std::invalid_argument("Conv2d: gradient does not match the last forward");
   widen(dy);
   const int patch = static_cast<int>(weight_.value.cols());
-  gemm::multiply(out_.channels, patch, batch * wide_pixels_, {dy_wide_.data(), channel_rows_.data(), outputs_.data()},
-                 {padded_.data(), patch_offsets_.data(), corners_.data()},
-                 {weight_.grad.data(), weight_rows_.data(), weight_cols_.data()}, !weight_.stale);
+  // dW(k, q) = sum over images b and wide pixels p of dy(k, b, p) * padded_(b, p + offset(q)): both
+  // operands run along memory over an image's pixels. Where dW is small and the runs long (the
+  // fast network's first layer: 16 x 36 over runs of 483), each value is a dot product read in
+  // place; the blocked product would spend more on transposing both operands into its panels
+  // than on the products (measured 2.2x slower there). Elsewhere the blocked product is faster
+  // (1.5-5x on the fast and paper networks' other layers, whose dW is 4608 values or more).
+  const bool dot = static_cast<long>(out_.channels) * patch <= kDotMaxWeights && wide_pixels_ >= kDotMinRun;
+  if (dot) {
+    gemm::multiply_runs(out_.channels, patch, batch, wide_pixels_,
+                        {dy_wide_.data(), channel_rows_.data(), output_starts_.data()},
+                        {padded_.data(), patch_offsets_.data(), image_starts_.data()},
+                        {weight_.grad.data(), weight_rows_.data(), weight_cols_.data()}, !weight_.stale);
+  } else {
+    gemm::multiply(out_.channels, patch, batch * wide_pixels_, {dy_wide_.data(), channel_rows_.data(), outputs_.data()},
+                   {padded_.data(), patch_offsets_.data(), corners_.data()},
+                   {weight_.grad.data(), weight_rows_.data(), weight_cols_.data()}, !weight_.stale);
+  }
   weight_.stale = false;
   if (bias_.stale) bias_.grad.setZero();
   bias_.stale = false;

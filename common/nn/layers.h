@@ -104,6 +104,11 @@ class Conv2d final : public Layer {
   // wide output row.
   int batch_ = -1;
   std::vector<gemm::Offset> corners_, outputs_;
+  std::vector<gemm::Offset> image_starts_, output_starts_;  // per sample: b * working_size(), b * K * P
+  // The weight gradient as dot products of runs (gemm::multiply_runs) where it has at most this
+  // many values and an image at least this many wide pixels (see backward_params).
+  static constexpr long kDotMaxWeights = 1024;
+  static constexpr int kDotMinRun = 256;
 };
 
 class Linear final : public Layer {
