@@ -226,6 +226,38 @@ TEST(Conv2dLayer, TheWorkingCopyChangesNeitherTheForwardsSumsNorTheGradients) {
   gemm::use(original);
 }
 
+// A layer keeps its working copies and tables between calls (one for single states, one for
+// batches): whatever ran before, a forward and backward give what a fresh layer gives.
+TEST(Conv2dLayer, ForwardsOfOtherBatchesInBetweenChangeNothing) {
+  for (const ConvCase cs : {ConvCase{{4, 21, 21}, 16, 3, 1, 1}, ConvCase{{16, 21, 21}, 32, 3, 2, 0},
+                            ConvCase{{3, 8, 7}, 5, 4, 3, 2}}) {
+    base::Rng init(8), data(9);
+    Conv2d fresh(cs.in, cs.out_channels, cs.kernel, cs.stride, cs.padding, init);
+    base::Rng init_again(8);
+    Conv2d used(cs.in, cs.out_channels, cs.kernel, cs.stride, cs.padding, init_again);
+    const Matrix x = random_matrix(4, cs.in.size(), data, 2.0f);
+    const Matrix dy = random_matrix(4, fresh.output_shape().size(), data);
+    const Matrix y = fresh.forward(x);
+    for (Param* p : fresh.params()) p->grad.setZero();
+    const Matrix dx = fresh.backward(dy);
+    // Larger values everywhere, then a single state, then a bigger batch, then the batch again.
+    used.forward(random_matrix(4, cs.in.size(), data, 50.0f));
+    used.backward(random_matrix(4, fresh.output_shape().size(), data, 50.0f));
+    used.forward(random_matrix(1, cs.in.size(), data, 50.0f));
+    used.forward(random_matrix(7, cs.in.size(), data, 50.0f));
+    used.backward(random_matrix(7, fresh.output_shape().size(), data, 50.0f));
+    EXPECT_EQ(used.forward(x), y);
+    for (Param* p : used.params()) p->grad.setZero();
+    EXPECT_EQ(used.backward(dy), dx);
+    for (std::size_t i = 0; i < 2; ++i) EXPECT_EQ(used.params()[i]->grad, fresh.params()[i]->grad);
+    // A single state between a forward and its backward is an error only for the backward of
+    // the batch (the layer keeps the last forward's input), so the learner's order must be kept.
+    used.forward(x);
+    used.forward(x.topRows(1));
+    EXPECT_THROW(used.backward(dy), std::invalid_argument);
+  }
+}
+
 TEST(Conv2dLayer, GradientsMatchFiniteDifferences) {
   base::Rng rng(3);
   Conv2d conv({2, 7, 6}, 3, 3, 2, 1, rng);

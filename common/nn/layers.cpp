@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 
 #if defined(__x86_64__)
@@ -26,15 +27,22 @@ Matrix he_normal(int rows, int cols, int fan_in, base::Rng& rng) {
 }  // namespace
 
 namespace {
-// Rows of a few dozen floats: an inline loop, which the compiler vectorises, costs less than a
-// call to memcpy for each.
+// Rows of a few dozen floats, copied inline: the compiler would turn a plain loop into a call to
+// memcpy per row (6% of the fast network's update in calls). No masked moves for the tail: AMD's
+// AVX2 masked loads and stores are slow.
 inline void copy_short(const float* __restrict src, float* __restrict dst, int n) {
-  for (int i = 0; i < n; ++i) dst[i] = src[i];
+  int i = 0;
+#if defined(__AVX2__)
+  for (; i + 8 <= n; i += 8) _mm256_storeu_ps(dst + i, _mm256_loadu_ps(src + i));
+#endif
+  for (; i < n; ++i) {
+    dst[i] = src[i];
+    asm("" ::: "memory");  // keeps the compiler from making this tail a memcpy call again
+  }
 }
 
 // One image row into its phase rows and back: phase column b holds count[b] columns, from column
-// first[b] on, every S-th, and starts at working[start[b]]. S is a constant where it is 1 or 2
-// (every network here), so that the compiler turns the strided loops into vector shuffles.
+// first[b] on, every S-th, and starts at working[start[b]]. For strides other than 1 and 2.
 template <int S>
 void split_row(const float* __restrict src, float* __restrict working, const gemm::Offset* start, const int* first,
                const int* count, int stride) {
@@ -115,12 +123,14 @@ std::string Conv2d::describe() const {
 //   forward   y(K, batch*P)  = W(K, Q) * patches(Q, batch*P)
 //   weights   dW(K, Q)      += dy(K, batch*P) * patches(Q, batch*P)^T   (dot products of runs)
 //   input     dx            += col2im(W(K, Q)^T * dy(K, batch*P))
-// where patches(q, (b, p)) = padded_[b][p + offset(q)]. In the polyphase working copy the wide
+// where patches(q, (b, p)) = working[b][p + offset(q)]. In the polyphase working copy the wide
 // pixels of an image are consecutive for every q, so the products read and write runs of memory:
 // the patches are copied (not gathered) into the product's panels, and col2im adds whole runs.
+// The tables for b images are the first entries of those for more: they only grow.
 void Conv2d::prepare(int batch) {
-  if (batch == batch_) return;
   batch_ = batch;
+  if (batch <= prepared_) return;
+  prepared_ = batch;
   const gemm::Offset image = working_size();
   const gemm::Offset output = static_cast<gemm::Offset>(out_.channels) * wide_pixels_;
   image_starts_ = gemm::strided(batch, image);
@@ -139,9 +149,13 @@ void Conv2d::prepare(int batch) {
 Matrix Conv2d::forward(const Matrix& x) {
   if (x.cols() != in_.size()) throw std::invalid_argument("Conv2d: input size does not match");
   const auto batch = static_cast<int>(x.rows());
-  padded_.setZero(batch, working_size());
-  for (int b = 0; b < batch; ++b) to_working(x.row(b).data(), padded_.row(b).data());
-  has_input_ = true;
+  // One working copy for single states (acting) and one for batches (learning), so that a robot
+  // that acts between its updates does not make either anew. The places to_working does not
+  // write (the border, the phases' overhang) are zeroed when a copy is made and stay zero.
+  Matrix& working = batch == 1 ? single_ : padded_;
+  if (working.rows() != batch || working.cols() != working_size()) working.setZero(batch, working_size());
+  for (int b = 0; b < batch; ++b) to_working(x.row(b).data(), working.row(b).data());
+  input_ = &working;
   prepare(batch);
   const int patch = static_cast<int>(weight_.value.cols());
   // The bias first and the product added to it, as a single product over the depth would.
@@ -154,7 +168,7 @@ Matrix Conv2d::forward(const Matrix& x) {
   }
   gemm::multiply(out_.channels, batch * wide_pixels_, patch,
                  {weight_.value.data(), weight_rows_.data(), weight_cols_.data()},
-                 {padded_.data(), corners_.data(), patch_offsets_.data()},
+                 {input_->data(), corners_.data(), patch_offsets_.data()},
                  {y_wide_.data(), channel_rows_.data(), outputs_.data()}, true);
   Matrix y(batch, out_.size());
   for (int b = 0; b < batch; ++b) {
@@ -171,7 +185,10 @@ Matrix Conv2d::forward(const Matrix& x) {
 
 void Conv2d::widen(const Matrix& dy) {
   const auto batch = static_cast<int>(dy.rows());
-  dy_wide_.setZero(batch, static_cast<Eigen::Index>(out_.channels) * wide_pixels_);
+  // The columns past out_.cols stay zero from when the matrix was made: only the others are written.
+  if (dy_wide_.rows() != batch || dy_wide_.cols() != static_cast<Eigen::Index>(out_.channels) * wide_pixels_) {
+    dy_wide_.setZero(batch, static_cast<Eigen::Index>(out_.channels) * wide_pixels_);
+  }
   for (int b = 0; b < batch; ++b) {
     const float* src = dy.row(b).data();
     float* wide = dy_wide_.row(b).data();
@@ -185,10 +202,10 @@ void Conv2d::widen(const Matrix& dy) {
 
 void Conv2d::backward_params(const Matrix& dy) {
   const auto batch = static_cast<int>(dy.rows());
-  if (!has_input_ || batch != batch_ || dy.cols() != out_.size()) throw std::invalid_argument("Conv2d: gradient does not match the last forward");
+  if (input_ == nullptr || batch != batch_ || dy.cols() != out_.size()) throw std::invalid_argument("Conv2d: gradient does not match the last forward");
   widen(dy);
   const int patch = static_cast<int>(weight_.value.cols());
-  // dW(k, q) = sum over images b and wide pixels p of dy(k, b, p) * padded_(b, p + offset(q)): both
+  // dW(k, q) = sum over images b and wide pixels p of dy(k, b, p) * working(b, p + offset(q)): both
   // operands run along memory over an image's pixels. Where dW is small and the runs long (the
   // fast network's first layer: 16 x 36 over runs of 483), each value is a dot product read in
   // place; the blocked product would spend more on transposing both operands into its panels
@@ -198,11 +215,11 @@ void Conv2d::backward_params(const Matrix& dy) {
   if (dot) {
     gemm::multiply_runs(out_.channels, patch, batch, wide_pixels_,
                         {dy_wide_.data(), channel_rows_.data(), output_starts_.data()},
-                        {padded_.data(), patch_offsets_.data(), image_starts_.data()},
+                        {input_->data(), patch_offsets_.data(), image_starts_.data()},
                         {weight_.grad.data(), weight_rows_.data(), weight_cols_.data()}, !weight_.stale);
   } else {
     gemm::multiply(out_.channels, patch, batch * wide_pixels_, {dy_wide_.data(), channel_rows_.data(), outputs_.data()},
-                   {padded_.data(), patch_offsets_.data(), corners_.data()},
+                   {input_->data(), patch_offsets_.data(), corners_.data()},
                    {weight_.grad.data(), weight_rows_.data(), weight_cols_.data()}, !weight_.stale);
   }
   weight_.stale = false;
@@ -244,6 +261,40 @@ gemm::Offset Conv2d::working_size() const {
 }
 
 
+namespace {
+// Stride 2: the even columns of a row to `even`, the odd ones to `odd` (and back), sixteen at a
+// time with AVX2 shuffles, the rest one by one.
+inline void deinterleave(const float* __restrict src, int cols, float* __restrict even, float* __restrict odd) {
+  int x = 0;
+#if defined(__AVX2__)
+  for (; x + 16 <= cols; x += 16) {
+    const __m256 a = _mm256_loadu_ps(src + x), b = _mm256_loadu_ps(src + x + 8);
+    // shuffle_ps picks within 128-bit halves: a0 a2 b0 b2 | a4 a6 b4 b6, then the 64-bit
+    // quarters in order 0 2 1 3: a0 a2 a4 a6 b0 b2 b4 b6.
+    _mm256_storeu_ps(even + x / 2, _mm256_castpd_ps(_mm256_permute4x64_pd(_mm256_castps_pd(_mm256_shuffle_ps(a, b, 0x88)), 0xD8)));
+    _mm256_storeu_ps(odd + x / 2, _mm256_castpd_ps(_mm256_permute4x64_pd(_mm256_castps_pd(_mm256_shuffle_ps(a, b, 0xDD)), 0xD8)));
+  }
+#endif
+  for (; x + 1 < cols; x += 2) even[x / 2] = src[x], odd[x / 2] = src[x + 1];
+  if (x < cols) even[x / 2] = src[x];
+}
+
+inline void interleave(const float* __restrict even, const float* __restrict odd, int cols, float* __restrict dst) {
+  int x = 0;
+#if defined(__AVX2__)
+  for (; x + 16 <= cols; x += 16) {
+    const __m256 e = _mm256_loadu_ps(even + x / 2), o = _mm256_loadu_ps(odd + x / 2);
+    // e0 o0 e1 o1 | e4 o4 e5 o5 and e2 o2 e3 o3 | e6 o6 e7 o7, then the halves in order.
+    const __m256 lo = _mm256_unpacklo_ps(e, o), hi = _mm256_unpackhi_ps(e, o);
+    _mm256_storeu_ps(dst + x, _mm256_permute2f128_ps(lo, hi, 0x20));
+    _mm256_storeu_ps(dst + x + 8, _mm256_permute2f128_ps(lo, hi, 0x31));
+  }
+#endif
+  for (; x + 1 < cols; x += 2) dst[x] = even[x / 2], dst[x + 1] = odd[x / 2];
+  if (x < cols) dst[x] = even[x / 2];
+}
+}  // namespace
+
 void Conv2d::to_working(const float* image, float* working) const {
   const float* src = image;
   const gemm::Offset* start = row_starts_.data();
@@ -251,7 +302,8 @@ void Conv2d::to_working(const float* image, float* working) const {
     if (stride_ == 1) {
       copy_short(src, working + start[0], in_.cols);
     } else if (stride_ == 2) {
-      split_row<2>(src, working, start, phase_first_.data(), phase_count_.data(), 2);
+      // The even columns go to phase column padding % 2, the odd ones to the other.
+      deinterleave(src, in_.cols, working + start[padding_ % 2], working + start[1 - padding_ % 2]);
     } else {
       split_row<0>(src, working, start, phase_first_.data(), phase_count_.data(), stride_);
     }
@@ -265,7 +317,7 @@ void Conv2d::from_working(const float* working, float* image) const {
     if (stride_ == 1) {
       copy_short(working + start[0], dst, in_.cols);
     } else if (stride_ == 2) {
-      merge_row<2>(working, start, phase_first_.data(), phase_count_.data(), 2, dst);
+      interleave(working + start[padding_ % 2], working + start[1 - padding_ % 2], in_.cols, dst);
     } else {
       merge_row<0>(working, start, phase_first_.data(), phase_count_.data(), stride_, dst);
     }
@@ -281,8 +333,9 @@ Linear::Linear(int in, int out, base::Rng& rng) : in_(in), out_(out) {
   outputs_ = gemm::strided(out, 1);
 }
 
+// The tables for b rows are the first entries of those for more: they only grow.
 void Linear::prepare(int batch) {
-  if (batch == batch_) return;
+  if (batch <= batch_) return;
   batch_ = batch;
   in_rows_ = gemm::strided(batch, in_);
   out_rows_ = gemm::strided(batch, out_);

@@ -88,9 +88,10 @@ class Conv2d final : public Layer {
   int phase_rows_ = 0, phase_cols_ = 0, wide_pixels_ = 0;
   Param weight_;  // out_channels x (in_channels * kernel * kernel), a row per output channel
   Param bias_;    // 1 x out_channels
-  // The last forward's input as its working copy (batch x working_size()); empty before one.
-  Matrix padded_;
-  bool has_input_ = false;
+  // The working copies of single states and of batches (batch x working_size()), and the one
+  // the last forward made (null before one).
+  Matrix single_, padded_;
+  const Matrix* input_ = nullptr;
   Matrix y_wide_, dy_wide_;  // batch x out_channels * wide_pixels_
   // A patch element q = (c, i, j) of the kernel: its offset from the patch's corner in the
   // working copy.
@@ -102,7 +103,7 @@ class Conv2d final : public Layer {
   std::vector<gemm::Offset> weight_rows_, weight_cols_, channel_rows_;  // k * Q, q and k * wide_pixels_
   // Per (sample, wide pixel), in batch order: the patch corner in padded_, and the place in a
   // wide output row.
-  int batch_ = -1;
+  int batch_ = -1, prepared_ = 0;  // the last forward's batch; the batch the tables cover
   std::vector<gemm::Offset> corners_, outputs_;
   std::vector<gemm::Offset> image_starts_, output_starts_;  // per sample: b * working_size(), b * K * P
   // The weight gradient as dot products of runs (gemm::multiply_runs) where it has at most this
@@ -138,7 +139,7 @@ class Linear final : public Layer {
   std::vector<std::uint16_t> half_weights_;  // empty until the first single state in half precision
   std::uint64_t half_version_ = 0;           // the weights' version that half_weights_ holds
   std::vector<gemm::Offset> weight_rows_, inputs_, outputs_;  // o * in, i and o
-  int batch_ = -1;
+  int batch_ = -1;  // the batch the tables cover
   std::vector<gemm::Offset> in_rows_, out_rows_;  // b * in and b * out
   Param weight_;  // out x in
   Param bias_;    // 1 x out
