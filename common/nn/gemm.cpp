@@ -300,11 +300,20 @@ void pack(const Operand& op, int o0, int count, int d0, int kc, int width, float
   for (int p0 = 0; p0 < count; p0 += width, dst += static_cast<std::ptrdiff_t>(kc) * width) {
     const int n = std::min(width, count - p0);
     const Offset* outer = op.outer + o0 + p0;
-    bool contiguous = n == width;
+    bool contiguous = true;
     for (int r = 1; r < n && contiguous; ++r) contiguous = outer[r] == outer[0] + r;
-    if (contiguous) {
+    if (contiguous && n == width) {
       const float* base = op.data + outer[0];
       for (int k = 0; k < kc; ++k) copy_row(base + depth[k], dst + k * width, width);
+      continue;
+    }
+    if (contiguous) {  // a last, partial panel: its columns, then zeros
+      const float* base = op.data + outer[0];
+      for (int k = 0; k < kc; ++k) {
+        float* out = dst + k * width;
+        std::memcpy(out, base + depth[k], static_cast<std::size_t>(n) * sizeof(float));
+        std::fill(out + n, out + width, 0.0f);
+      }
       continue;
     }
 #if defined(__x86_64__)

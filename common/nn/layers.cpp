@@ -41,27 +41,23 @@ inline void copy_short(const float* __restrict src, float* __restrict dst, int n
   }
 }
 
-// One image row into its phase rows and back: phase column b holds count[b] columns, from column
-// first[b] on, every S-th, and starts at working[start[b]]. For strides other than 1 and 2.
-template <int S>
+// One image row into its phase rows and back, for any stride: phase column b holds count[b]
+// columns, from column first[b] on, every stride-th, and starts at working[start[b]].
 void split_row(const float* __restrict src, float* __restrict working, const gemm::Offset* start, const int* first,
                const int* count, int stride) {
-  const int s = S > 0 ? S : stride;
-  for (int b = 0; b < s; ++b) {
+  for (int b = 0; b < stride; ++b) {
     float* __restrict out = working + start[b];
     const float* in = src + first[b];
-    for (int v = 0; v < count[b]; ++v) out[v] = in[v * s];
+    for (int v = 0; v < count[b]; ++v) out[v] = in[v * stride];
   }
 }
 
-template <int S>
 void merge_row(const float* __restrict working, const gemm::Offset* start, const int* first, const int* count,
                int stride, float* __restrict dst) {
-  const int s = S > 0 ? S : stride;
-  for (int b = 0; b < s; ++b) {
+  for (int b = 0; b < stride; ++b) {
     const float* __restrict in = working + start[b];
     float* out = dst + first[b];
-    for (int v = 0; v < count[b]; ++v) out[v * s] = in[v];
+    for (int v = 0; v < count[b]; ++v) out[v * stride] = in[v];
   }
 }
 }  // namespace
@@ -170,6 +166,7 @@ Matrix Conv2d::forward(const Matrix& x) {
                  {weight_.value.data(), weight_rows_.data(), weight_cols_.data()},
                  {input_->data(), corners_.data(), patch_offsets_.data()},
                  {y_wide_.data(), channel_rows_.data(), outputs_.data()}, true);
+  // The wide rows cut to the output's.
   Matrix y(batch, out_.size());
   for (int b = 0; b < batch; ++b) {
     const float* wide = y_wide_.row(b).data();
@@ -236,13 +233,13 @@ Matrix Conv2d::backward(const Matrix& dy) {
   backward_params(dy);  // checks dy and widens it into dy_wide_
   const auto batch = static_cast<int>(dy.rows());
   const int patch = static_cast<int>(weight_.value.cols());
-  Matrix dx_working = Matrix::Zero(batch, working_size());
+  dx_working_.setZero(batch, working_size());  // kept: a megabyte on the fast network's second layer
   gemm::multiply(patch, batch * wide_pixels_, out_.channels,
                  {weight_.value.data(), weight_cols_.data(), weight_rows_.data()},
                  {dy_wide_.data(), outputs_.data(), channel_rows_.data()},
-                 {dx_working.data(), patch_offsets_.data(), corners_.data()}, true);
+                 {dx_working_.data(), patch_offsets_.data(), corners_.data()}, true);
   Matrix dx(batch, in_.size());
-  for (int b = 0; b < batch; ++b) from_working(dx_working.row(b).data(), dx.row(b).data());
+  for (int b = 0; b < batch; ++b) from_working(dx_working_.row(b).data(), dx.row(b).data());
   return dx;
 }
 
@@ -305,7 +302,7 @@ void Conv2d::to_working(const float* image, float* working) const {
       // The even columns go to phase column padding % 2, the odd ones to the other.
       deinterleave(src, in_.cols, working + start[padding_ % 2], working + start[1 - padding_ % 2]);
     } else {
-      split_row<0>(src, working, start, phase_first_.data(), phase_count_.data(), stride_);
+      split_row(src, working, start, phase_first_.data(), phase_count_.data(), stride_);
     }
   }
 }
@@ -319,7 +316,7 @@ void Conv2d::from_working(const float* working, float* image) const {
     } else if (stride_ == 2) {
       interleave(working + start[padding_ % 2], working + start[1 - padding_ % 2], in_.cols, dst);
     } else {
-      merge_row<0>(working, start, phase_first_.data(), phase_count_.data(), stride_, dst);
+      merge_row(working, start, phase_first_.data(), phase_count_.data(), stride_, dst);
     }
   }
 }

@@ -93,6 +93,7 @@ class Conv2d final : public Layer {
   Matrix single_, padded_;
   const Matrix* input_ = nullptr;
   Matrix y_wide_, dy_wide_;  // batch x out_channels * wide_pixels_
+  Matrix dx_working_;        // the input gradient in the working copy's layout
   // A patch element q = (c, i, j) of the kernel: its offset from the patch's corner in the
   // working copy.
   std::vector<gemm::Offset> patch_offsets_;
