@@ -12,10 +12,13 @@
 //   *NetLearnerUpdate: DqnLearner::train_step itself, on Termini with a replay buffer of 2000 stored
 //     transitions: the above plus sampling the replay and encoding both batches;
 //   *NetEncodeBatches: the encoding of the 64 observations (s and s') alone.
+// Where the fast update's time goes, layer by layer at batch 32: FastConv/L (L = 1, 2, 3) and
+// FastDense, each as forward, forward + weight gradient, and forward + weight and input gradients.
 // And the products' ceiling on this core: Gemm/N, a contiguous N x N x N product (GFLOP/s).
 //   build/bin/railsan-bench-nn --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
+#include <memory>
 #include <string>
 
 #include "app/process.h"
@@ -188,6 +191,31 @@ void Gemm(benchmark::State& state) {
                                                  benchmark::Counter::kIs1000);
 }
 
+// One layer of the fast network at batch 32: range(0) = 1, 2, 3 (its convolutions) or 4 (the
+// first dense layer); range(1) = 0 forward, 1 forward + weight gradient, 2 + input gradient too.
+void FastLayer(benchmark::State& state) {
+  railsan::base::Rng rng(5);
+  const int batch = 32, which = static_cast<int>(state.range(0)), pass = static_cast<int>(state.range(1));
+  std::unique_ptr<Layer> layer;
+  if (which == 1) layer = std::make_unique<Conv2d>(Shape{4, 21, 21}, 16, 3, 1, 1, rng);
+  if (which == 2) layer = std::make_unique<Conv2d>(Shape{16, 21, 21}, 32, 3, 2, 0, rng);
+  if (which == 3) layer = std::make_unique<Conv2d>(Shape{32, 10, 10}, 32, 3, 2, 0, rng);
+  if (which == 4) layer = std::make_unique<Linear>(512, 128, rng);
+  const int in = which == 1 ? 4 * 441 : which == 2 ? 16 * 441 : which == 3 ? 32 * 100 : 512;
+  const Matrix x = random_batch(batch, in, rng);
+  const Matrix dy = random_batch(batch, layer->output_shape().size(), rng);
+  for (auto _ : state) {
+    Matrix y = layer->forward(x);
+    benchmark::DoNotOptimize(y.data());
+    if (pass == 1) layer->backward_params(dy);
+    if (pass == 2) {
+      Matrix dx = layer->backward(dy);
+      benchmark::DoNotOptimize(dx.data());
+    }
+  }
+  state.SetLabel(layer->describe());
+}
+
 BENCHMARK(Inference<paper_network>)->Name("PaperNetInference")->Unit(benchmark::kMillisecond);
 BENCHMARK(InferenceHalf<paper_network>)->Name("PaperNetInferenceHalf")->Unit(benchmark::kMillisecond);
 BENCHMARK(TrainStep<paper_network>)->Name("PaperNetTrainStep")->Arg(32)->Unit(benchmark::kMillisecond);
@@ -200,6 +228,7 @@ BENCHMARK(EncodeBatches<paper_config>)->Name("PaperNetEncodeBatches")->Unit(benc
 BENCHMARK(NetworkUpdate<fast_config>)->Name("FastNetUpdate")->Unit(benchmark::kMillisecond);
 BENCHMARK(LearnerUpdate<fast_config>)->Name("FastNetLearnerUpdate")->Unit(benchmark::kMillisecond);
 BENCHMARK(EncodeBatches<fast_config>)->Name("FastNetEncodeBatches")->Unit(benchmark::kMillisecond);
+BENCHMARK(FastLayer)->Name("FastLayer")->ArgsProduct({{1, 2, 3, 4}, {0, 1, 2}})->ArgNames({"layer", "pass"})->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

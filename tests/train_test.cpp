@@ -197,6 +197,33 @@ TEST_F(Train, TeamExportKeepsTheWeightsAndDropsTheTrainingState) {
   EXPECT_EQ(read_file(dir_ / "ev2" / "steps.csv"), read_file(dir_ / "ev" / "steps.csv"));
 }
 
+// A team folder knows its preset (team.json): eval and run play it with that one unless
+// --dqn-preset asks for another, which is refused naming both before anything starts.
+TEST_F(Train, ATeamIsPlayedWithItsOwnPresetUnlessAnotherIsAsked) {
+  ShmGuard shm;
+  const std::string team = (dir_ / "team").string();
+  ASSERT_EQ(railsan("train" + kTeam + "--episodes 1 --team " + team + " --out " + (dir_ / "t").string(), "t"), 0) << err("t");
+  // No --dqn-preset (the default is fast): the team's 'small' is used, and said so.
+  // (railsan() logs at warn; the choice is said at info.)
+  const int status = std::system((bin("railsan") + " eval --robots 2 --episodes 1 --no-progress --set episode.max_steps=120 "
+                                  "--domain " + std::to_string(domain_) + " --team " + team + " --out " +
+                                  (dir_ / "e1").string() + " 2>" + (dir_ / "e1.err").string()).c_str());
+  ASSERT_EQ(status, 0) << err("e1");
+  EXPECT_NE(err("e1").find("its robots are 'small' learners"), std::string::npos) << err("e1");
+  EXPECT_TRUE(fs::exists(dir_ / "e1" / "episodes.csv"));
+  ASSERT_EQ(railsan("run --robots 2 --policy dqn --episodes 1 --runtime in-process --team " + team + " --out " +
+                        (dir_ / "r1").string(),
+                    "r1"),
+            0)
+      << err("r1");
+  EXPECT_EQ(split_csv(split_lines(read_file(dir_ / "r1" / "episodes.csv"))[1])[3], "dqn");
+  // Asked for explicitly, another preset is refused, naming the file and both presets.
+  EXPECT_EQ(railsan("eval --robots 2 --dqn-preset fast --episodes 1 --team " + team + " --out " + (dir_ / "e2").string(), "e2"),
+            1);
+  EXPECT_NE(err("e2").find("agent-0.ckpt holds a 'small' learner; --dqn-preset is fast"), std::string::npos) << err("e2");
+  EXPECT_FALSE(fs::exists(dir_ / "e2" / "logs"));
+}
+
 TEST_F(Train, RunStartsFromATeamInBothRuntimesAlikeAndNeverWritesToIt) {
   ShmGuard shm;
   const std::string team = (dir_ / "team").string();

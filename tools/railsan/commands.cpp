@@ -111,6 +111,7 @@ struct RunCommand {
   LaunchOptions launch;
   std::string team, out, runtime = "dds", wifi_input = "simulate";
   bool no_progress = false;
+  CLI::Option* preset_option_ = nullptr;  // --dqn-preset: whether the user chose a preset
 
   void add_to(CLI::App& cmd) {
     world.add_to(cmd);
@@ -126,6 +127,7 @@ struct RunCommand {
     cmd.add_option("--team", team, "start the learners from this team folder (railsan train) instead of the shipped team "
                                    "(--policy auto) or fresh, untrained learners (--policy dqn)");
     launch.agent.add_to(cmd, {"--dqn-preset"});
+    preset_option_ = cmd.get_option("--dqn-preset");
     launch.server.add_to(cmd, {"--episodes", "--seed"});
     cmd.add_option("--out", out, "run folder (default: runs/<UTC time>-<policy>-<robots>r)");
     launch.server.add_to(cmd, {"--force", "--frame-every", "--cell-px"});
@@ -204,6 +206,8 @@ struct RunCommand {
     }
     if (!load_dir.empty() && run.policy != "dqn") throw std::invalid_argument("--team is for --policy dqn (or auto)");
     if (!load_dir.empty()) {
+      run.dqn_preset = preset_for_team(load_dir, run.dqn_preset, preset_option_ != nullptr && preset_option_->count() > 0);
+      launch.agent.dqn_preset = run.dqn_preset;
       require_checkpoints(load_dir, run.robots, run.dqn_preset);
       run.bodies = bodies_for_team(load_dir, run.bodies, run.config);
     }

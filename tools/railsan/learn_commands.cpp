@@ -151,6 +151,14 @@ std::vector<sim::RobotBody> bodies_for_team(const fs::path& team_dir, const std:
   return team_bodies(asked, read_team(team_dir), team_dir, config);
 }
 
+std::string preset_for_team(const fs::path& dir, const std::string& preset, bool asked) {
+  const auto team = read_team(dir);
+  if (!team || team->preset == preset || asked) return preset;
+  spdlog::info("{}: its robots are '{}' learners; playing them as such (--dqn-preset chooses otherwise)", dir.string(),
+               team->preset);
+  return team->preset;
+}
+
 // Checks that every robot of a team has a readable checkpoint of the right preset.
 void require_checkpoints(const fs::path& dir, int robots, const std::string& preset) {
   for (int k = 0; k < robots; ++k) {
@@ -228,6 +236,8 @@ void add_eval_command(CLI::App& app) {
   o->add_to(*cmd, 20);
   cmd->callback([=] {
     const fs::path dir = o->prepare("eval");
+    o->launch.agent.dqn_preset =
+        preset_for_team(dir, o->launch.agent.dqn_preset, cmd->get_option("--dqn-preset")->count() > 0);
     require_checkpoints(dir, o->launch.robots, o->launch.agent.dqn_preset);
     o->launch.bodies = team_bodies(o->body.bodies(o->launch.robots, o->world.config()), read_team(dir), dir, o->world.config());
     o->launch.agent.load_dir = dir.string();
