@@ -630,6 +630,8 @@ void multiply(int M, int N, int D, const Operand& a, const Operand& b, const Tar
   }
 }
 
+int depth_block() { return kKc; }
+
 Kernel best() { return detect(); }
 Kernel current() { return active().kind; }
 bool supported(Kernel kernel) {

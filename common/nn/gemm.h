@@ -53,6 +53,10 @@ struct RunOperand {
 void multiply_runs(int M, int N, int runs, int length, const RunOperand& a, const RunOperand& b, const Target& c,
                    bool accumulate);
 
+// The depth of one block of multiply: a product over D <= depth_block() sums each C value in one
+// pass from zero and then adds it to C (or writes it), so C + product is the same float as it.
+int depth_block();
+
 // The offset table 0, step, 2 step, ... (n entries).
 std::vector<Offset> strided(int n, Offset step);
 

@@ -154,28 +154,40 @@ Matrix Conv2d::forward(const Matrix& x) {
   input_ = &working;
   prepare(batch);
   const int patch = static_cast<int>(weight_.value.cols());
-  // The bias first and the product added to it, as a single product over the depth would.
+  // y = bias + W * patches, as floats in the order of one product that starts from the bias.
+  // Where the product's depth is one block (every layer of the fast network but the last) its
+  // sums are written as they are and the bias added as the wide rows are cut to the output's:
+  // the same floats (a + b is b + a), without a pass that fills the bias in first and a product
+  // that reads it back. Deeper products add their blocks one after another to the bias.
+  const bool bias_after = patch <= gemm::depth_block();
   y_wide_.resize(batch, static_cast<Eigen::Index>(out_.channels) * wide_pixels_);
-  for (int b = 0; b < batch; ++b) {
-    for (int k = 0; k < out_.channels; ++k) {
-      float* row = y_wide_.row(b).data() + static_cast<std::ptrdiff_t>(k) * wide_pixels_;
-      std::fill(row, row + wide_pixels_, bias_.value(0, k));
+  if (!bias_after) {
+    for (int b = 0; b < batch; ++b) {
+      for (int k = 0; k < out_.channels; ++k) {
+        float* row = y_wide_.row(b).data() + static_cast<std::ptrdiff_t>(k) * wide_pixels_;
+        std::fill(row, row + wide_pixels_, bias_.value(0, k));
+      }
     }
   }
   gemm::multiply(out_.channels, batch * wide_pixels_, patch,
                  {weight_.value.data(), weight_rows_.data(), weight_cols_.data()},
                  {input_->data(), corners_.data(), patch_offsets_.data()},
-                 {y_wide_.data(), channel_rows_.data(), outputs_.data()}, true);
-  // The wide rows cut to the output's.
+                 {y_wide_.data(), channel_rows_.data(), outputs_.data()}, !bias_after);
   Matrix y(batch, out_.size());
   for (int b = 0; b < batch; ++b) {
     const float* wide = y_wide_.row(b).data();
     float* out = y.row(b).data();
-    for (int k = 0; k < out_.channels; ++k)
+    for (int k = 0; k < out_.channels; ++k) {
+      const float bias = bias_.value(0, k);
       for (int oy = 0; oy < out_.rows; ++oy, out += out_.cols) {
         const float* src = wide + static_cast<std::ptrdiff_t>(k) * wide_pixels_ + static_cast<std::ptrdiff_t>(oy) * phase_cols_;
-        copy_short(src, out, out_.cols);
+        if (bias_after) {
+          for (int j = 0; j < out_.cols; ++j) out[j] = src[j] + bias;
+        } else {
+          copy_short(src, out, out_.cols);
+        }
       }
+    }
   }
   return y;
 }

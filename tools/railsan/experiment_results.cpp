@@ -134,7 +134,7 @@ std::string bodies_note(const Plan& plan) {
 }
 
 std::string policy_note(const std::string& p) {
-  if (p == "dqn") return "dqn: the shipped trained team (fast preset), evaluated greedily (no learning, ε = 0)";
+  if (p == "dqn") return "dqn: the trained team of experiment.json's dqn_teams, with the preset its team.json names, evaluated greedily (no learning, ε = 0)";
   if (p == "planner") return "planner: shortest obstacle-aware path to the most valuable region no other robot claimed";
   if (p == "sweep") return "sweep: the free area split into one strip per robot, each swept boustrophedon-style";
   if (p == "greedy") return "greedy: the best neighbouring cell by priority";
