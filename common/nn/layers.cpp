@@ -60,6 +60,17 @@ void merge_row(const float* __restrict working, const gemm::Offset* start, const
     for (int v = 0; v < count[b]; ++v) out[v * stride] = in[v];
   }
 }
+
+// Scratch memory that the convolutions of a thread share (0: the wide output of a forward, 1: the
+// widened output gradient, 2: the input gradient in the working layout): each is needed only
+// within one call, so a network's layers reuse the same cache lines instead of keeping a
+// megabyte each.
+float* scratch(int which, std::size_t floats) {
+  thread_local std::vector<float> buffers[3];
+  std::vector<float>& b = buffers[which];
+  if (b.size() < floats) b.resize(floats);
+  return b.data();
+}
 }  // namespace
 
 Conv2d::Conv2d(Shape in, int out_channels, int kernel, int stride, int padding, base::Rng& rng)
@@ -160,11 +171,12 @@ Matrix Conv2d::forward(const Matrix& x) {
   // the same floats (a + b is b + a), without a pass that fills the bias in first and a product
   // that reads it back. Deeper products add their blocks one after another to the bias.
   const bool bias_after = patch <= gemm::depth_block();
-  y_wide_.resize(batch, static_cast<Eigen::Index>(out_.channels) * wide_pixels_);
+  const std::ptrdiff_t wide_row = static_cast<std::ptrdiff_t>(out_.channels) * wide_pixels_;
+  float* y_wide = scratch(0, static_cast<std::size_t>(batch * wide_row));
   if (!bias_after) {
     for (int b = 0; b < batch; ++b) {
       for (int k = 0; k < out_.channels; ++k) {
-        float* row = y_wide_.row(b).data() + static_cast<std::ptrdiff_t>(k) * wide_pixels_;
+        float* row = y_wide + b * wide_row + static_cast<std::ptrdiff_t>(k) * wide_pixels_;
         std::fill(row, row + wide_pixels_, bias_.value(0, k));
       }
     }
@@ -172,10 +184,10 @@ Matrix Conv2d::forward(const Matrix& x) {
   gemm::multiply(out_.channels, batch * wide_pixels_, patch,
                  {weight_.value.data(), weight_rows_.data(), weight_cols_.data()},
                  {input_->data(), corners_.data(), patch_offsets_.data()},
-                 {y_wide_.data(), channel_rows_.data(), outputs_.data()}, !bias_after);
+                 {y_wide, channel_rows_.data(), outputs_.data()}, !bias_after);
   Matrix y(batch, out_.size());
   for (int b = 0; b < batch; ++b) {
-    const float* wide = y_wide_.row(b).data();
+    const float* wide = y_wide + b * wide_row;
     float* out = y.row(b).data();
     for (int k = 0; k < out_.channels; ++k) {
       const float bias = bias_.value(0, k);
@@ -192,27 +204,26 @@ Matrix Conv2d::forward(const Matrix& x) {
   return y;
 }
 
-void Conv2d::widen(const Matrix& dy) {
+float* Conv2d::widen(const Matrix& dy) {
   const auto batch = static_cast<int>(dy.rows());
-  // The columns past out_.cols stay zero from when the matrix was made: only the others are written.
-  if (dy_wide_.rows() != batch || dy_wide_.cols() != static_cast<Eigen::Index>(out_.channels) * wide_pixels_) {
-    dy_wide_.setZero(batch, static_cast<Eigen::Index>(out_.channels) * wide_pixels_);
-  }
+  const int gap = phase_cols_ - out_.cols;
+  float* wide = scratch(1, static_cast<std::size_t>(batch) * out_.channels * wide_pixels_);
+  float* dst = wide;
   for (int b = 0; b < batch; ++b) {
     const float* src = dy.row(b).data();
-    float* wide = dy_wide_.row(b).data();
     for (int k = 0; k < out_.channels; ++k)
-      for (int oy = 0; oy < out_.rows; ++oy, src += out_.cols) {
-        copy_short(src, wide + static_cast<std::ptrdiff_t>(k) * wide_pixels_ + static_cast<std::ptrdiff_t>(oy) * phase_cols_,
-                   out_.cols);
+      for (int oy = 0; oy < out_.rows; ++oy, src += out_.cols, dst += phase_cols_) {
+        copy_short(src, dst, out_.cols);
+        std::fill(dst + out_.cols, dst + out_.cols + gap, 0.0f);
       }
   }
+  return wide;
 }
 
 void Conv2d::backward_params(const Matrix& dy) {
   const auto batch = static_cast<int>(dy.rows());
   if (input_ == nullptr || batch != batch_ || dy.cols() != out_.size()) throw std::invalid_argument("Conv2d: gradient does not match the last forward");
-  widen(dy);
+  dy_wide_ = widen(dy);
   const int patch = static_cast<int>(weight_.value.cols());
   // dW(k, q) = sum over images b and wide pixels p of dy(k, b, p) * working(b, p + offset(q)): both
   // operands run along memory over an image's pixels. Where dW is small and the runs long (the
@@ -223,11 +234,11 @@ void Conv2d::backward_params(const Matrix& dy) {
   const bool dot = static_cast<long>(out_.channels) * patch <= kDotMaxWeights && wide_pixels_ >= kDotMinRun;
   if (dot) {
     gemm::multiply_runs(out_.channels, patch, batch, wide_pixels_,
-                        {dy_wide_.data(), channel_rows_.data(), output_starts_.data()},
+                        {dy_wide_, channel_rows_.data(), output_starts_.data()},
                         {input_->data(), patch_offsets_.data(), image_starts_.data()},
                         {weight_.grad.data(), weight_rows_.data(), weight_cols_.data()}, !weight_.stale);
   } else {
-    gemm::multiply(out_.channels, patch, batch * wide_pixels_, {dy_wide_.data(), channel_rows_.data(), outputs_.data()},
+    gemm::multiply(out_.channels, patch, batch * wide_pixels_, {dy_wide_, channel_rows_.data(), outputs_.data()},
                    {input_->data(), patch_offsets_.data(), corners_.data()},
                    {weight_.grad.data(), weight_rows_.data(), weight_cols_.data()}, !weight_.stale);
   }
@@ -245,13 +256,15 @@ Matrix Conv2d::backward(const Matrix& dy) {
   backward_params(dy);  // checks dy and widens it into dy_wide_
   const auto batch = static_cast<int>(dy.rows());
   const int patch = static_cast<int>(weight_.value.cols());
-  dx_working_.setZero(batch, working_size());  // kept: a megabyte on the fast network's second layer
+  const std::size_t working = static_cast<std::size_t>(working_size());
+  float* dx_working = scratch(2, static_cast<std::size_t>(batch) * working);
+  std::fill(dx_working, dx_working + static_cast<std::size_t>(batch) * working, 0.0f);
   gemm::multiply(patch, batch * wide_pixels_, out_.channels,
                  {weight_.value.data(), weight_cols_.data(), weight_rows_.data()},
-                 {dy_wide_.data(), outputs_.data(), channel_rows_.data()},
-                 {dx_working_.data(), patch_offsets_.data(), corners_.data()}, true);
+                 {dy_wide_, outputs_.data(), channel_rows_.data()},
+                 {dx_working, patch_offsets_.data(), corners_.data()}, true);
   Matrix dx(batch, in_.size());
-  for (int b = 0; b < batch; ++b) from_working(dx_working_.row(b).data(), dx.row(b).data());
+  for (int b = 0; b < batch; ++b) from_working(dx_working + b * static_cast<std::ptrdiff_t>(working), dx.row(b).data());
   return dx;
 }
 

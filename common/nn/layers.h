@@ -74,8 +74,8 @@ class Conv2d final : public Layer {
   gemm::Offset working_size() const;
   void to_working(const float* image, float* working) const;
   void from_working(const float* working, float* image) const;
-  // dy (batch x out_.size()) into wide rows (dy_wide_), zero in the columns past out_.cols.
-  void widen(const Matrix& dy);
+  // dy (batch x out_.size()) into wide rows, zero in the columns past out_.cols (thread scratch).
+  float* widen(const Matrix& dy);
   Shape in_, out_;
   int kernel_, stride_, padding_;
   int padded_rows_ = 0, padded_cols_ = 0;
@@ -92,8 +92,7 @@ class Conv2d final : public Layer {
   // the last forward made (null before one).
   Matrix single_, padded_;
   const Matrix* input_ = nullptr;
-  Matrix y_wide_, dy_wide_;  // batch x out_channels * wide_pixels_
-  Matrix dx_working_;        // the input gradient in the working copy's layout
+  const float* dy_wide_ = nullptr;  // the last backward_params' widened dy (thread scratch)
   // A patch element q = (c, i, j) of the kernel: its offset from the patch's corner in the
   // working copy.
   std::vector<gemm::Offset> patch_offsets_;
