@@ -617,7 +617,7 @@ void multiply(int M, int N, int D, const Operand& a, const Operand& b, const Tar
           const float* a_panel = a_pack.data() + static_cast<std::ptrdiff_t>(ir) * kc;
           for (int jr = 0; jr < nc; jr += t.nr) {
             const float* in_place = b_direct[static_cast<std::size_t>(jr / t.nr)];
-            if (direct > 0 && in_place != nullptr) {
+            if (in_place != nullptr) {
               t.direct(kc, a_panel, in_place, b.depth + pc, tile.data());
             } else {
               t.kernel(kc, a_panel, b_pack.data() + static_cast<std::ptrdiff_t>(jr) * kc, tile.data());

@@ -128,7 +128,7 @@ std::string Conv2d::describe() const {
 // The convolution as three products over the whole batch (Q = C*k*k patch elements, P the wide
 // output pixels, K output channels):
 //   forward   y(K, batch*P)  = W(K, Q) * patches(Q, batch*P)
-//   weights   dW(K, Q)      += dy(K, batch*P) * patches(Q, batch*P)^T   (dot products of runs)
+//   weights   dW(K, Q)      += dy(K, batch*P) * patches(Q, batch*P)^T   (or dot products of runs)
 //   input     dx            += col2im(W(K, Q)^T * dy(K, batch*P))
 // where patches(q, (b, p)) = working[b][p + offset(q)]. In the polyphase working copy the wide
 // pixels of an image are consecutive for every q, so the products read and write runs of memory:
@@ -220,10 +220,12 @@ float* Conv2d::widen(const Matrix& dy) {
   return wide;
 }
 
-void Conv2d::backward_params(const Matrix& dy) {
+void Conv2d::backward_params(const Matrix& dy) { weight_gradients(dy); }
+
+const float* Conv2d::weight_gradients(const Matrix& dy) {
   const auto batch = static_cast<int>(dy.rows());
   if (input_ == nullptr || batch != batch_ || dy.cols() != out_.size()) throw std::invalid_argument("Conv2d: gradient does not match the last forward");
-  dy_wide_ = widen(dy);
+  const float* dy_wide = widen(dy);
   const int patch = static_cast<int>(weight_.value.cols());
   // dW(k, q) = sum over images b and wide pixels p of dy(k, b, p) * working(b, p + offset(q)): both
   // operands run along memory over an image's pixels. Where dW is small and the runs long (the
@@ -234,11 +236,11 @@ void Conv2d::backward_params(const Matrix& dy) {
   const bool dot = static_cast<long>(out_.channels) * patch <= kDotMaxWeights && wide_pixels_ >= kDotMinRun;
   if (dot) {
     gemm::multiply_runs(out_.channels, patch, batch, wide_pixels_,
-                        {dy_wide_, channel_rows_.data(), output_starts_.data()},
+                        {dy_wide, channel_rows_.data(), output_starts_.data()},
                         {input_->data(), patch_offsets_.data(), image_starts_.data()},
                         {weight_.grad.data(), weight_rows_.data(), weight_cols_.data()}, !weight_.stale);
   } else {
-    gemm::multiply(out_.channels, patch, batch * wide_pixels_, {dy_wide_, channel_rows_.data(), outputs_.data()},
+    gemm::multiply(out_.channels, patch, batch * wide_pixels_, {dy_wide, channel_rows_.data(), outputs_.data()},
                    {input_->data(), patch_offsets_.data(), corners_.data()},
                    {weight_.grad.data(), weight_rows_.data(), weight_cols_.data()}, !weight_.stale);
   }
@@ -250,10 +252,11 @@ void Conv2d::backward_params(const Matrix& dy) {
     Eigen::Map<const Matrix> g(dy.row(b).data(), out_.channels, pixels);
     bias_.grad += g.rowwise().sum().transpose();
   }
+  return dy_wide;
 }
 
 Matrix Conv2d::backward(const Matrix& dy) {
-  backward_params(dy);  // checks dy and widens it into dy_wide_
+  const float* dy_wide = weight_gradients(dy);  // checks dy and widens it
   const auto batch = static_cast<int>(dy.rows());
   const int patch = static_cast<int>(weight_.value.cols());
   const std::size_t working = static_cast<std::size_t>(working_size());
@@ -261,7 +264,7 @@ Matrix Conv2d::backward(const Matrix& dy) {
   std::fill(dx_working, dx_working + static_cast<std::size_t>(batch) * working, 0.0f);
   gemm::multiply(patch, batch * wide_pixels_, out_.channels,
                  {weight_.value.data(), weight_cols_.data(), weight_rows_.data()},
-                 {dy_wide_, outputs_.data(), channel_rows_.data()},
+                 {dy_wide, outputs_.data(), channel_rows_.data()},
                  {dx_working, patch_offsets_.data(), corners_.data()}, true);
   Matrix dx(batch, in_.size());
   for (int b = 0; b < batch; ++b) from_working(dx_working + b * static_cast<std::ptrdiff_t>(working), dx.row(b).data());

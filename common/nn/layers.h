@@ -76,6 +76,8 @@ class Conv2d final : public Layer {
   void from_working(const float* working, float* image) const;
   // dy (batch x out_.size()) into wide rows, zero in the columns past out_.cols (thread scratch).
   float* widen(const Matrix& dy);
+  // backward_params' work; returns the widened dy, which backward's input gradient reads too.
+  const float* weight_gradients(const Matrix& dy);
   Shape in_, out_;
   int kernel_, stride_, padding_;
   int padded_rows_ = 0, padded_cols_ = 0;
@@ -92,7 +94,6 @@ class Conv2d final : public Layer {
   // the last forward made (null before one).
   Matrix single_, padded_;
   const Matrix* input_ = nullptr;
-  const float* dy_wide_ = nullptr;  // the last backward_params' widened dy (thread scratch)
   // A patch element q = (c, i, j) of the kernel: its offset from the patch's corner in the
   // working copy.
   std::vector<gemm::Offset> patch_offsets_;

@@ -206,7 +206,8 @@ struct RunCommand {
     }
     if (!load_dir.empty() && run.policy != "dqn") throw std::invalid_argument("--team is for --policy dqn (or auto)");
     if (!load_dir.empty()) {
-      run.dqn_preset = preset_for_team(load_dir, run.dqn_preset, preset_option_ != nullptr && preset_option_->count() > 0);
+      run.dqn_preset =
+          preset_for_team(load_dir, run.dqn_preset, preset_option_ != nullptr && preset_option_->count() > 0, true);
       launch.agent.dqn_preset = run.dqn_preset;
       require_checkpoints(load_dir, run.robots, run.dqn_preset);
       run.bodies = bodies_for_team(load_dir, run.bodies, run.config);

@@ -38,7 +38,8 @@ void require_checkpoints(const std::filesystem::path& team_dir, int robots, cons
 // The preset to play a team folder with: its team.json's, unless the user asked for one
 // (`asked`: --dqn-preset was given), then `preset` (require_checkpoints names any mismatch). A
 // shipped team may hold another member of the fast family (teams/termini-fast-8r: fast-mates).
-std::string preset_for_team(const std::filesystem::path& team_dir, const std::string& preset, bool asked);
+// `say`: log the choice (for commands that have --dqn-preset).
+std::string preset_for_team(const std::filesystem::path& team_dir, const std::string& preset, bool asked, bool say);
 
 // The bodies to play a team folder with: its team.json's, or `asked` when they are the same (or
 // the folder has no team.json); throws naming both when they differ.

@@ -168,7 +168,7 @@ struct ExperimentCommand {
       auto& bodies = checked.bodies[c.name()];
       bodies = body.bodies(c.robots, config);
       if (c.policy == "dqn") {
-        require_checkpoints(p.team_of(c), c.robots, preset_for_team(p.team_of(c), "fast", false));
+        require_checkpoints(p.team_of(c), c.robots, preset_for_team(p.team_of(c), "fast", false, false));
         bodies = bodies_for_team(p.team_of(c), bodies, config);
       }
     }
@@ -186,7 +186,7 @@ struct ExperimentCommand {
     l.agent.policy = c.robots == 0 ? "greedy" : c.policy;
     if (c.policy == "dqn") {
       l.agent.load_dir = fs::absolute(p.team_of(c)).string();
-      l.agent.dqn_preset = preset_for_team(p.team_of(c), "fast", false);
+      l.agent.dqn_preset = preset_for_team(p.team_of(c), "fast", false, false);
       l.agent.eval = true;  // greedy, no learning: the shipped team is only read
     }
     l.server.episodes = p.episodes;

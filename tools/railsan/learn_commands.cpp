@@ -151,11 +151,13 @@ std::vector<sim::RobotBody> bodies_for_team(const fs::path& team_dir, const std:
   return team_bodies(asked, read_team(team_dir), team_dir, config);
 }
 
-std::string preset_for_team(const fs::path& dir, const std::string& preset, bool asked) {
+std::string preset_for_team(const fs::path& dir, const std::string& preset, bool asked, bool say) {
   const auto team = read_team(dir);
   if (!team || team->preset == preset || asked) return preset;
-  spdlog::info("{}: its robots are '{}' learners; playing them as such (--dqn-preset chooses otherwise)", dir.string(),
-               team->preset);
+  if (say) {
+    spdlog::info("{}: its robots are '{}' learners; playing them as such (--dqn-preset chooses otherwise)", dir.string(),
+                 team->preset);
+  }
   return team->preset;
 }
 
@@ -237,7 +239,7 @@ void add_eval_command(CLI::App& app) {
   cmd->callback([=] {
     const fs::path dir = o->prepare("eval");
     o->launch.agent.dqn_preset =
-        preset_for_team(dir, o->launch.agent.dqn_preset, cmd->get_option("--dqn-preset")->count() > 0);
+        preset_for_team(dir, o->launch.agent.dqn_preset, cmd->get_option("--dqn-preset")->count() > 0, true);
     require_checkpoints(dir, o->launch.robots, o->launch.agent.dqn_preset);
     o->launch.bodies = team_bodies(o->body.bodies(o->launch.robots, o->world.config()), read_team(dir), dir, o->world.config());
     o->launch.agent.load_dir = dir.string();
