@@ -23,6 +23,13 @@ set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# Position-independent code everywhere, so that the Python module (python/, a shared object) links
+# the same static libraries as the binaries. -fno-semantic-interposition keeps GCC's inlining as
+# it is without -fPIC (Debian's binaries are -fPIE already), so the code and its floats do not change.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  add_compile_options(-fno-semantic-interposition)
+endif()
 
 # Sanitizers for every project target (tests/sanitize.sh sets -DRAILSAN_SANITIZE=address,undefined):
 # the list goes to -fsanitize= for compiling and linking; any undefined-behaviour report aborts.
@@ -80,6 +87,7 @@ add_subdirectory(common)
 add_subdirectory(server)
 add_subdirectory(agent)
 add_subdirectory(tools)
+add_subdirectory(python)
 
 if(RAILSAN_BUILD_TESTS)
   enable_testing()

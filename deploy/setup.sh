@@ -27,6 +27,9 @@ packages=(
   # figures a reader trusts (tools/plot/railsan_plot.py): axes, ticks, error bars and legends from
   # matplotlib instead of hand-drawn OpenCV charts; railsan falls back to OpenCV without it
   python3-matplotlib
+  # the `railsan` Python module (python/, docs/python.md): Debian's pybind11 and numpy for Debian's
+  # /usr/bin/python3, pytest for its suite, and PyTorch (CPU) for the VDN example and its test
+  pybind11-dev python3-dev python3-numpy python3-pytest python3-torch
   # fuzzing (tests/fuzz/run.sh): clang with libFuzzer and the sanitizer runtimes
   clang-14 libclang-rt-14-dev
 )

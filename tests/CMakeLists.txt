@@ -190,3 +190,19 @@ target_link_libraries(dashboard_state_test PRIVATE railsan_dashboard_state)
 railsan_process_test(dashboard_browser_test 180)
 target_link_libraries(dashboard_browser_test PRIVATE OpenCV::imgcodecs)
 add_dependencies(dashboard_browser_test railsan-dashboard)
+
+# The `railsan` Python module (python/, docs/python.md) through Debian's python3 and pytest, one ctest
+# test per file so that -j2 spreads them; skipped (77) where pytest or the module is missing.
+if(TARGET railsan_python)
+  file(GLOB RAILSAN_PYTHON_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/test_*.py)
+  foreach(test_file ${RAILSAN_PYTHON_TESTS})
+    get_filename_component(stem ${test_file} NAME_WE)
+    add_test(NAME Python.${stem}
+             COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/python/run.sh ${Python_EXECUTABLE} ${test_file}
+             WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/python)
+    set_tests_properties(Python.${stem} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 LABELS python
+                         ENVIRONMENT "PYTHONPATH=${RAILSAN_PYTHON_DIR};RAILSAN_BIN_DIR=${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+  endforeach()
+  # The equivalence with `railsan eval` starts real processes over DDS: one at a time with the others.
+  set_tests_properties(Python.test_equivalence PROPERTIES RUN_SERIAL TRUE)
+endif()

@@ -1,0 +1,179 @@
+#include "env/vector_core.h"
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+#include "base/rng.h"
+#include "sim/seeds.h"
+
+namespace railsan::env {
+
+WorkerPool::WorkerPool(int threads) {
+  if (threads < 1 || threads > 64) throw std::invalid_argument(fmt::format("threads = {} is outside 1..64", threads));
+  for (int w = 1; w < threads; ++w) workers_.emplace_back([this, w] { work(w); });
+}
+
+WorkerPool::~WorkerPool() {
+  {
+    std::lock_guard lock(mutex_);
+    stopping_ = true;
+  }
+  start_.notify_all();
+  for (std::thread& t : workers_) t.join();
+}
+
+void WorkerPool::run_part(int part) {
+  const int parts = threads();
+  const int begin = static_cast<int>(static_cast<long>(count_) * part / parts);
+  const int end = static_cast<int>(static_cast<long>(count_) * (part + 1) / parts);
+  try {
+    for (int i = begin; i < end; ++i) (*job_)(i);
+  } catch (...) {
+    std::lock_guard lock(mutex_);
+    if (!error_) error_ = std::current_exception();
+  }
+}
+
+void WorkerPool::work(int worker) {
+  std::uint64_t seen = 0;
+  for (;;) {
+    {
+      std::unique_lock lock(mutex_);
+      start_.wait(lock, [&] { return stopping_ || generation_ != seen; });
+      if (stopping_) return;
+      seen = generation_;
+    }
+    run_part(worker);
+    {
+      std::lock_guard lock(mutex_);
+      --pending_;
+    }
+    finished_.notify_one();
+  }
+}
+
+void WorkerPool::run(int count, const std::function<void(int)>& job) {
+  {
+    std::lock_guard lock(mutex_);
+    count_ = count;
+    job_ = &job;
+    error_ = nullptr;
+    pending_ = static_cast<int>(workers_.size());
+    ++generation_;
+  }
+  start_.notify_all();
+  run_part(0);
+  std::exception_ptr error;
+  {
+    std::unique_lock lock(mutex_);
+    finished_.wait(lock, [&] { return pending_ == 0; });
+    job_ = nullptr;
+    error = error_;
+  }
+  if (error) std::rethrow_exception(error);
+}
+
+namespace {
+
+std::vector<std::unique_ptr<EnvCore>> make_envs(const EnvSpec& spec, int num_envs) {
+  if (num_envs < 1 || num_envs > VectorCore::kMaxEnvs) {
+    throw std::invalid_argument(fmt::format("num_envs = {} is outside 1..{}", num_envs, VectorCore::kMaxEnvs));
+  }
+  std::vector<std::unique_ptr<EnvCore>> envs;
+  for (int i = 0; i < num_envs; ++i) envs.push_back(std::make_unique<EnvCore>(spec));
+  return envs;
+}
+
+}  // namespace
+
+VectorCore::VectorCore(const EnvSpec& spec, int num_envs, int threads)
+    : envs_(make_envs(spec, num_envs)),
+      slot_seeds_(static_cast<std::size_t>(num_envs), 0),
+      begun_(static_cast<std::size_t>(num_envs), 0),
+      pool_(threads) {}
+
+void VectorCore::begin(int i) {
+  const auto s = static_cast<std::size_t>(i);
+  ++begun_[s];
+  envs_[s]->reset(sim::episode_seed(slot_seeds_[s], static_cast<int>(begun_[s])));
+}
+
+void VectorCore::write(int i, const StepBatch& out) const {
+  const EnvCore& env = *envs_[static_cast<std::size_t>(i)];
+  const sim::Episode& e = env.episode();
+  const std::size_t k = static_cast<std::size_t>(robots());
+  const auto s = static_cast<std::size_t>(i);
+  env.observations(out.observations + s * k * observation_size());
+  for (std::size_t r = 0; r < k; ++r) {
+    out.cells[(s * k + r) * 2] = e.robots()[r].row;
+    out.cells[(s * k + r) * 2 + 1] = e.robots()[r].col;
+  }
+  out.clean_fraction[s] = e.metrics().clean_fraction;
+  out.priority_left[s] = e.metrics().priority_left;
+  out.steps[s] = e.steps_taken();
+  out.episodes[s] = begun_[s];
+}
+
+void VectorCore::reset(std::uint64_t seed, const StepBatch& out) {
+  for (int i = 0; i < num_envs(); ++i) {
+    slot_seeds_[static_cast<std::size_t>(i)] = base::derive_seed(seed, static_cast<std::uint64_t>(i));
+    begun_[static_cast<std::size_t>(i)] = 0;
+  }
+  const std::size_t k = static_cast<std::size_t>(robots());
+  pool_.run(num_envs(), [&](int i) {
+    const auto s = static_cast<std::size_t>(i);
+    begin(i);
+    write(i, out);
+    for (std::size_t r = 0; r < k; ++r) {
+      out.rewards[s * k + r] = 0.0;
+      out.terminated[s * k + r] = false;
+      out.truncated[s * k + r] = false;
+    }
+    out.reset[s] = false;
+    out.final_clean_fraction[s] = std::numeric_limits<double>::quiet_NaN();
+    out.final_priority_left[s] = std::numeric_limits<double>::quiet_NaN();
+    out.final_steps[s] = 0;
+  });
+  started_ = true;
+}
+
+void VectorCore::step(const std::int64_t* actions, const StepBatch& out) {
+  if (!started_) throw std::logic_error("step() before reset(): call reset() first");
+  const std::size_t k = static_cast<std::size_t>(robots());
+  for (std::size_t i = 0; i < envs_.size(); ++i) {
+    for (std::size_t r = 0; r < k; ++r) {
+      const std::int64_t a = actions[i * k + r];
+      if (a < 0 || a >= sim::kActionCount) {
+        throw std::invalid_argument(fmt::format("env {}, robot_{}: action {} is outside 0..7", i, r, a));
+      }
+    }
+  }
+  pool_.run(num_envs(), [&](int i) {
+    const auto s = static_cast<std::size_t>(i);
+    std::vector<int> mine(k);
+    for (std::size_t r = 0; r < k; ++r) mine[r] = static_cast<int>(actions[s * k + r]);
+    const sim::StepOutcome& o = envs_[s]->step(mine);
+    for (std::size_t r = 0; r < k; ++r) {
+      out.rewards[s * k + r] = o.robots[r].reward;
+      out.terminated[s * k + r] = o.done && o.reached_goal;
+      out.truncated[s * k + r] = o.done && !o.reached_goal;
+    }
+    out.reset[s] = o.done;
+    if (o.done) {
+      out.final_clean_fraction[s] = o.metrics.clean_fraction;
+      out.final_priority_left[s] = o.metrics.priority_left;
+      out.final_steps[s] = o.step;
+      begin(i);
+    } else {
+      out.final_clean_fraction[s] = std::numeric_limits<double>::quiet_NaN();
+      out.final_priority_left[s] = std::numeric_limits<double>::quiet_NaN();
+      out.final_steps[s] = 0;
+    }
+    write(i, out);
+  });
+}
+
+}  // namespace railsan::env
