@@ -32,3 +32,15 @@ foreach(src ${RAILSAN_PY_SOURCES})
 endforeach()
 add_custom_target(railsan_python_files ALL DEPENDS ${copied})
 add_dependencies(railsan_python railsan_python_files)
+
+# Under the sanitizers (tests/sanitize.sh) the module links GCC's shared ASan and UBSan runtimes,
+# not the static ones every executable gets (CMakeLists.txt): a runtime must live in the process's
+# main program, and python3 is not built with one, so the suite preloads the shared runtimes into
+# it (tests/python/run.sh).
+if(RAILSAN_SANITIZE)
+  get_target_property(module_link_options railsan_python LINK_OPTIONS)
+  if(module_link_options)
+    list(REMOVE_ITEM module_link_options -static-libasan -static-libubsan)
+    set_target_properties(railsan_python PROPERTIES LINK_OPTIONS "${module_link_options}")
+  endif()
+endif()

@@ -3,8 +3,9 @@
 # configures build-sanitize/ (-DRAILSAN_SANITIZE=address,undefined, -O1 with line tables),
 # builds it and runs the tests with it. Needs what deploy/build.sh installs (gcc's libasan/libubsan).
 #
-#   tests/sanitize.sh                 build, then every in-process test (ctest label `unit`) and a
-#                                     sample of the multi-process ones (the list below) (CI)
+#   tests/sanitize.sh                 build, then every in-process test (ctest label `unit`), the
+#                                     Python module's suite (label `python`) and a sample of the
+#                                     multi-process ones (the list below) (CI)
 #   tests/sanitize.sh --all           build, then every test, all multi-process ones too
 #   tests/sanitize.sh -R DdsRuntime   extra arguments go to ctest (one run, complete leak stacks)
 #
@@ -93,6 +94,13 @@ security_sample=(
 )
 join() { local IFS='|'; echo "^($*)"; }
 
+# The railsan Python module's suite (ctest label `python`): the module links GCC's shared runtimes
+# (python/CMakeLists.txt), which tests/python/run.sh preloads into python3, ASan's first. Exported
+# for every ctest run below, so that a Python test picked by hand (-R Python) gets it too.
+RAILSAN_SANITIZE_PRELOAD="$("${CXX:-g++}" -print-file-name=libasan.so):$("${CXX:-g++}" -print-file-name=libubsan.so)"
+export RAILSAN_SANITIZE_PRELOAD
+python_suite() { ctest --test-dir "$build" --output-on-failure -j2 -L '^python$'; }
+
 status=0
 all=0
 if [[ "${1:-}" == --all ]]; then
@@ -104,6 +112,7 @@ if (($# > 0)); then
   ASAN_OPTIONS="$ASAN_OPTIONS:fast_unwind_on_malloc=0" ctest --test-dir "$build" --output-on-failure -j2 "$@" || status=$?
 elif ((all == 0)); then
   ctest --test-dir "$build" --output-on-failure -j2 -L '^unit$' || status=$?
+  python_suite || status=$?
   ctest --test-dir "$build" --output-on-failure -j2 -R "$(join "${process_sample[@]}")" || status=$?
   # The Security.* ones with complete allocation stacks, as below.
   ASAN_OPTIONS="$ASAN_OPTIONS:fast_unwind_on_malloc=0" ctest --test-dir "$build" --output-on-failure -j2 \
@@ -112,7 +121,8 @@ else
   # Every test. The Security.* tests run apart with complete allocation stacks (about twice as
   # slow): tests/sanitize.supp recognises Fast DDS's leaked certificates by a frame that the fast
   # frame-pointer unwinder cannot reach through libcrypto.
-  ctest --test-dir "$build" --output-on-failure -j2 -E '^Security\.' || status=$?
+  ctest --test-dir "$build" --output-on-failure -j2 -E '^(Security|Python)\.' || status=$?
+  python_suite || status=$?
   ASAN_OPTIONS="$ASAN_OPTIONS:fast_unwind_on_malloc=0" ctest --test-dir "$build" --output-on-failure -j2 -R '^Security\.' ||
     status=$?
 fi

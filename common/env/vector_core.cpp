@@ -97,8 +97,17 @@ VectorCore::VectorCore(const EnvSpec& spec, int num_envs, int threads)
 
 void VectorCore::begin(int i) {
   const auto s = static_cast<std::size_t>(i);
-  ++begun_[s];
-  envs_[s]->reset(sim::episode_seed(slot_seeds_[s], static_cast<int>(begun_[s])));
+  for (int clean_starts = 0;; ++clean_starts) {
+    if (clean_starts == kMaxCleanStarts) {
+      throw std::invalid_argument(fmt::format(
+          "env {}: the station was already clean when each of {} episodes in a row began: the config sows no dirt "
+          "(clusters.probability or clusters.count?)",
+          i, kMaxCleanStarts));
+    }
+    ++begun_[s];
+    envs_[s]->reset(sim::episode_seed(slot_seeds_[s], static_cast<int>(begun_[s])));
+    if (!envs_[s]->done()) return;
+  }
 }
 
 void VectorCore::write(int i, const StepBatch& out) const {

@@ -85,7 +85,11 @@ class VectorCore {
   void step(const std::int64_t* actions, const StepBatch& out);
 
  private:
-  void begin(int i);  // the slot's next episode
+  // The slot's next episode. One that is at its goal before the first step (no dirt was sown) has
+  // nothing to play: it is counted and the next one begun; kMaxCleanStarts of them in a row throw
+  // std::invalid_argument (a config that sows no dirt).
+  void begin(int i);
+  static constexpr int kMaxCleanStarts = 64;
   void write(int i, const StepBatch& out) const;
 
   std::vector<std::unique_ptr<EnvCore>> envs_;

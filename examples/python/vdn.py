@@ -132,6 +132,19 @@ class VDN:
         self.updates = d["updates"]
 
 
+def load_model(path):
+    """A model.pt this script wrote; exits naming the file when it is missing, truncated or not one."""
+    try:
+        saved = torch.load(path)
+    except FileNotFoundError:
+        sys.exit(f"vdn: {path}: no such model (vdn.py train --out DIR writes DIR/model.pt)")
+    except Exception as e:  # torch raises pickle, zip and EOF errors of many kinds for a broken file
+        sys.exit(f"vdn: {path} is not a model vdn.py wrote ({type(e).__name__}: {e})")
+    if not isinstance(saved, dict) or not {"agent", "episodes", "steps", "history"} <= set(saved):
+        sys.exit(f"vdn: {path} is not a model vdn.py wrote (no agent, episodes, steps and history in it)")
+    return saved
+
+
 def make_env(args):
     return railsan.env.parallel_env(robots=args.robots, map=args.map, overrides=args.set, max_steps=args.max_steps)
 
@@ -152,8 +165,12 @@ def train(args, log=print):
     done_episodes, steps_total, history = 0, 0, []
     model = os.path.join(args.out, "model.pt") if args.out else None
     if model and os.path.exists(model):
-        saved = torch.load(model)
-        agent.load_state_dict(saved["agent"])
+        saved = load_model(model)
+        try:
+            agent.load_state_dict(saved["agent"])
+        except RuntimeError as e:
+            sys.exit(f"vdn: {model} was trained for another team or observation ({str(e).splitlines()[0]}); "
+                     "give a new --out")
         done_episodes, steps_total, history = saved["episodes"], saved["steps"], saved["history"]
         rng = np.random.default_rng([args.seed, done_episodes])
         log(f"vdn: resuming {model} after {done_episodes} episode(s)")
@@ -258,10 +275,13 @@ def main(argv=None):
     if args.command == "train":
         train(args)
         return 0
-    saved = torch.load(args.model)
+    saved = load_model(args.model)
     env = make_env(args)
     agent = VDN(env.observation_space(env.possible_agents[0]).shape, len(env.possible_agents))
-    agent.load_state_dict(saved["agent"])
+    try:
+        agent.load_state_dict(saved["agent"])
+    except RuntimeError as e:
+        sys.exit(f"vdn: {args.model} was trained for another team or observation ({str(e).splitlines()[0]})")
     results = {"vdn": summary(evaluate(vdn_controller(agent), args, args.episodes, args.eval_seed))}
     if args.compare:
         greedy = railsan.policies.make("greedy")

@@ -35,10 +35,22 @@ def small_map(tmp_path):
     return write_station(str(tmp_path), 16, 20, obstacles=[(8, c) for c in range(4, 12)])
 
 
+def child_environment():
+    """The environment of the railsan processes a test starts: the suite's, except that under the
+    sanitizers (tests/python/run.sh) the preloaded runtimes and the interpreter's leak setting are
+    the interpreter's alone (the executables link their own runtimes)."""
+    env = dict(os.environ)
+    if "RAILSAN_CHILD_ASAN_OPTIONS" in env:
+        env.pop("LD_PRELOAD", None)
+        env["ASAN_OPTIONS"] = env.pop("RAILSAN_CHILD_ASAN_OPTIONS")
+    return env
+
+
 def railsan_cli(*args, timeout=120):
     """Runs build/bin/railsan; returns the completed process (check=True: a failure raises with its stderr)."""
     exe = os.path.join(BIN_DIR, "railsan")
-    done = subprocess.run([exe, *args], capture_output=True, text=True, timeout=timeout * TIME_SCALE)
+    done = subprocess.run([exe, *args], capture_output=True, text=True, timeout=timeout * TIME_SCALE,
+                          env=child_environment())
     if done.returncode != 0:
         raise AssertionError(f"railsan {' '.join(args)} exited {done.returncode}:\n{done.stderr[-4000:]}")
     return done

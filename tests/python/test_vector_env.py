@@ -1,6 +1,7 @@
 """vector_env: the same episodes as parallel_envs stepped one by one (its slots' seeds as documented),
 the same arrays on 1 and on 2 threads, and finished episodes begun again and said so."""
 import numpy as np
+import pytest
 
 import railsan
 
@@ -90,3 +91,38 @@ def test_finished_episodes_are_begun_again_and_said_so(small_map):
         assert np.stack([first[a] for a in env.possible_agents]).tobytes() == obs[i].tobytes()
     obs, rew, term, trunc, infos = v.step(zeros)
     assert not infos["reset"].any() and list(infos["step"]) == [1] * n
+
+
+def first_dirty_episode(station, overrides, seed):
+    """The first episode e of a slot seeded `seed` that is not clean before its first step."""
+    env = railsan.env.parallel_env(robots=2, map=station, overrides=overrides)
+    for e in range(1, 65):
+        obs, _ = env.reset(seed=railsan.episode_seed(seed, e))
+        if env.agents:
+            return e, np.stack([obs[a] for a in env.possible_agents])
+    raise AssertionError("no dirty episode in 64")
+
+
+def test_episodes_clean_before_their_first_step_are_skipped_and_counted(small_map):
+    # About one cluster an episode on this station: many episodes begin with nothing to clean.
+    sparse = {"clusters.probability": 0.002}
+    n = 4
+    for seed in range(1, 40):
+        expected = [first_dirty_episode(small_map, sparse, slot_seed(seed, i)) for i in range(n)]
+        if any(e > 1 for e, _ in expected):
+            break
+    else:
+        raise AssertionError("no seed in 1..39 began with a clean episode: the station is not sparse enough")
+    v = railsan.env.vector_env(n, robots=2, map=small_map, overrides=sparse, threads=2)
+    obs, infos = v.reset(seed=seed)
+    assert list(infos["episode"]) == [e for e, _ in expected]
+    assert list(infos["step"]) == [0] * n and (infos["clean_fraction"] < 1.0).any()
+    for i, (_, first) in enumerate(expected):
+        assert obs[i].tobytes() == first.tobytes()
+    v.step(np.zeros((n, 2), np.int64))  # and the batch steps on
+
+
+def test_a_config_that_sows_no_dirt_is_refused_by_name(small_map):
+    v = railsan.env.vector_env(2, robots=2, map=small_map, overrides={"clusters.probability": 0.0}, threads=1)
+    with pytest.raises(ValueError, match=r"already clean when each of 64 episodes in a row began"):
+        v.reset(seed=1)
