@@ -30,6 +30,20 @@ set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   add_compile_options(-fno-semantic-interposition)
 endif()
+# The gold linker (binutils': there wherever GCC is): it links the project's executables in about
+# half of the default linker's time (a sanitized test program: 2.1 s -> 1.0 s), and a cold build
+# links about 60 of them three times over (Release, sanitizers, fuzzers). Empty: the compiler's default.
+set(RAILSAN_LINKER "gold" CACHE STRING "the linker, as -fuse-ld= takes it (gold, bfd, mold, lld); empty: the default")
+if(RAILSAN_LINKER)
+  include(CheckLinkerFlag)
+  string(MAKE_C_IDENTIFIER "RAILSAN_LINKER_${RAILSAN_LINKER}_WORKS" linker_check)
+  check_linker_flag(CXX "-fuse-ld=${RAILSAN_LINKER}" ${linker_check})
+  if(${linker_check})
+    add_link_options(-fuse-ld=${RAILSAN_LINKER})
+  else()
+    message(STATUS "railsan: the linker '${RAILSAN_LINKER}' does not work here; linking with the default one")
+  endif()
+endif()
 
 # Sanitizers for every project target (tests/sanitize.sh sets -DRAILSAN_SANITIZE=address,undefined):
 # the list goes to -fsanitize= for compiling and linking; any undefined-behaviour report aborts.

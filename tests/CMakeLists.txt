@@ -13,8 +13,16 @@ endfunction()
 # Tests that start real railsan processes over DDS: one at a time (RUN_SERIAL), so that their
 # /dev/shm checks and timings are not disturbed by other tests; built after the binaries they start.
 # Labelled `process` (the in-process ones above `unit`): tests/sanitize.sh picks by label.
+# RAILSAN_SKIP_TEST_PROGRAMS: process-test programs not built by default and not registered with
+# ctest (tests/sanitize.sh's sample run names those it runs no test of; the target stays, for
+# `cmake --build --target`).
+set(RAILSAN_SKIP_TEST_PROGRAMS "" CACHE STRING "process-test programs to leave out of the default build and of ctest")
 function(railsan_process_test name timeout)
-  add_executable(${name} ${name}.cpp)
+  if(name IN_LIST RAILSAN_SKIP_TEST_PROGRAMS)
+    add_executable(${name} EXCLUDE_FROM_ALL ${name}.cpp)
+  else()
+    add_executable(${name} ${name}.cpp)
+  endif()
   target_link_libraries(${name} PRIVATE GTest::gtest_main railsan_dds nlohmann_json::nlohmann_json railsan_warnings)
   target_compile_definitions(${name} PRIVATE RAILSAN_SOURCE_DATA_DIR="${RAILSAN_DATA_DIR}"
                              RAILSAN_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
@@ -25,7 +33,9 @@ function(railsan_process_test name timeout)
   if(RAILSAN_SANITIZE)
     math(EXPR timeout "${timeout} * 5")
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE TIMEOUT ${timeout} LABELS process)
+  if(NOT name IN_LIST RAILSAN_SKIP_TEST_PROGRAMS)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE TIMEOUT ${timeout} LABELS process)
+  endif()
 endfunction()
 
 railsan_test(stats_test stats_test.cpp)

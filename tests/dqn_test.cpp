@@ -106,6 +106,49 @@ TEST(EgocentricEncoder, CentresTheRobotAndShowsTwoScales) {
   EXPECT_NEAR(x[27 + 8], 0.75f, 1e-5);     // block (1, 2): the obstacle (2, 4) is one of 4 cells
 }
 
+// encode_many does the frame's work once for a run of observations of one frame: what it writes is,
+// value for value, encode() of each, for every channel set, with frames alternating and repeating.
+TEST(EgocentricEncoder, EncodingManyObservationsIsEncodingEachOne) {
+  const auto map = test::drawn_map({"..........",
+                                    "...#......",
+                                    "..........",
+                                    "......#...",
+                                    ".........."});
+  cv::Mat1f a(5, 10, 0.0f), b(5, 10, 0.0f);
+  a(0, 1) = 0.7f;
+  a(4, 9) = 0.2f;
+  b(2, 5) = 0.9f;
+  b(3, 0) = 0.03f;
+  const RawObservation fa = obs_of(a, {0, 0}), fb = obs_of(b, {0, 0});
+  auto at = [](const RawObservation& frame, sim::Cell cell, std::vector<sim::Cell> mates) {
+    return RawObservation{frame.priority_q, cell, std::move(mates)};
+  };
+  // Two robots of frame a, three of frame b, one of a again: three runs.
+  const std::vector<RawObservation> obs{at(fa, {0, 0}, {{4, 9}}), at(fa, {4, 9}, {{0, 0}}),
+                                        at(fb, {2, 5}, {{3, 0}, {2, 4}}), at(fb, {3, 0}, {}),
+                                        at(fb, {2, 4}, {{2, 5}}), at(fa, {1, 1}, {{0, 0}})};
+  for (const auto& enc : {EgocentricEncoder(map, 2, 2), EgocentricEncoder(map, 1, 3, 0.05),
+                          EgocentricEncoder(map, 2, 2, 0.05, true), EgocentricEncoder(map, 3, 2, 0.0, true)}) {
+    const std::size_t size = enc.shape().size();
+    std::vector<float> many(obs.size() * size, -1.0f), each(obs.size() * size, -2.0f);
+    enc.encode_many(obs, many.data());
+    for (std::size_t k = 0; k < obs.size(); ++k) enc.encode(obs[k], each.data() + k * size);
+    EXPECT_EQ(many, each) << enc.shape().channels << " channels";
+  }
+  // The base class's loop, for an encoder with nothing to share.
+  FullStateEncoder full(map, 1);
+  std::vector<float> many(2 * full.shape().size()), each(2 * full.shape().size());
+  full.encode_many(std::vector<RawObservation>{obs[0], obs[3]}, many.data());
+  full.encode(obs[0], each.data());
+  full.encode(obs[3], each.data() + full.shape().size());
+  EXPECT_EQ(many, each);
+  // A frame of the wrong size is refused as encode() refuses it.
+  const RawObservation wrong{std::make_shared<const std::vector<std::uint16_t>>(7, 0), {0, 0}, {}};
+  std::vector<float> out(EgocentricEncoder(map, 2, 2).shape().size());
+  EXPECT_THROW(EgocentricEncoder(map, 2, 2).encode_many(std::vector<RawObservation>{wrong}, out.data()),
+               std::invalid_argument);
+}
+
 // The dirt channels: cells above the threshold (0.05) at the fine scale, and each block's share of
 // them at the coarse one, after the four channels of the plain encoder, which stay as they are.
 TEST(EgocentricEncoder, DirtChannelsShowWhichCellsAreStillDirty) {

@@ -21,11 +21,17 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 build="$root/build-sanitize"
 reports="$build/sanitizer-reports"
 
+# The multi-process test programs the default run has no test of in its sample (below): not built
+# then (about a minute of a cold build); --all and tests chosen by hand build every one.
+unsampled_programs="run_children_test;policy_conformance_test;shm_ownership_test;experiment_test;dashboard_browser_test"
+skip=
+[[ $# -eq 0 ]] && skip=$unsampled_programs
+
 start=$(date +%s)
 # -O1 -g1 (line tables only): half the compile time of -O2 -g with these sanitizers, and reports
 # still name file:line. No benchmarks: nothing runs them here.
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
-  -DRAILSAN_SANITIZE=address,undefined -DRAILSAN_BUILD_BENCHMARKS=OFF >/dev/null
+  -DRAILSAN_SANITIZE=address,undefined -DRAILSAN_BUILD_BENCHMARKS=OFF -DRAILSAN_SKIP_TEST_PROGRAMS="$skip" >/dev/null
 cmake --build "$build" -j "$(nproc)"
 built=$(date +%s)
 echo "sanitize: built in $((built - start)) s"

@@ -37,15 +37,46 @@ EgocentricEncoder::EgocentricEncoder(std::shared_ptr<const sim::StationMap> map,
              cv::INTER_AREA);
 }
 
-void EgocentricEncoder::encode(const RawObservation& obs, float* out) const {
+void Encoder::encode_many(std::span<const RawObservation> obs, float* out) const {
+  const std::size_t size = shape().size();
+  for (std::size_t k = 0; k < obs.size(); ++k) encode(obs[k], out + k * size);
+}
+
+EgocentricEncoder::Frame EgocentricEncoder::frame_of(const std::vector<std::uint16_t>& q) const {
   const int rows = map_->rows(), cols = map_->cols();
-  const auto& q = *obs.priority_q;
   if (q.size() != static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols)) {
     throw std::invalid_argument("observation does not match the map size");
   }
-  const cv::Mat1f priority = protocol::dequantize_priority(q, rows, cols);
-  cv::Mat1f coarse;
-  cv::resize(priority, coarse, coarse_free_.size(), 0, 0, cv::INTER_AREA);
+  Frame f;
+  f.priority = protocol::dequantize_priority(q, rows, cols);
+  cv::resize(f.priority, f.coarse, coarse_free_.size(), 0, 0, cv::INTER_AREA);
+  if (dirt_threshold_ > 0.0) {
+    cv::threshold(f.priority, f.dirty, dirt_threshold_, 1.0, cv::THRESH_BINARY);  // 1 where priority > t
+    cv::resize(f.dirty, f.coarse_dirty, coarse_free_.size(), 0, 0, cv::INTER_AREA);
+  }
+  return f;
+}
+
+void EgocentricEncoder::encode(const RawObservation& obs, float* out) const { write(frame_of(*obs.priority_q), obs, out); }
+
+void EgocentricEncoder::encode_many(std::span<const RawObservation> obs, float* out) const {
+  const std::size_t size = shape().size();
+  std::size_t k = 0;
+  while (k < obs.size()) {
+    // A run of observations of the same frame: its shared part once.
+    std::size_t end = k + 1;
+    while (end < obs.size() && obs[end].priority_q == obs[k].priority_q) ++end;
+    const Frame frame = frame_of(*obs[k].priority_q);
+    for (; k < end; ++k) write(frame, obs[k], out + k * size);
+  }
+}
+
+void EgocentricEncoder::write(const Frame& frame, const RawObservation& obs, float* out) const {
+  const int rows = map_->rows(), cols = map_->cols();
+  const cv::Mat1f& priority = frame.priority;
+  const cv::Mat1f& coarse = frame.coarse;
+  const cv::Mat1f& dirty = frame.dirty;
+  const cv::Mat1f& coarse_dirty = frame.coarse_dirty;
   const int side = 2 * half_ + 1;
   const std::size_t plane = static_cast<std::size_t>(side) * side;
   float* fine_p = out;
@@ -53,11 +84,6 @@ void EgocentricEncoder::encode(const RawObservation& obs, float* out) const {
   float* coarse_p = out + 2 * plane;
   float* coarse_f = out + 3 * plane;
   const int cr = obs.cell.row / scale_, cc = obs.cell.col / scale_;
-  cv::Mat1f dirty, coarse_dirty;
-  if (dirt_threshold_ > 0.0) {
-    cv::threshold(priority, dirty, dirt_threshold_, 1.0, cv::THRESH_BINARY);  // 1 where priority > t
-    cv::resize(dirty, coarse_dirty, coarse_free_.size(), 0, 0, cv::INTER_AREA);
-  }
   float* fine_dirty = dirt_threshold_ > 0.0 ? out + 4 * plane : nullptr;
   float* coarse_d = dirt_threshold_ > 0.0 ? out + 5 * plane : nullptr;
   for (int i = 0; i < side; ++i) {

@@ -1,6 +1,7 @@
 #pragma once
 // Turns a raw observation (the 16-bit priority map and the robot's cell) into network input.
 #include <memory>
+#include <span>
 
 #include <opencv2/core.hpp>
 
@@ -16,6 +17,10 @@ class Encoder {
   virtual nn::Shape shape() const = 0;
   // Writes shape().size() values.
   virtual void encode(const RawObservation& obs, float* out) const = 0;
+  // Each observation as encode() writes it, one after another (obs.size() * shape().size() values).
+  // An encoder whose work is partly the frame's (common/env encodes every robot of one frame) does
+  // that part once for the observations that share a frame.
+  virtual void encode_many(std::span<const RawObservation> obs, float* out) const;
 };
 
 // The paper's state (s, x): channel 0 the priority map, channel 1 the robot's footprint mask.
@@ -48,8 +53,17 @@ class EgocentricEncoder final : public Encoder {
     return {4 + (dirt_threshold_ > 0.0 ? 2 : 0) + (teammates_ ? 2 : 0), 2 * half_ + 1, 2 * half_ + 1};
   }
   void encode(const RawObservation& obs, float* out) const override;
+  void encode_many(std::span<const RawObservation> obs, float* out) const override;
 
  private:
+  // What every observation of one frame shares: the dequantized priority, its block averages and,
+  // with a dirt threshold, the dirty cells and their share per block.
+  struct Frame {
+    cv::Mat1f priority, coarse, dirty, coarse_dirty;
+  };
+  Frame frame_of(const std::vector<std::uint16_t>& q) const;
+  void write(const Frame& frame, const RawObservation& obs, float* out) const;
+
   std::shared_ptr<const sim::StationMap> map_;
   int half_, scale_;
   double dirt_threshold_;

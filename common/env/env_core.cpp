@@ -48,8 +48,11 @@ int footprint_of(const EnvSpec& spec, int robot) {
 EnvCore::EnvCore(EnvSpec spec) : spec_(std::move(spec)) {
   validate(spec_);
   // The encoders of the learners that see this: `fast` (the window) and `paper` (the full state).
+  // The window does not depend on the robot (its footprint is not in it): one encoder serves the
+  // team and does the frame's share of the work once a step (dqn::Encoder::encode_many).
   const dqn::DqnConfig learner = spec_.observation == ObservationKind::window ? dqn::fast_preset() : dqn::paper_preset();
-  for (int k = 0; k < spec_.robots; ++k) encoders_.push_back(dqn::build_encoder(learner, spec_.map, footprint_of(spec_, k)));
+  const int encoders = spec_.observation == ObservationKind::window ? 1 : spec_.robots;
+  for (int k = 0; k < encoders; ++k) encoders_.push_back(dqn::build_encoder(learner, spec_.map, footprint_of(spec_, k)));
 }
 
 void EnvCore::reset(std::uint64_t seed) {
@@ -89,11 +92,15 @@ void EnvCore::observations(float* out) const {
   const sim::Episode& e = episode();
   // What a robot receives: the 16-bit heatmap frame (protocol/codec.h), as the learners store it.
   const auto wire = std::make_shared<const std::vector<std::uint16_t>>(protocol::quantize_priority(e.priority()));
-  const std::size_t size = observation_size();
-  for (int k = 0; k < spec_.robots; ++k) {
-    const dqn::RawObservation raw{wire, e.robots()[static_cast<std::size_t>(k)], {}};
-    encoders_[static_cast<std::size_t>(k)]->encode(raw, out + static_cast<std::size_t>(k) * size);
+  std::vector<dqn::RawObservation> raws;
+  raws.reserve(static_cast<std::size_t>(spec_.robots));
+  for (const sim::Cell& at : e.robots()) raws.push_back({wire, at, {}});
+  if (encoders_.size() == 1) {
+    encoders_.front()->encode_many(raws, out);
+    return;
   }
+  const std::size_t size = observation_size();
+  for (std::size_t k = 0; k < raws.size(); ++k) encoders_[k]->encode(raws[k], out + k * size);
 }
 
 void EnvCore::state(float* out) const {

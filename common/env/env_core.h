@@ -78,7 +78,7 @@ class EnvCore {
 
  private:
   EnvSpec spec_;
-  std::vector<std::unique_ptr<dqn::Encoder>> encoders_;  // one per robot (a footprint each)
+  std::vector<std::unique_ptr<dqn::Encoder>> encoders_;  // "full": one per robot (a footprint each); "window": one
   std::optional<sim::Episode> episode_;
   sim::StepOutcome last_;
   std::uint64_t serial_ = 0;
