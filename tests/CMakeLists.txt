@@ -38,6 +38,8 @@ function(railsan_process_test name timeout)
   endif()
 endfunction()
 
+railsan_test(env_test env_test.cpp)
+target_link_libraries(env_test PRIVATE railsan_env)
 railsan_test(stats_test stats_test.cpp)
 target_link_libraries(stats_test PRIVATE railsan_base)
 railsan_test(process_test process_test.cpp)

@@ -1,5 +1,6 @@
 #include "env/vector_core.h"
 
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -19,7 +20,7 @@ WorkerPool::WorkerPool(int threads) {
 WorkerPool::~WorkerPool() {
   {
     std::lock_guard lock(mutex_);
-    stopping_ = true;
+    stopping_.store(true, std::memory_order_release);
   }
   start_.notify_all();
   for (std::thread& t : workers_) t.join();
@@ -37,19 +38,39 @@ void WorkerPool::run_part(int part) {
   }
 }
 
+namespace {
+
+// How long a thread spins on an atomic before it sleeps on a condition variable: a batched step's
+// threads meet again within tens of microseconds (the caller's Python between two steps), and a
+// wake-up from a futex costs about as much as the step's own share of the work.
+constexpr auto kSpin = std::chrono::microseconds(50);
+
+template <typename Done>
+bool spin_until(Done done) {
+  const auto until = std::chrono::steady_clock::now() + kSpin;
+  for (int i = 0;; ++i) {
+    if (done()) return true;
+    if ((i & 63) == 63 && std::chrono::steady_clock::now() >= until) return false;
+  }
+}
+
+}  // namespace
+
 void WorkerPool::work(int worker) {
   std::uint64_t seen = 0;
   for (;;) {
-    {
+    if (!spin_until([&] { return stopping_.load(std::memory_order_acquire) ||
+                                 generation_.load(std::memory_order_acquire) != seen; })) {
       std::unique_lock lock(mutex_);
-      start_.wait(lock, [&] { return stopping_ || generation_ != seen; });
-      if (stopping_) return;
-      seen = generation_;
+      start_.wait(lock, [&] { return stopping_.load() || generation_.load() != seen; });
     }
+    if (stopping_.load(std::memory_order_acquire)) return;
+    seen = generation_.load(std::memory_order_acquire);
     run_part(worker);
     {
+      // Under the mutex, so that a caller about to sleep on finished_ cannot miss the last one.
       std::lock_guard lock(mutex_);
-      --pending_;
+      pending_.fetch_sub(1, std::memory_order_release);
     }
     finished_.notify_one();
   }
@@ -61,15 +82,18 @@ void WorkerPool::run(int count, const std::function<void(int)>& job) {
     count_ = count;
     job_ = &job;
     error_ = nullptr;
-    pending_ = static_cast<int>(workers_.size());
-    ++generation_;
+    pending_.store(static_cast<int>(workers_.size()), std::memory_order_relaxed);
+    generation_.fetch_add(1, std::memory_order_release);  // publishes count_, job_ to the spinning workers
   }
   start_.notify_all();
   run_part(0);
+  if (!spin_until([&] { return pending_.load(std::memory_order_acquire) == 0; })) {
+    std::unique_lock lock(mutex_);
+    finished_.wait(lock, [&] { return pending_.load() == 0; });
+  }
   std::exception_ptr error;
   {
-    std::unique_lock lock(mutex_);
-    finished_.wait(lock, [&] { return pending_ == 0; });
+    std::lock_guard lock(mutex_);
     job_ = nullptr;
     error = error_;
   }

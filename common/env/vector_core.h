@@ -3,6 +3,7 @@
 // python/railsan's vector_env): the caller hands in every robot's action of every episode and
 // gets every field back as one array, agents along an axis. A finished episode is begun again at
 // once from the next seed of its own sequence, and the step says so (StepBatch::reset).
+#include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <exception>
@@ -36,9 +37,10 @@ class WorkerPool {
   std::vector<std::thread> workers_;
   std::mutex mutex_;
   std::condition_variable start_, finished_;
-  std::uint64_t generation_ = 0;
-  int pending_ = 0;
-  bool stopping_ = false;
+  // Atomics, so that a thread can spin on them before it sleeps; written under mutex_.
+  std::atomic<std::uint64_t> generation_ = 0;
+  std::atomic<int> pending_ = 0;
+  std::atomic<bool> stopping_ = false;
   int count_ = 0;
   const std::function<void(int)>* job_ = nullptr;
   std::exception_ptr error_;
