@@ -124,8 +124,8 @@ void VectorCore::begin(int i) {
   for (int clean_starts = 0;; ++clean_starts) {
     if (clean_starts == kMaxCleanStarts) {
       throw std::invalid_argument(fmt::format(
-          "env {}: the station was already clean when each of {} episodes in a row began: the config sows no dirt "
-          "(clusters.probability or clusters.count?)",
+          "env {}: the station was already clean when each of {} episodes in a row began: the config sows too "
+          "little dirt for episodes to play (clusters.probability, clusters.count)",
           i, kMaxCleanStarts));
     }
     ++begun_[s];
@@ -151,6 +151,7 @@ void VectorCore::write(int i, const StepBatch& out) const {
 }
 
 void VectorCore::reset(std::uint64_t seed, const StepBatch& out) {
+  started_ = false;  // until every slot has begun
   for (int i = 0; i < num_envs(); ++i) {
     slot_seeds_[static_cast<std::size_t>(i)] = base::derive_seed(seed, static_cast<std::uint64_t>(i));
     begun_[static_cast<std::size_t>(i)] = 0;
@@ -171,10 +172,14 @@ void VectorCore::reset(std::uint64_t seed, const StepBatch& out) {
     out.final_steps[s] = 0;
   });
   started_ = true;
+  broken_.clear();
 }
 
 void VectorCore::step(const std::int64_t* actions, const StepBatch& out) {
-  if (!started_) throw std::logic_error("step() before reset(): call reset() first");
+  if (!started_) {
+    throw std::logic_error(broken_.empty() ? "step() before reset(): call reset() first"
+                                           : fmt::format("{}: call reset() first", broken_));
+  }
   const std::size_t k = static_cast<std::size_t>(robots());
   for (std::size_t i = 0; i < envs_.size(); ++i) {
     for (std::size_t r = 0; r < k; ++r) {
@@ -184,6 +189,18 @@ void VectorCore::step(const std::int64_t* actions, const StepBatch& out) {
       }
     }
   }
+  try {
+    step_all(actions, out);
+  } catch (const std::exception& e) {
+    // Some slots stepped and some did not: the batch is no longer one step of every episode.
+    started_ = false;
+    broken_ = fmt::format("the last step failed half-way ({})", e.what());
+    throw;
+  }
+}
+
+void VectorCore::step_all(const std::int64_t* actions, const StepBatch& out) {
+  const std::size_t k = static_cast<std::size_t>(robots());
   pool_.run(num_envs(), [&](int i) {
     const auto s = static_cast<std::size_t>(i);
     std::vector<int> mine(k);

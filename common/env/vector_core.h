@@ -9,6 +9,7 @@
 #include <exception>
 #include <functional>
 #include <mutex>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -84,21 +85,26 @@ class VectorCore {
   void reset(std::uint64_t seed, const StepBatch& out);
   // actions: num_envs x robots indices, each 0..7 (checked first; std::invalid_argument naming the
   // slot, the robot and the value, and nothing is stepped). Throws std::logic_error before reset().
+  // When a slot's next episode cannot begin (begin()), the exception goes out and the batch needs a
+  // reset(): until then step() throws std::logic_error saying why.
   void step(const std::int64_t* actions, const StepBatch& out);
 
  private:
   // The slot's next episode. One that is at its goal before the first step (no dirt was sown) has
   // nothing to play: it is counted and the next one begun; kMaxCleanStarts of them in a row throw
-  // std::invalid_argument (a config that sows no dirt).
+  // std::invalid_argument (a config that sows little or no dirt: with 98% of episodes clean at the
+  // start, 1000 in a row happen once in 10^9 begins).
   void begin(int i);
-  static constexpr int kMaxCleanStarts = 64;
+  static constexpr int kMaxCleanStarts = 1000;
   void write(int i, const StepBatch& out) const;
+  void step_all(const std::int64_t* actions, const StepBatch& out);
 
   std::vector<std::unique_ptr<EnvCore>> envs_;
   std::vector<std::uint64_t> slot_seeds_;
   std::vector<std::int64_t> begun_;
   WorkerPool pool_;
   bool started_ = false;
+  std::string broken_;  // why step() needs a reset() first, once a step failed half-way
 };
 
 }  // namespace railsan::env

@@ -177,6 +177,10 @@ def train(args, log=print):
     start = time.time()
     while done_episodes < args.episodes:
         obs, _ = env.reset(seed=railsan.episode_seed(args.seed, done_episodes + 1))
+        if not env.agents:  # clean before the first step (a config that sows little dirt): nothing to learn
+            done_episodes += 1
+            history.append({"episode": done_episodes, "steps": 0, "clean_fraction": env.clean_fraction, "return": 0.0})
+            continue
         o, ret = stack(obs, agents), 0.0
         while env.agents:
             epsilon = max(args.eps_end, 1.0 - steps_total / args.eps_steps * (1.0 - args.eps_end))
@@ -200,13 +204,19 @@ def train(args, log=print):
             log(f"vdn: episode {done_episodes}: steps {np.mean([h['steps'] for h in recent]):.1f}, clean "
                 f"{np.mean([h['clean_fraction'] for h in recent]):.3f}, return {np.mean([h['return'] for h in recent]):.1f}, "
                 f"epsilon {epsilon:.3f}, {steps_total} steps, {time.time() - start:.0f} s")
-        if model and (done_episodes % args.save_every == 0 or done_episodes == args.episodes):
-            os.makedirs(args.out, exist_ok=True)
-            tmp = model + ".tmp"
-            torch.save({"agent": agent.state_dict(), "episodes": done_episodes, "steps": steps_total,
-                        "history": history, "args": vars(args)}, tmp)
-            os.replace(tmp, model)  # the old model or the new one, never half of one
+        if model and done_episodes % args.save_every == 0:
+            save(model, agent, done_episodes, steps_total, history, args)
+    if model:
+        save(model, agent, done_episodes, steps_total, history, args)
     return agent
+
+
+def save(model, agent, episodes, steps, history, args):
+    os.makedirs(os.path.dirname(model), exist_ok=True)
+    tmp = model + ".tmp"
+    torch.save({"agent": agent.state_dict(), "episodes": episodes, "steps": steps, "history": history,
+                "args": vars(args)}, tmp)
+    os.replace(tmp, model)  # the old model or the new one, never half of one
 
 
 def evaluate(controller_act, args, episodes, seed=HELD_OUT_SEED):
@@ -217,8 +227,8 @@ def evaluate(controller_act, args, episodes, seed=HELD_OUT_SEED):
     for e in range(1, episodes + 1):
         obs, _ = env.reset(seed=railsan.episode_seed(seed, e))
         while env.agents:
-            obs, _, terms, _, infos = env.step(controller_act(env, obs))
-        rows.append({"episode": e, "steps": env.steps, "reached_goal": any(terms.values()),
+            obs, _, _, _, _ = env.step(controller_act(env, obs))
+        rows.append({"episode": e, "steps": env.steps, "reached_goal": env.core.reached_goal,
                      "clean_fraction": env.clean_fraction, "priority_left": env.priority_left})
     return rows
 

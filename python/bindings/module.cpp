@@ -7,6 +7,7 @@
 #include <pybind11/stl/filesystem.h>
 
 #include <chrono>
+#include <mutex>
 
 #include "base/rng.h"
 #include "checkpoint/checkpoint_error.h"
@@ -27,32 +28,67 @@ using railsan::env::VectorCore;
 
 namespace {
 
+// What Python holds: a core and the lock that makes one object safe to use from several Python
+// threads. The GIL is released first and the lock taken second, and the lock is let go before the
+// GIL is taken back, so a thread that holds the GIL while it waits for the lock never blocks one
+// that holds the lock (calls on one object take turns; calls on different objects run together).
+struct Env {
+  explicit Env(EnvSpec spec) : core(std::move(spec)) {}
+  EnvCore core;
+  std::mutex mutex;
+};
+
+struct Vector {
+  Vector(const EnvSpec& spec, int num_envs, int threads) : core(spec, num_envs, threads) {}
+  VectorCore core;
+  std::mutex mutex;
+};
+
+struct Team {
+  explicit Team(railsan::py::PolicyTeam t) : team(std::move(t)) {}
+  railsan::py::PolicyTeam team;
+  std::mutex mutex;
+};
+
+// Runs f on the object's core without the GIL, under its lock.
+template <typename Holder, typename F>
+decltype(auto) unlocked(Holder& h, F&& f) {
+  py::gil_scoped_release release;
+  std::lock_guard lock(h.mutex);
+  return f(h.core);
+}
+
+// Runs f with the GIL held, under the object's lock (a read of a few values).
+template <typename Holder, typename F>
+decltype(auto) locked(Holder& h, F&& f) {
+  std::lock_guard lock(h.mutex);
+  return f(h.core);
+}
+
 template <typename T>
 py::array_t<T> array_of(std::vector<py::ssize_t> shape) {
   return py::array_t<T>(shape);
 }
 
-py::array_t<float> observations_of(const EnvCore& env) {
-  const railsan::nn::Shape s = env.observation_shape();
-  auto out = array_of<float>({env.robots(), s.channels, s.rows, s.cols});
+py::array_t<float> observations_of(Env& env) {
+  const railsan::nn::Shape s = env.core.observation_shape();
+  auto out = array_of<float>({env.core.robots(), s.channels, s.rows, s.cols});
   float* data = out.mutable_data();
-  {
-    py::gil_scoped_release release;
-    env.observations(data);
-  }
+  unlocked(env, [&](const EnvCore& core) { core.observations(data); });
   return out;
 }
 
-py::array_t<float> state_of(const EnvCore& env) {
-  const railsan::nn::Shape s = env.state_shape();
+py::array_t<float> state_of(Env& env) {
+  const railsan::nn::Shape s = env.core.state_shape();
   auto out = array_of<float>({s.channels, s.rows, s.cols});
-  env.state(out.mutable_data());
+  float* data = out.mutable_data();
+  unlocked(env, [&](const EnvCore& core) { core.state(data); });
   return out;
 }
 
-py::array_t<std::uint8_t> rgb_of(const EnvCore& env, int cell_px) {
+py::array_t<std::uint8_t> rgb_of(Env& env, int cell_px) {
   if (cell_px < 1 || cell_px > 32) throw std::invalid_argument("cell_px must be 1..32");
-  const cv::Mat3b bgr = env.render(cell_px);
+  const cv::Mat3b bgr = unlocked(env, [&](const EnvCore& core) { return core.render(cell_px); });
   auto out = array_of<std::uint8_t>({bgr.rows, bgr.cols, 3});
   auto view = out.mutable_unchecked<3>();
   for (int r = 0; r < bgr.rows; ++r) {
@@ -66,8 +102,8 @@ py::array_t<std::uint8_t> rgb_of(const EnvCore& env, int cell_px) {
   return out;
 }
 
-py::array_t<std::int32_t> cells_of(const EnvCore& env) {
-  const auto& robots = env.episode().robots();
+py::array_t<std::int32_t> cells_of(Env& env) {
+  const std::vector<railsan::sim::Cell> robots = locked(env, [](const EnvCore& core) { return core.episode().robots(); });
   auto out = array_of<std::int32_t>({static_cast<py::ssize_t>(robots.size()), 2});
   auto view = out.mutable_unchecked<2>();
   for (std::size_t k = 0; k < robots.size(); ++k) {
@@ -175,19 +211,22 @@ void bind_world(py::module_& m) {
 }
 
 void bind_env(py::module_& m) {
-  py::class_<EnvCore>(m, "Env", "one episode at a time of a Spec, every robot's observation encoded")
+  // Reads of the episode's figures: under the environment's lock, the GIL held.
+  auto figure = [](auto get) { return [get](Env& e) { return locked(e, [&](const EnvCore& c) { return get(c); }); }; };
+  py::class_<Env>(m, "Env", "one episode at a time of a Spec, every robot's observation encoded")
       .def(py::init<EnvSpec>(), py::arg("spec"))
-      .def("reset", &EnvCore::reset, py::arg("seed"), py::call_guard<py::gil_scoped_release>())
+      .def(
+          "reset", [](Env& e, std::uint64_t seed) { unlocked(e, [&](EnvCore& c) { c.reset(seed); }); },
+          py::arg("seed"))
       .def(
           "step",
-          [](EnvCore& env, const std::vector<int>& actions) {
+          [](Env& e, const std::vector<int>& actions) {
             // Per robot: the reward (Eq. 2), the priority it cleaned (Eq. 1) and whether it moved.
             std::vector<double> rewards, cps;
             std::vector<bool> moved;
             bool done = false, reached = false;
-            {
-              py::gil_scoped_release release;
-              const railsan::sim::StepOutcome& o = env.step(actions);
+            unlocked(e, [&](EnvCore& c) {
+              const railsan::sim::StepOutcome& o = c.step(actions);
               for (const auto& r : o.robots) {
                 rewards.push_back(r.reward);
                 cps.push_back(r.cp);
@@ -195,7 +234,7 @@ void bind_env(py::module_& m) {
               }
               done = o.done;
               reached = o.reached_goal;
-            }
+            });
             return py::make_tuple(rewards, cps, moved, done, reached);
           },
           py::arg("actions"))
@@ -203,69 +242,82 @@ void bind_env(py::module_& m) {
       .def("state", &state_of)
       .def("render", &rgb_of, py::arg("cell_px") = 4)
       .def_property_readonly("cells", &cells_of)
-      .def_property_readonly("started", &EnvCore::started)
-      .def_property_readonly("done", &EnvCore::done)
-      .def_property_readonly("reached_goal", [](const EnvCore& e) { return e.episode().reached_goal(); })
-      .def_property_readonly("steps", [](const EnvCore& e) { return e.episode().steps_taken(); })
-      .def_property_readonly("seed", [](const EnvCore& e) { return e.episode().seed(); })
-      .def_property_readonly("clean_fraction", [](const EnvCore& e) { return e.episode().metrics().clean_fraction; })
-      .def_property_readonly("priority_left", [](const EnvCore& e) { return e.episode().metrics().priority_left; })
-      .def_property_readonly("clean_cells", [](const EnvCore& e) { return e.episode().metrics().clean_cells; })
+      .def_property_readonly("started", figure([](const EnvCore& c) { return c.started(); }))
+      .def_property_readonly("done", figure([](const EnvCore& c) { return c.done(); }))
+      .def_property_readonly("reached_goal", figure([](const EnvCore& c) { return c.episode().reached_goal(); }))
+      .def_property_readonly("steps", figure([](const EnvCore& c) { return c.episode().steps_taken(); }))
+      .def_property_readonly("seed", figure([](const EnvCore& c) { return c.episode().seed(); }))
+      .def_property_readonly("clean_fraction", figure([](const EnvCore& c) { return c.episode().metrics().clean_fraction; }))
+      .def_property_readonly("priority_left", figure([](const EnvCore& c) { return c.episode().metrics().priority_left; }))
+      .def_property_readonly("clean_cells", figure([](const EnvCore& c) { return c.episode().metrics().clean_cells; }))
       .def_property_readonly("observation_shape",
-                             [](const EnvCore& e) {
-                               const auto s = e.observation_shape();
+                             [](const Env& e) {
+                               const auto s = e.core.observation_shape();
                                return py::make_tuple(s.channels, s.rows, s.cols);
                              })
-      .def_property_readonly("state_shape", [](const EnvCore& e) {
-        const auto s = e.state_shape();
+      .def_property_readonly("state_shape", [](const Env& e) {
+        const auto s = e.core.state_shape();
         return py::make_tuple(s.channels, s.rows, s.cols);
       });
 
-  py::class_<VectorCore>(m, "VectorEnv", "num_envs episodes of a Spec stepped together on threads")
+  py::class_<Vector>(m, "VectorEnv", "num_envs episodes of a Spec stepped together on threads")
       .def(py::init<const EnvSpec&, int, int>(), py::arg("spec"), py::arg("num_envs"), py::arg("threads"))
-      .def_property_readonly("num_envs", &VectorCore::num_envs)
-      .def_property_readonly("robots", &VectorCore::robots)
-      .def_property_readonly("threads", &VectorCore::threads)
+      .def_property_readonly("num_envs", [](const Vector& v) { return v.core.num_envs(); })
+      .def_property_readonly("robots", [](const Vector& v) { return v.core.robots(); })
+      .def_property_readonly("threads", [](const Vector& v) { return v.core.threads(); })
       .def_property_readonly("observation_shape",
-                             [](const VectorCore& v) {
-                               const auto s = v.observation_shape();
+                             [](const Vector& v) {
+                               const auto s = v.core.observation_shape();
                                return py::make_tuple(s.channels, s.rows, s.cols);
                              })
       .def(
           "reset",
-          [](VectorCore& v, std::uint64_t seed) {
-            BatchArrays b = batch_arrays(v);
-            {
-              py::gil_scoped_release release;
-              v.reset(seed, b.batch);
-            }
+          [](Vector& v, std::uint64_t seed) {
+            BatchArrays b = batch_arrays(v.core);
+            unlocked(v, [&](VectorCore& c) { c.reset(seed, b.batch); });
             return b.fields;
           },
           py::arg("seed"))
       .def(
           "step",
-          [](VectorCore& v, py::array_t<std::int64_t, py::array::c_style> actions) {
-            if (actions.ndim() != 2 || actions.shape(0) != v.num_envs() || actions.shape(1) != v.robots()) {
+          [](Vector& v, py::array_t<std::int64_t, py::array::c_style> actions) {
+            if (actions.ndim() != 2 || actions.shape(0) != v.core.num_envs() || actions.shape(1) != v.core.robots()) {
               throw std::invalid_argument("actions must have the shape (num_envs, robots)");
             }
-            BatchArrays b = batch_arrays(v);
+            BatchArrays b = batch_arrays(v.core);
             const std::int64_t* data = actions.data();
-            {
-              py::gil_scoped_release release;
-              v.step(data, b.batch);
-            }
+            unlocked(v, [&](VectorCore& c) { c.step(data, b.batch); });
             return b.fields;
           },
           py::arg("actions"));
 }
 
 void bind_teams(py::module_& m) {
-  py::class_<railsan::py::PolicyTeam>(m, "PolicyTeam", "robots driven from C++: a fixed policy or a trained team")
-      .def_static("fixed", &railsan::py::PolicyTeam::fixed, py::arg("name"), py::arg("spec"))
-      .def_static("trained", &railsan::py::PolicyTeam::trained, py::arg("dir"), py::arg("preset"), py::arg("spec"))
-      .def("act", &railsan::py::PolicyTeam::act, py::arg("env"), py::call_guard<py::gil_scoped_release>())
-      .def_property_readonly("name", &railsan::py::PolicyTeam::name)
-      .def_property_readonly("robots", &railsan::py::PolicyTeam::robots);
+  py::class_<Team>(m, "PolicyTeam", "robots driven from C++: a fixed policy or a trained team")
+      .def_static(
+          "fixed",
+          [](const std::string& name, const EnvSpec& spec) {
+            return std::make_unique<Team>(railsan::py::PolicyTeam::fixed(name, spec));
+          },
+          py::arg("name"), py::arg("spec"))
+      .def_static(
+          "trained",
+          [](const std::filesystem::path& dir, const std::string& preset, const EnvSpec& spec) {
+            return std::make_unique<Team>(railsan::py::PolicyTeam::trained(dir, preset, spec));
+          },
+          py::arg("dir"), py::arg("preset"), py::arg("spec"))
+      .def(
+          "act",
+          [](Team& t, Env& e) {
+            // The team's lock, then the environment's: always in this order.
+            py::gil_scoped_release release;
+            std::lock_guard team_lock(t.mutex);
+            std::lock_guard env_lock(e.mutex);
+            return t.team.act(e.core);
+          },
+          py::arg("env"))
+      .def_property_readonly("name", [](const Team& t) { return t.team.name(); })
+      .def_property_readonly("robots", [](const Team& t) { return t.team.robots(); });
   m.def("read_team", &team_file_of, py::arg("dir"));
   m.def("fixed_policy_names", [] {
     std::vector<std::string> names;

@@ -8,11 +8,25 @@ The rules, the observations and the policies are railsan's C++ core (railsan._co
 only gives them Python's shapes. docs/python.md describes the API.
 """
 from . import _core
-from ._core import CheckpointError, ConfigError, MapError, agent_seed, episode_seed
+from ._core import CheckpointError, ConfigError, MapError
 from . import spaces, env, policies, teams
 
 __version__ = "0.1.0"
 ACTION_NAMES = tuple(_core.ACTION_NAMES)
+
+
+def _seed_arg(what, value, low, high):
+    return env._check_int(what, value, low, high)
+
+
+def episode_seed(run_seed, episode):
+    """The seed of episode `episode` (1, 2, ...) of a run of seed `run_seed`, as `railsan run --seed` plays it."""
+    return _core.episode_seed(_seed_arg("run_seed", run_seed, 0, 2**64 - 1), _seed_arg("episode", episode, 1, 2**31 - 1))
+
+
+def agent_seed(episode_seed, agent):
+    """The seed robot `agent` (0, 1, ...) of an episode of seed `episode_seed` starts its policy with."""
+    return _core.agent_seed(_seed_arg("episode_seed", episode_seed, 0, 2**64 - 1), _seed_arg("agent", agent, 0, 253))
 
 
 def data_dir():

@@ -80,10 +80,12 @@ def _make_spec(robots, map, config, overrides, observation, max_steps):
     robots = _check_int("robots", robots, 1, 254)
     if not isinstance(observation, str):
         raise TypeError(f"observation must be 'window' or 'full', not {observation!r}")
+    overrides = _overrides(overrides)
     if max_steps is not None:
-        max_steps = _check_int("max_steps", max_steps)
-    return _core.make_spec(_check_path("map", map), _check_path("config", config), _overrides(overrides), robots,
-                           observation, max_steps)
+        # As the override it is, so that any int gets the config's own range check and message.
+        overrides.append(f"episode.max_steps={_check_int('max_steps', max_steps)}")
+    return _core.make_spec(_check_path("map", map), _check_path("config", config), overrides, robots, observation,
+                           None)
 
 
 def _seed_value(seed):
@@ -266,7 +268,11 @@ class ParallelEnv:
                 f"observation={s.observation!r}, max_steps={s.max_steps})")
 
     def _agent(self, agent):
-        if agent not in self._index:
+        try:
+            known = agent in self._index
+        except TypeError:  # unhashable
+            known = False
+        if not known:
             raise KeyError(f"unknown agent {agent!r}; the agents are "
                            f"{self.possible_agents[0]}..{self.possible_agents[-1]}")
         return agent
@@ -314,7 +320,10 @@ class VectorEnv:
     def __init__(self, num_envs, robots=4, map=None, config=None, overrides=None, observation="window",
                  max_steps=None, threads=None):
         num_envs = _check_int("num_envs", num_envs, 1, 4096)
-        threads = min(num_envs, os.cpu_count() or 1) if threads is None else _check_int("threads", threads, 1, 64)
+        if threads is None:
+            threads = min(num_envs, os.cpu_count() or 1, 64)
+        else:
+            threads = _check_int("threads", threads, 1, 64)
         self._spec = _make_spec(robots, map, config, overrides, observation, max_steps)
         self._core = _core.VectorEnv(self._spec, num_envs, threads)
         self.num_envs = num_envs
@@ -344,13 +353,18 @@ class VectorEnv:
         terminations, truncations, infos)."""
         if not self._started:
             raise RuntimeError("step() before reset(): call reset() first")
+        shape = (self.num_envs, len(self.possible_agents))
+        if isinstance(actions, np.ma.MaskedArray):
+            raise TypeError("actions must be a plain integer array, not a masked array: every robot acts at every step")
         a = np.asarray(actions)
-        if a.dtype == np.bool_ or not np.issubdtype(a.dtype, np.integer):
-            raise TypeError(f"actions must be an integer array of shape ({self.num_envs}, {len(self.possible_agents)}), "
-                            f"not of dtype {a.dtype}")
-        if a.shape != (self.num_envs, len(self.possible_agents)):
-            raise ValueError(f"actions must have the shape (num_envs, robots) = ({self.num_envs}, "
-                             f"{len(self.possible_agents)}), not {a.shape}")
+        if a.dtype.kind not in "iu":  # not bools, floats, timedeltas, objects
+            raise TypeError(f"actions must be an integer array of shape {shape}, not of dtype {a.dtype}")
+        if a.shape != shape:
+            raise ValueError(f"actions must have the shape (num_envs, robots) = {shape}, not {a.shape}")
+        bad = np.argwhere((a < 0) | (a >= len(_core.ACTION_NAMES)))
+        if len(bad):
+            i, k = (int(x) for x in bad[0])
+            raise ValueError(f"env {i}, robot_{k}: action {int(a[i, k])} is outside {_ACTIONS}")
         fields = self._core.step(np.ascontiguousarray(a, dtype=np.int64))
         observations = fields.pop("observations")
         rewards = fields.pop("rewards")

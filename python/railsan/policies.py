@@ -8,6 +8,8 @@ from C++, each robot seeing what a railsan-agent sees: a seeded episode they dri
     while env.agents:
         env.step(greedy.act(env))
 """
+import weakref
+
 from . import _core
 
 
@@ -18,21 +20,22 @@ def names():
 
 class Controller:
     """Robots driven by C++ policies: act(env) gives every agent's action for env's current state. The
-    policies restart (with the seeds the command line gives them) whenever env has begun a new episode."""
+    policies restart (with the seeds the command line gives them) whenever env has begun a new episode.
+    One controller may act for several environments: each has its own robots' policies (made on the
+    controller's first act() for it), so interleaving them changes nothing of either's episode."""
 
     def __init__(self, name, make):
         self.name = name
         self._make = make
-        self._team = None
-        self._spec = None
+        self._teams = weakref.WeakKeyDictionary()  # env.core -> its robots' policies
 
     def act(self, env):
         core = _env_core(env)
-        spec = env.spec
-        if self._team is None or self._spec is not spec:
-            self._team = self._make(spec)
-            self._spec = spec
-        actions = self._team.act(core)
+        team = self._teams.get(core)
+        if team is None:
+            team = self._make(env.spec)
+            self._teams[core] = team
+        actions = team.act(core)
         return {f"robot_{k}": a for k, a in enumerate(actions)}
 
     def __repr__(self):

@@ -170,8 +170,47 @@ def test_vector_env_misuse(small_map):
     bad[2, 1] = -1
     with pytest.raises(ValueError, match="env 2, robot_1: action -1 is outside 0..7"):
         v.step(bad)
-    _, _, _, _, infos = v.step(np.zeros((3, 2), np.int64))
+    # Unsigned values past int64 are named as they are, not wrapped into negative ones.
+    huge = np.zeros((3, 2), np.uint64)
+    huge[1, 0] = 2**64 - 1
+    with pytest.raises(ValueError, match="env 1, robot_0: action 18446744073709551615 is outside 0..7"):
+        v.step(huge)
+    with pytest.raises(TypeError, match="not of dtype timedelta64"):
+        v.step(np.zeros((3, 2), "m8[s]"))
+    with pytest.raises(TypeError, match="not a masked array"):
+        v.step(np.ma.masked_array(np.zeros((3, 2), np.int64), mask=[[0, 1], [0, 0], [0, 0]]))
+    with pytest.raises(TypeError, match="not of dtype object"):
+        v.step(np.array([[0, 1], [2, 3], [4, "5"]], dtype=object))
+    _, _, _, _, infos = v.step(np.zeros((3, 2), np.uint8))  # any integer dtype in range is fine
     assert list(infos["step"]) == [1, 1, 1]  # the refused steps stepped nothing
+
+
+def test_the_default_thread_count_stays_in_range_on_big_machines(small_map, monkeypatch):
+    monkeypatch.setattr(os, "cpu_count", lambda: 128)
+    assert railsan.env.vector_env(100, robots=1, map=small_map).threads == 64
+    monkeypatch.setattr(os, "cpu_count", lambda: None)
+    assert railsan.env.vector_env(5, robots=1, map=small_map).threads == 1
+
+
+def test_seed_helpers_and_limits_name_the_value():
+    with pytest.raises(ValueError, match="run_seed = -1 is outside 0..18446744073709551615"):
+        railsan.episode_seed(-1, 1)
+    with pytest.raises(ValueError, match=r"episode = 0 is outside 1\.\."):
+        railsan.episode_seed(5, 0)
+    with pytest.raises(ValueError, match="episode = 2147483648 is outside"):
+        railsan.episode_seed(5, 2**31)
+    with pytest.raises(TypeError, match="episode must be an int"):
+        railsan.episode_seed(5, 1.0)
+    with pytest.raises(ValueError, match="agent = 254 is outside 0..253"):
+        railsan.agent_seed(1, 254)
+    assert railsan.episode_seed(np.uint64(2**64 - 1), 3) == railsan.episode_seed(2**64 - 1, 3)
+    # A step limit past any integer type is the config's own message, as for any other value.
+    for value in (2**63, 0):
+        with pytest.raises(railsan.ConfigError, match="episode.max_steps"):
+            railsan.env.parallel_env(robots=2, max_steps=value)
+    env = railsan.env.parallel_env(robots=2)
+    with pytest.raises(KeyError, match=r"unknown agent \[1\]"):
+        env.observation_space([1])
 
 
 def test_policies_and_teams_misuse(tmp_path, small_map):

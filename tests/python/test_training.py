@@ -83,3 +83,14 @@ def test_a_broken_model_file_is_named(tmp_path, station):
     with pytest.raises(SystemExit, match=r"trained for another team or observation"):
         vdn.main(["eval", "--map", station, "--robots", "3", "--model", str(tmp_path / "two" / "model.pt"),
                   "--episodes", "1"])
+
+
+def test_episodes_clean_from_the_start_are_counted_and_nothing_breaks(tmp_path, station):
+    # A config that sows no dirt: every episode is over before its first step (reset gives no agents).
+    args = train_args(station, str(tmp_path / "clean"), episodes=3)
+    args.set = ["clusters.probability=0"]
+    vdn.train(args, log=lambda line: None)
+    saved = torch.load(os.path.join(str(tmp_path / "clean"), "model.pt"))
+    assert saved["episodes"] == 3 and [h["steps"] for h in saved["history"]] == [0, 0, 0]
+    rows = vdn.evaluate(lambda env, obs: {}, args, 2, seed=5)
+    assert [(r["steps"], r["reached_goal"]) for r in rows] == [(0, True), (0, True)]

@@ -124,5 +124,17 @@ def test_episodes_clean_before_their_first_step_are_skipped_and_counted(small_ma
 
 def test_a_config_that_sows_no_dirt_is_refused_by_name(small_map):
     v = railsan.env.vector_env(2, robots=2, map=small_map, overrides={"clusters.probability": 0.0}, threads=1)
-    with pytest.raises(ValueError, match=r"already clean when each of 64 episodes in a row began"):
+    with pytest.raises(ValueError, match=r"already clean when each of 1000 episodes in a row began"):
         v.reset(seed=1)
+
+
+def test_a_station_clean_at_most_starts_still_steps_on(small_map):
+    # About 2% of episodes here have any dirt at all, and each lasts one step: the auto-reset skips
+    # the clean ones again and again, and the batch steps on without a refusal.
+    v = railsan.env.vector_env(4, robots=1, map=small_map, max_steps=1, threads=2,
+                               overrides={"clusters.probability": 0.0001})
+    v.reset(seed=0)
+    for _ in range(30):
+        _, _, term, trunc, infos = v.step(np.zeros((4, 1), np.int64))
+        assert (term | trunc).all() and infos["reset"].all()
+    assert (infos["episode"] > 30).all()  # clean starts were counted
