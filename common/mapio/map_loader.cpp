@@ -78,6 +78,7 @@ std::optional<PixelSize> announced_size(const fs::path& image) {
 
 MapMetadata load_map_metadata(const fs::path& yaml_path) {
   std::error_code ec;
+  if (fs::is_directory(yaml_path, ec)) fail(yaml_path, "is a folder, not a map file (give the map's YAML file)");
   if (!fs::is_regular_file(yaml_path, ec)) fail(yaml_path, "no such map file");
   YAML::Node root;
   try {

@@ -114,6 +114,12 @@ def test_maps_that_do_not_load_are_named(tmp_path):
         railsan.env.parallel_env(map=broken)
     with pytest.raises(TypeError, match="map must be a path"):
         railsan.env.parallel_env(map=42)
+    with pytest.raises(railsan.MapError, match="is a folder, not a map file"):
+        railsan.env.parallel_env(map=tmp_path)
+    garbage = tmp_path / "garbage.yaml"
+    garbage.write_bytes(bytes(range(256)) * 4)
+    with pytest.raises(railsan.MapError, match="garbage.yaml"):
+        railsan.env.parallel_env(map=garbage)
 
 
 def test_team_sizes_outside_the_station_are_refused(tmp_path):
