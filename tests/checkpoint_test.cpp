@@ -416,8 +416,13 @@ std::vector<std::pair<std::string, dqn::DqnConfig>> option_configs() {
   mates.teammates = true;  // small is egocentric, as fast is
   dqn::DqnConfig count = config();
   count.clean_bonus = 0.05;  // in the learner's rewards only; play() feeds the learner directly
-  return {{"n-step", nstep},  {"prioritized", per}, {"dueling", dueling},  {"dirt channels", dirt},
-          {"teammates", mates}, {"count bonus", count}, {"all three", all}};
+  dqn::DqnConfig global = config(), global_mates = config();
+  global.global_view = "max";
+  global_mates.global_view = "mean";
+  global_mates.teammates = true;
+  return {{"n-step", nstep},       {"prioritized", per},  {"dueling", dueling},
+          {"dirt channels", dirt}, {"teammates", mates}, {"count bonus", count},
+          {"global view", global}, {"global view and teammates", global_mates}, {"all three", all}};
 }
 
 TEST(CheckpointOptions, EachOptionRoundTripsWithItsReplayAndResumesExactly) {
@@ -500,6 +505,16 @@ TEST(CheckpointOptions, ADuelingCheckpointAndAPlainOneRefuseEachOtherNamingBoth)
   save(dir / "mates.ckpt", *with_mates, kFootprint, provenance());
   expect_refused(dir / "mates.ckpt", "teammates", ego);
   load(dir / "mates.ckpt", *learner(2, mates), kFootprint);  // and its own kind loads
+  // The global view: another hyperparameter and 3 channels more; mean and max refuse each other.
+  dqn::DqnConfig global_mean = config(), global_max = config();
+  global_mean.global_view = "mean";
+  global_max.global_view = "max";
+  expect_refused(dir / "ego.ckpt", "global_view", global_mean);
+  auto with_global = learner(1, global_mean);
+  save(dir / "global.ckpt", *with_global, kFootprint, provenance());
+  expect_refused(dir / "global.ckpt", "global_view", ego);
+  expect_refused(dir / "global.ckpt", "global_view", global_max);
+  load(dir / "global.ckpt", *learner(2, global_mean), kFootprint);
   // The count bonus, and its threshold, likewise (the same network: only the fields tell).
   dqn::DqnConfig count = config(), other_threshold = config();
   count.clean_bonus = other_threshold.clean_bonus = 0.05;

@@ -1,6 +1,7 @@
 // The DQN pieces: replay, epsilon schedule, encoders, TD targets, and a learner that learns.
 #include <array>
 #include <cstdlib>
+#include <numeric>
 #include <optional>
 #include <string>
 
@@ -147,6 +148,65 @@ TEST(EgocentricEncoder, EncodingManyObservationsIsEncodingEachOne) {
   std::vector<float> out(EgocentricEncoder(map, 2, 2).shape().size());
   EXPECT_THROW(EgocentricEncoder(map, 2, 2).encode_many(std::vector<RawObservation>{wrong}, out.data()),
                std::invalid_argument);
+}
+
+// The global view: the whole station pooled to the window's side (3 x 3 here) by bands of rows and
+// columns, worked out by hand. A 4 x 8 station: row bands [0,1) [1,2) [2,4), column bands [0,2)
+// [2,5) [5,8).
+TEST(EgocentricEncoder, TheGlobalViewPoolsTheWholeStationByBands) {
+  EXPECT_EQ(EgocentricEncoder::band(0, 3, 4), (std::pair{0, 1}));
+  EXPECT_EQ(EgocentricEncoder::band(2, 3, 4), (std::pair{2, 4}));
+  EXPECT_EQ(EgocentricEncoder::band(1, 3, 8), (std::pair{2, 5}));
+  EXPECT_EQ(EgocentricEncoder::band(1, 3, 2), (std::pair{0, 1}));  // fewer cells than bands: shared
+  const auto map = test::drawn_map({"........",
+                                    "........",
+                                    "....#...",
+                                    "........"});
+  cv::Mat1f s(4, 8, 0.0f);
+  s(1, 3) = 1.0f;
+  s(0, 5) = 0.5f;
+  s(3, 7) = 0.25f;
+  s(3, 6) = 0.75f;
+  EgocentricEncoder plain(map, 1, 2), mean(map, 1, 2, 0.0, false, GlobalView::mean),
+      max(map, 1, 2, 0.0, false, GlobalView::max), mates(map, 1, 2, 0.0, true, GlobalView::mean);
+  EXPECT_EQ(mean.shape(), (nn::Shape{7, 3, 3}));
+  EXPECT_EQ(mates.shape(), (nn::Shape{10, 3, 3}));
+  RawObservation obs = obs_of(s, {1, 3});
+  obs.mates = {{3, 7}, {3, 6}, {0, 0}};
+  std::vector<float> p(36), x(63), y(63), z(90);
+  plain.encode(obs, p.data());
+  mean.encode(obs, x.data());
+  max.encode(obs, y.data());
+  mates.encode(obs, z.data());
+  EXPECT_EQ(std::vector<float>(x.begin(), x.begin() + 36), p);  // the window's channels as they were
+  const std::vector<float> by_mean{0, 0, 0.5f / 3, 0, 1.0f / 3, 0, 0, 0, 1.0f / 6};
+  const std::vector<float> by_max{0, 0, 0.5f, 0, 1.0f, 0, 0, 0, 0.75f};
+  const std::vector<float> free{1, 1, 1, 1, 1, 1, 1, 5.0f / 6, 1};  // (2, 4) is one of band (2, 1)'s six cells
+  const std::vector<float> self{0, 0, 0, 0, 1, 0, 0, 0, 0};        // (1, 3): row band 1, column band 1
+  for (int k = 0; k < 9; ++k) {
+    EXPECT_NEAR(x[36 + k], by_mean[k], 1e-4) << k;
+    EXPECT_NEAR(y[36 + k], by_max[k], 1e-4) << k;
+    EXPECT_NEAR(x[45 + k], free[k], 1e-6) << k;
+    EXPECT_EQ(x[54 + k], self[k]) << k;
+    EXPECT_EQ(y[54 + k], self[k]) << k;
+  }
+  // With teammates: the window's 6 channels, then the same three global ones, then the mates by band.
+  EXPECT_EQ(std::vector<float>(z.begin() + 54, z.begin() + 81), std::vector<float>(x.begin() + 36, x.end()));
+  const std::vector<float> mates_by_band{1, 0, 0, 0, 0, 0, 0, 0, 2};
+  EXPECT_EQ(std::vector<float>(z.begin() + 81, z.end()), mates_by_band);
+  // One network for any station: the input's shape does not depend on the station's size.
+  EXPECT_EQ(EgocentricEncoder(test::open_map(100, 172), 10, 4, 0.0, false, GlobalView::mean).shape(),
+            EgocentricEncoder(test::open_map(37, 61), 10, 4, 0.0, false, GlobalView::mean).shape());
+  // A station smaller than the grid: every cell in a band, the robot's marked once.
+  const auto tiny = test::drawn_map({"..", ".."});
+  EgocentricEncoder small(tiny, 1, 1, 0.0, false, GlobalView::max);
+  cv::Mat1f t(2, 2, 0.0f);
+  t(1, 1) = 0.5f;
+  std::vector<float> w(small.shape().size());
+  small.encode(obs_of(t, {1, 1}), w.data());
+  EXPECT_NEAR(w[36 + 8], 0.5f, 1e-4);  // band (2, 2) = cell (1, 1)
+  EXPECT_EQ(std::accumulate(w.begin() + 54, w.begin() + 63, 0.0f), 1.0f);
+  EXPECT_THROW(global_view_of("median"), std::invalid_argument);
 }
 
 // The dirt channels: cells above the threshold (0.05) at the fine scale, and each block's share of

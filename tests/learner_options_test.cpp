@@ -7,6 +7,8 @@
 
 #include <limits>
 
+#include <tuple>
+
 #include <gtest/gtest.h>
 
 #include "dqn/learner.h"
@@ -311,6 +313,39 @@ TEST(DqnConfigRanges, AnOptionOutOfRangeIsRefusedNamingIt) {
     ADD_FAILURE() << "teammate channels on the full encoder were taken";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("teammates is on but the encoder is 'full'"), std::string::npos) << e.what();
+  }
+}
+
+// The global-view presets: fast's window and network family with 3 (4 with teammates) channels
+// more, of one shape on any station; a global view is the egocentric encoder's, mean or max only.
+TEST(Presets, TheGlobalViewPresetsAreFastWithTheStationPooledBeside) {
+  const auto map = test::open_map(100, 172), other = test::open_map(23, 41);
+  const nn::Shape fast = build_encoder(fast_preset(), map, 1)->shape();
+  for (const auto& [name, view, mates] : {std::tuple{"fast-global", "mean", false},
+                                          std::tuple{"fast-global-max", "max", false},
+                                          std::tuple{"fast-global-mates", "mean", true}}) {
+    SCOPED_TRACE(name);
+    const DqnConfig c = preset(name);
+    EXPECT_EQ(c.preset, name);
+    EXPECT_EQ(c.global_view, view);
+    EXPECT_EQ(c.teammates, mates);
+    EXPECT_EQ(c.window_half, fast_preset().window_half);
+    const nn::Shape s = build_encoder(c, map, 1)->shape();
+    EXPECT_EQ(s, (nn::Shape{fast.channels + (mates ? 6 : 3), fast.rows, fast.cols}));
+    EXPECT_EQ(build_encoder(c, other, 1)->shape(), s);
+    DqnLearner learner(c, build_encoder(c, map, 1), 1);  // and a learner takes it
+  }
+  EXPECT_EQ(fast_preset().global_view, "");
+  DqnConfig bad = preset("fast-global");
+  bad.global_view = "median";
+  EXPECT_THROW(build_encoder(bad, map, 1), std::invalid_argument);
+  bad = paper_preset();
+  bad.global_view = "mean";
+  try {
+    DqnLearner(bad, build_encoder(bad, test::open_map(4, 4), 1), 1);
+    ADD_FAILURE() << "a global view on the full encoder was taken";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("global_view is 'mean' but the encoder is 'full'"), std::string::npos) << e.what();
   }
 }
 

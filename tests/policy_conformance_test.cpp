@@ -136,14 +136,16 @@ TEST(PolicyRegistry, RefusesANameTwice) {
 TEST(DqnPresets, AreRegisteredOnceEachAndNamedInTheError) {
   EXPECT_EQ(dqn::preset_names(), (std::vector<std::string>{"fast", "paper", "small", "fast-nstep", "fast-per",
                                                            "fast-dueling", "fast-plus", "fast-wide", "fast-dirt",
-                                                           "fast-mates", "fast-count"}));
+                                                           "fast-mates", "fast-count", "fast-global",
+                                                           "fast-global-max", "fast-global-mates"}));
   for (const std::string& name : dqn::preset_names()) EXPECT_EQ(dqn::preset(name).preset, name);
   try {
     dqn::preset("tiny");
     FAIL() << "an unknown preset was made";
   } catch (const std::invalid_argument& e) {
     EXPECT_STREQ(e.what(), "unknown DQN preset 'tiny' (available: fast, paper, small, fast-nstep, fast-per, "
-                 "fast-dueling, fast-plus, fast-wide, fast-dirt, fast-mates, fast-count)");
+                 "fast-dueling, fast-plus, fast-wide, fast-dirt, fast-mates, fast-count, fast-global, "
+                 "fast-global-max, fast-global-mates)");
   }
 }
 

@@ -73,6 +73,7 @@ pb::Hyperparameters hyperparameters_of(dqn::DqnLearner& learner, int footprint_r
   h.set_dueling(c.dueling);
   if (c.dirt_threshold > 0.0) h.set_dirt_threshold(c.dirt_threshold);
   if (c.teammates) h.set_teammates(true);
+  if (!c.global_view.empty()) h.set_global_view(c.global_view);
   if (c.clean_bonus > 0.0) {
     h.set_clean_bonus(c.clean_bonus);
     h.set_clean_bonus_threshold(c.clean_bonus_threshold);

@@ -137,6 +137,32 @@ DqnConfig fast_wide_preset() {
   return c;
 }
 
+// `fast` with the global view (issue 29): the whole station pooled to the window's 21 x 21 grid,
+// beside the two-scale window, so that a robot sees far dirt on any station size.
+DqnConfig fast_global_preset() {
+  DqnConfig c = fast_preset();
+  c.preset = "fast-global";
+  c.version = 1;
+  c.global_view = "mean";
+  return c;
+}
+
+// The same with each band's maximum: one bright cell in a band shows as bright.
+DqnConfig fast_global_max_preset() {
+  DqnConfig c = fast_global_preset();
+  c.preset = "fast-global-max";
+  c.global_view = "max";
+  return c;
+}
+
+// fast-global with the teammate channels: the others at both scales and on the grid.
+DqnConfig fast_global_mates_preset() {
+  DqnConfig c = fast_global_preset();
+  c.preset = "fast-global-mates";
+  c.teammates = true;
+  return c;
+}
+
 double DqnConfig::per_beta(long train_steps) const {
   if (per_beta_steps <= 0 || train_steps >= per_beta_steps) return 1.0;
   return per_beta_start + (1.0 - per_beta_start) * static_cast<double>(std::max(0L, train_steps)) /
@@ -179,6 +205,9 @@ const PresetRegistry& presets() {
     r.add("fast-dirt", fast_dirt_preset);
     r.add("fast-mates", fast_mates_preset);
     r.add("fast-count", fast_count_preset);
+    r.add("fast-global", fast_global_preset);
+    r.add("fast-global-max", fast_global_max_preset);
+    r.add("fast-global-mates", fast_global_mates_preset);
     return r;
   }();
   return registry;
@@ -215,7 +244,7 @@ std::unique_ptr<Encoder> build_encoder(const DqnConfig& config, std::shared_ptr<
   if (config.encoder == "full") return std::make_unique<FullStateEncoder>(map, footprint_radius_cells);
   if (config.encoder == "egocentric") {
     return std::make_unique<EgocentricEncoder>(map, config.window_half, config.window_scale, config.dirt_threshold,
-                                               config.teammates);
+                                               config.teammates, global_view_of(config.global_view));
   }
   throw std::invalid_argument("unknown encoder '" + config.encoder + "' (available: full, egocentric)");
 }
@@ -315,6 +344,13 @@ const DqnConfig& checked(const DqnConfig& c) {
   }
   if (c.teammates && c.encoder != "egocentric") {
     refuse(fmt::format("teammates is on but the encoder is '{}'; teammate channels are the egocentric encoder's", c.encoder));
+  }
+  if (!c.global_view.empty() && c.global_view != "mean" && c.global_view != "max") {
+    refuse(fmt::format("global_view is '{}'; it must be empty, mean or max", c.global_view));
+  }
+  if (!c.global_view.empty() && c.encoder != "egocentric") {
+    refuse(fmt::format("global_view is '{}' but the encoder is '{}'; the global view is the egocentric encoder's",
+                       c.global_view, c.encoder));
   }
   return c;
 }

@@ -60,6 +60,10 @@ struct DqnConfig {
   // more. The paper's robots are anonymous to each other; with this, each still learns alone, but
   // sees whom it would chase the same dirt with.
   bool teammates = false;
+  // A global view (egocentric encoder only; `fast-global`): "mean" or "max" adds the whole station
+  // pooled to a grid of the window's side (its priority by band, its free share, the robot's own
+  // band, and with teammates theirs): 3 or 4 channels more. "": none.
+  std::string global_view;
   // A count bonus (`fast-count`): > 0 adds, to the reward the learner learns from, this much for
   // each cell of the robot's footprint after its move that was dirty before it (priority above
   // clean_bonus_threshold, the clean fraction's own test), i.e. each cell it made clean. Eq. (2)
@@ -89,6 +93,9 @@ DqnConfig fast_wide_preset();
 DqnConfig fast_dirt_preset();  // fast with the dirt channels (dirt_threshold 0.05)
 DqnConfig fast_mates_preset();  // fast with the teammate channels
 DqnConfig fast_count_preset();  // fast with the count bonus (0.05 a cell made clean)
+DqnConfig fast_global_preset();        // fast with the global view, bands averaged
+DqnConfig fast_global_max_preset();    // fast with the global view, each band's maximum
+DqnConfig fast_global_mates_preset();  // fast-global with the teammate channels (and theirs on the grid)
 
 // The presets by name: one registration each (learner.cpp, presets()); the CLIs' --dqn-preset
 // choices and the checkpoint's preset check read it.
