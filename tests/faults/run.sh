@@ -4,12 +4,19 @@
 # engine it says so and exits 0: the faults are skipped, not passed. The image takes the binaries
 # from build/bin when they are newer than the sources (the ones the test suite just tested: about
 # 1.5 min instead of 9 for an image that compiles them); RAILSAN_FAULTS_COMPILE=1 makes the image
-# compile them itself, as a deployment's `docker build` does.
+# compile them itself, as a deployment's `docker build` does. --build-only makes the images and
+# stops (.ci/run does that in the background while the sanitizers build: the image build mostly
+# downloads and unpacks packages, and the fault tests after them find it made).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/../.." && pwd)
 image="${RAILSAN_IMAGE:-railsan:latest}"
 rebuild=0
-if [[ "${1:-}" == "--rebuild" ]]; then rebuild=1; shift; fi
+build_only=0
+while [[ "${1:-}" == --rebuild || "${1:-}" == --build-only ]]; do
+  [[ "$1" == --rebuild ]] && rebuild=1
+  [[ "$1" == --build-only ]] && build_only=1
+  shift
+done
 
 if ! command -v docker >/dev/null || ! docker info >/dev/null 2>&1; then
   echo "faults: SKIPPED: no Docker engine on this machine (docker info failed); the container fault tests did not run"
@@ -49,5 +56,9 @@ if [[ $rebuild -eq 1 ]] || ! docker image inspect "$image" >/dev/null 2>&1; then
   start=$(date +%s)
   docker build -q "${prebuilt[@]}" -f "$root/deploy/docker/Dockerfile" -t "$image" "$root" >/dev/null
   echo "faults: built $image in $(( $(date +%s) - start )) s"
+fi
+if [[ $build_only -eq 1 ]]; then
+  echo "faults: $image is ready (--build-only: no fault test ran)"
+  exit 0
 fi
 exec python3 "$root/tests/faults/faults.py" "$@"

@@ -38,6 +38,9 @@ def station(tmp_path):
     return write_station(str(tmp_path), 24, 32, obstacles=[(8, c) for c in range(4, 12)], name="training")
 
 
+@pytest.mark.skipif("RAILSAN_SANITIZE_PRELOAD" in os.environ,
+                    reason="40 episodes of PyTorch under ASan take 40 s and test PyTorch, not the module; "
+                           "the Release suite runs it, and the tests below train through the module here too")
 def test_a_short_vdn_training_beats_random_robots(tmp_path, station):
     torch.set_num_threads(1)
     args = train_args(station, str(tmp_path / "vdn"), episodes=40)
